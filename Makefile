@@ -1,0 +1,37 @@
+# Set-up is idempotent: each target installs what it needs when it is missing.
+PY ?= python3
+STAMP := .install-stamp
+
+.PHONY: install run test test-fast bench lint clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@if ! dpkg -s libfftw3-dev >/dev/null 2>&1; then \
+	  echo "installing libfftw3-dev (needed to build shtns)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libfftw3-dev; \
+	fi
+	$(PY) -m pip install -q -e '.[test]'
+	@touch $(STAMP)
+
+## the main job on its embedded default: the paper's tables and figures under out/
+run: install
+	$(PY) -m validation run
+
+## the full test suite (fast + slow validation tests), as CI runs it
+test: install
+	$(PY) -m pytest
+
+## the fast suite only
+test-fast: install
+	$(PY) -m pytest -m "not slow"
+
+bench: install
+	$(PY) -m validation bench-reduced
+	$(PY) -m validation bench
+
+lint: install
+	$(PY) -m ruff check bim reduced validation tests scripts
+
+clean:
+	rm -rf out .pytest_cache $(STAMP)

@@ -1,0 +1,6 @@
+"""Shared pytest configuration: make the flat-layout packages importable without installation."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -1,0 +1,216 @@
+"""Command line of the verifier: ``python -m validation SUBCOMMAND [options] [--json]``.
+
+Every subcommand prints one JSON object on stdout when ``--json`` is given (a short human summary
+otherwise); progress bars and logs go to stderr. Plots (PNG) and human-readable tables are written
+under ``--out`` (default ``out/``) unless ``--no-files`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+DEFAULT_OUT = "out"
+
+
+def _log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _to_jsonable(obj):
+    """Convert numpy scalars/arrays (and non-finite floats) into plain JSON values."""
+    if isinstance(obj, dict):
+        return {str(k): _to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _to_jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _to_jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    return obj
+
+
+def _emit(result, as_json, summary):
+    if as_json:
+        json.dump(_to_jsonable(result), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(summary)
+
+
+def parse_capillary(text):
+    """Parse a capillary number: a positive number, ``0`` (Ca -> 0) or ``inf`` (Ca -> infinity).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (negative, NaN, not a number).
+    """
+    t = str(text).strip().lower()
+    if t in ("inf", "infinity", "+inf"):
+        return math.inf
+    try:
+        ca = float(t)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"capillary number must be a number, 0 or inf, got {text!r}") from exc
+    if math.isnan(ca) or ca < 0:
+        raise argparse.ArgumentTypeError(f"capillary number must be >= 0 (or inf), got {text!r}")
+    return ca
+
+
+def _positive_float(text):
+    try:
+        v = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return v
+
+
+def _out_dir(args):
+    if args.no_files:
+        return None
+    os.makedirs(args.out, exist_ok=True)
+    return args.out
+
+
+def _omega_in_f4(args):
+    return args.omega_f4 == "paper"
+
+
+# --------------------------------------------------------------------------- subcommands
+
+
+def cmd_tables(args):
+    from reduced import tables as rt
+
+    t0 = time.perf_counter()
+    result = rt.tables(progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
+    result["seconds"] = time.perf_counter() - t0
+    out = _out_dir(args)
+    if out:
+        md = rt.tables_markdown(result)
+        with open(os.path.join(out, "tables.md"), "w") as fh:
+            fh.write(md)
+        with open(os.path.join(out, "tables.json"), "w") as fh:
+            json.dump(_to_jsonable(result), fh, indent=2)
+        if not args.no_plots:
+            rt_fig = __import__("reduced.figures", fromlist=["plot_lambda_c"])
+            rt_fig.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=result)
+        _log(f"wrote {out}/tables.md, {out}/tables.json")
+    _emit(result, args.json, rt.tables_markdown(result))
+    return 0
+
+
+def cmd_lambda_c(args):
+    from reduced import tables as rt
+
+    result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args))
+    _emit(result, args.json, f"lambda_c = {result['lambda_c']:.6g} ({result['kind']})")
+    return 0
+
+
+def cmd_figures(args):
+    from reduced import figures as rf
+
+    out = args.out
+    os.makedirs(out, exist_ok=True)
+    paths = {}
+    t0 = time.perf_counter()
+    paths["phase_diagram"] = os.path.join(out, "fig1_phase_diagram.png")
+    pd = rf.plot_phase_diagram(paths["phase_diagram"], delta=args.delta, n_ca=args.grid,
+                               n_lam=args.grid, progress=not args.quiet)
+    paths["tt_angle"] = os.path.join(out, "fig3_tt_angle.png")
+    rf.plot_tt_angle(paths["tt_angle"], progress=not args.quiet)
+    result = {"files": paths, "phase_diagram": pd, "seconds": time.perf_counter() - t0}
+    _emit(result, args.json, "\n".join(f"wrote {p}" for p in paths.values()))
+    return 0
+
+
+def cmd_run(args):
+    """The main job on its embedded default: tables, then the figures, all under out/."""
+    t0 = time.perf_counter()
+    _log("== reduced model: Tables 1 and 2 (critical viscosity contrasts) ==")
+    args.no_plots = False
+    cmd_tables(args)
+    _log("== reduced model: phase diagram and TT angle figures ==")
+    args.delta = 0.43
+    cmd_figures(args)
+    _log(f"main job done in {time.perf_counter() - t0:.1f} s; results under {args.out}/")
+    return 0
+
+
+def cmd_bench(args):
+    from validation.bench import run_bench
+
+    result = run_bench(degrees=tuple(args.degrees), progress=not args.quiet)
+    out = _out_dir(args)
+    if out:
+        with open(os.path.join(out, "bench.json"), "w") as fh:
+            json.dump(_to_jsonable(result), fh, indent=2)
+    rows = "\n".join(f"p={r['degree']:3d}  {r['seconds']:.3f} s  err={r['error']:.2e}"
+                     for r in result["rows"])
+    _emit(result, args.json, rows)
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser():
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    common.add_argument("--out", default=DEFAULT_OUT, help="folder for plots and tables (default out/)")
+    common.add_argument("--no-files", action="store_true", help="write nothing under --out")
+    common.add_argument("--quiet", action="store_true", help="no progress bars")
+    common.add_argument("--omega-f4", choices=("paper", "plain"), default="paper",
+                        help="rotation rate in the f4 equation: the paper's corrected omega "
+                             "(default) or the plain vorticity Omega")
+
+    p = argparse.ArgumentParser(prog="python -m validation", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("tables", parents=[common], help="Tables 1 and 2 of the paper (reduced model)")
+    s.add_argument("--no-plots", action="store_true")
+    s.set_defaults(func=cmd_tables)
+
+    s = sub.add_parser("lambda-c", parents=[common], help="critical viscosity contrast of TT loss")
+    s.add_argument("--delta", type=_positive_float, required=True, help="excess area (0 < D < 4 pi)")
+    s.add_argument("--ca", type=parse_capillary, required=True,
+                   help="capillary number: a positive number, 0 or inf for the limits")
+    s.set_defaults(func=cmd_lambda_c)
+
+    s = sub.add_parser("figures", parents=[common], help="phase diagram and TT angle figures")
+    s.add_argument("--delta", type=_positive_float, default=0.43)
+    s.add_argument("--grid", type=int, default=40, help="phase-diagram grid size per axis")
+    s.set_defaults(func=cmd_figures)
+
+    s = sub.add_parser("run", parents=[common], help="the main job on its embedded default")
+    s.add_argument("--grid", type=int, default=40, help="phase-diagram grid size per axis")
+    s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("bench", parents=[common], help="full solver: run time against error over p")
+    s.add_argument("--degrees", type=int, nargs="+", default=[8, 12, 16, 24, 32])
+    s.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv=None):
+    """Parse ``argv`` (default ``sys.argv[1:]``), run the subcommand, return its exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        _log(f"error: {exc}")
+        return 2
