@@ -1,0 +1,248 @@
+"""Every coefficient of the paper extracted from Taylor coefficients of F2_num, F4_num in ε.
+
+Linearity separates the parts (MATH.md section 8): at a fixed shape the solver's ∂t f is linear in
+(κ, Z̄, G), so F_num = κ̄·F^κ(ε) + Z0·F^Z(ε) + F^G(ε) with three solves per shape ("kappa" part at
+κ̄ = 1, Z0 = 0, no flow; "z0" part at Z0 = 1; "flow" part at κ̄ = Z0 = 0 with the flow G). The Taylor
+coefficients of each part (a Cauchy integral, :mod:`validation.orders`) are then fitted, order by
+order, by least squares over random states and flows against the paper's ansatz:
+
+=========  ==========================================  ===========================================
+order      F2                                          F4
+=========  ==========================================  ===========================================
+0          a1 f2 + b1 E2                               (nothing: must vanish)
+1          a2 f2² + b2 E2 f2                           c1 f4 + c2 f2² + d1 E2 f2
+2          a3 f2³ + a4 f2 f4 + b3 f2∂f2·∂E2            c3 f2³ + c4 f2 f4 + d2 f4 E2 + d3 f2² E2
+           + b4 ∂f2·∂∂f2·∂E2 + b5 ∂f2·∂∂E2·∂f2          + d5 f2 ∂E2·∂f2
+           + b6 E2 f4
+=========  ==========================================  ===========================================
+
+(all projected with P_2 / P_4). The split of the order-2 flow terms of F2 between b3..b5 and the
+ω-correction of Df2/Dt is the paper's convention: F2_num is defined with the paper's ω.
+
+The data source is a *sampler* ``sampler(state, eps, part, flow) -> (F2, F4)``, so the same
+pipeline runs on the full solver (:func:`bim_sampler`) or on a reduced model with a known
+coefficient set (:func:`reduced_sampler`, used to test that the pipeline finds planted errors).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from reduced.coefficients import AFFINE_NAMES, PLAIN_NAMES, CoefficientSet
+from reduced.flows import decompose
+from reduced.projections import project_terms
+
+from .orders import circle_points, taylor_coefficients
+from .projection import ShapeState, full_projections, reduced_projections
+
+__all__ = [
+    "PARTS",
+    "ANSATZ",
+    "bim_sampler",
+    "reduced_sampler",
+    "sample_taylor",
+    "extract",
+    "ExtractionResult",
+    "random_flow",
+]
+
+PARTS = ("kappa", "z0", "flow")
+
+#: (part, equation, order) -> list of (coefficient name, term name in reduced.projections).
+#: The affine coefficients appear in the "kappa" and "z0" parts (their two parts), the others in
+#: the "flow" part. "self" stands for the state's own f2 (F2) or f4 (F4).
+ANSATZ = {
+    ("affine", "F2", 0): [("a1", "self")],
+    ("affine", "F2", 1): [("a2", "f2^2")],
+    ("affine", "F2", 2): [("a3", "f2^3"), ("a4", "f2 f4")],
+    ("affine", "F4", 0): [],
+    ("affine", "F4", 1): [("c1", "self"), ("c2", "f2^2")],
+    ("affine", "F4", 2): [("c3", "f2^3"), ("c4", "f2 f4")],
+    ("flow", "F2", 0): [("b1", "E2")],
+    ("flow", "F2", 1): [("b2", "E2 f2")],
+    ("flow", "F2", 2): [("b3", "f2 di f2 di E2"), ("b4", "di f2 dij f2 dj E2"),
+                        ("b5", "di f2 dij E2 dj f2"), ("b6", "E2 f4")],
+    ("flow", "F4", 0): [],
+    ("flow", "F4", 1): [("d1", "E2 f2")],
+    ("flow", "F4", 2): [("d2", "E2 f4"), ("d3", "f2^2 E2"), ("d5", "f2 di f2 di E2")],
+}
+
+
+def random_flow(rng) -> np.ndarray:
+    """A random traceless velocity gradient with strain and rotation parts of order one."""
+    G = rng.standard_normal((3, 3))
+    return G - np.trace(G) / 3.0 * np.eye(3)
+
+
+def _part_params(part):
+    return {"kappa": (1.0, 0.0), "z0": (0.0, 1.0), "flow": (0.0, 0.0)}[part]
+
+
+def bim_sampler(lam, degree, solve_kw=None):
+    """Sampler running the full solver at viscosity contrast ``lam`` and degree ``degree``."""
+
+    def sampler(state, eps, part, flow):
+        kb, z0 = _part_params(part)
+        G = flow if part == "flow" else np.zeros((3, 3))
+        r = full_projections(state, eps, lam, kb, z0, G, degree, solve_kw=solve_kw)
+        return r["F2"], r["F4"]
+
+    return sampler
+
+
+def reduced_sampler(coeffs: CoefficientSet):
+    """Sampler evaluating the reduced model's P2[F2], P4[F4] with the set ``coeffs``."""
+
+    def sampler(state, eps, part, flow):
+        kb, z0 = _part_params(part)
+        G = flow if part == "flow" else np.zeros((3, 3))
+        r = reduced_projections(state, eps, coeffs, kb, z0, G)
+        return r["F2"], r["F4"]
+
+    return sampler
+
+
+def sample_taylor(sampler, state, part, flow, radius, n_points, n_orders=3):
+    """Taylor coefficients (orders 0..n_orders-1) of F2 and F4 of one part at one state."""
+    pts = circle_points(radius, n_points)
+    vals = np.array([np.concatenate(sampler(state, e, part, flow)) for e in pts])
+    return taylor_coefficients(vals, pts, n_orders)
+
+
+def _term_vectors(state, S):
+    t = project_terms(state.c2, state.c4, S)
+    t["self"] = (state.c2, state.c4)
+    return t
+
+
+@dataclass
+class ExtractionResult:
+    """Extracted coefficients with their fit diagnostics.
+
+    Attributes
+    ----------
+    values : dict
+        name -> value for b_i, d_i; name -> (z0_part, kappa_part) for a_i, c_i.
+    residual : dict
+        (part, equation, order) -> relative least-squares residual ‖Ax − y‖/‖y‖ (or the absolute
+        norm of the data when the ansatz is empty, as for F4 at order 0).
+    taylor_error : float
+        Largest Cauchy error estimate over all samples (absolute).
+    condition : dict
+        (part, equation, order) -> condition number of the fit matrix.
+    """
+
+    values: dict = field(default_factory=dict)
+    residual: dict = field(default_factory=dict)
+    taylor_error: float = 0.0
+    condition: dict = field(default_factory=dict)
+
+    def coefficient_set(self, lam, source="full solver") -> CoefficientSet:
+        """The extracted values as a :class:`reduced.coefficients.CoefficientSet` (all needed)."""
+        return CoefficientSet.from_dict(lam, self.values, source=source)
+
+
+def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2, seed=0,
+            progress=None):
+    """Fit the paper's coefficients from Taylor coefficients of a sampler's F2, F4.
+
+    Parameters
+    ----------
+    sampler : callable
+        ``sampler(state, eps, part, flow) -> (F2 (5,), F4 (9,))`` (complex ε).
+    n_states, n_flows : int
+        Random states (seeded) and random flows per state used in the least-squares fits.
+    radius, n_points : float, int
+        Cauchy circle |ε| = radius with n_points points.
+    max_order : {0, 1, 2}
+        Highest order fitted (orders 0 and 1 only: ``max_order=1``).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each sample.
+
+    Returns
+    -------
+    ExtractionResult
+    """
+    if max_order not in (0, 1, 2):
+        raise ValueError("max_order must be 0, 1 or 2")
+    rng = np.random.default_rng(seed)
+    n_orders = max_order + 1
+    rows = {}  # (part, eq, order) -> list of (A rows, y)
+    total = n_states * (2 + n_flows)
+    done = 0
+    taylor_err = 0.0
+    for _ in range(n_states):
+        state = ShapeState.random(rng)
+        for part in PARTS:
+            flows = [random_flow(rng) for _ in range(n_flows)] if part == "flow" else [None]
+            for G in flows:
+                S = decompose(G)[0] if G is not None else np.zeros((3, 3))
+                tr = sample_taylor(sampler, state, part, G, radius, n_points, n_orders)
+                taylor_err = max(taylor_err, float(tr.error.max()))
+                terms = _term_vectors(state, S)
+                kind = "flow" if part == "flow" else "affine"
+                for order in range(n_orders):
+                    for eq, sl, k in (("F2", slice(0, 5), 0), ("F4", slice(5, 14), 1)):
+                        names = ANSATZ[(kind, eq, order)]
+                        y = tr.coeffs[order][sl]
+                        A = (np.stack([terms[t][k] for _, t in names], axis=1) if names
+                             else np.zeros((y.size, 0)))
+                        rows.setdefault((part, eq, order), []).append((A, y))
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+
+    res = ExtractionResult(taylor_error=taylor_err)
+    affine = {}
+    for (part, eq, order), blocks in rows.items():
+        A = np.concatenate([b[0] for b in blocks])
+        y = np.concatenate([b[1] for b in blocks])
+        kind = "flow" if part == "flow" else "affine"
+        names = [n for n, _ in ANSATZ[(kind, eq, order)]]
+        ynorm = float(np.linalg.norm(y))
+        if not names:
+            res.residual[(part, eq, order)] = ynorm
+            continue
+        x, *_ = np.linalg.lstsq(A, y, rcond=None)
+        r = float(np.linalg.norm(A @ x - y))
+        res.residual[(part, eq, order)] = r / ynorm if ynorm > 0 else r
+        res.condition[(part, eq, order)] = float(np.linalg.cond(A))
+        for n, v in zip(names, x):
+            if part == "flow":
+                res.values[n] = float(v)
+            else:
+                affine.setdefault(n, [0.0, 0.0])[0 if part == "z0" else 1] = float(v)
+    for n, (z, k) in affine.items():
+        res.values[n] = (z, k)
+    return res
+
+
+def compare(result: ExtractionResult, reference: CoefficientSet, rel_tol: float):
+    """Per-coefficient comparison with a reference set.
+
+    Returns
+    -------
+    dict name -> {"extracted", "paper", "rel_diff", "flagged", and for affine ones "z0_part",
+    "kappa_part"} ; ``rel_diff`` is relative to the largest of the reference's parts (so a part
+    that vanishes in the reference is compared on the scale of the coefficient).
+    """
+    ref = reference.to_dict()["coefficients"]
+    out = {}
+    for name, val in result.values.items():
+        if name in AFFINE_NAMES:
+            rz, rk = ref[name]["z0_part"], ref[name]["kappa_part"]
+            scale = max(abs(rz), abs(rk))
+            d = max(abs(val[0] - rz), abs(val[1] - rk)) / scale
+            out[name] = {"extracted": {"z0_part": val[0], "kappa_part": val[1]},
+                         "paper": {"z0_part": rz, "kappa_part": rk},
+                         "z0_part": val[0], "kappa_part": val[1],
+                         "rel_diff": d, "flagged": bool(d > rel_tol)}
+        elif name in PLAIN_NAMES:
+            r = ref[name]
+            # a reference that vanishes (b2 at λ = 2) is compared absolutely
+            d = abs(val - r) / abs(r) if r != 0 else abs(val)
+            out[name] = {"extracted": val, "paper": r, "rel_diff": d, "flagged": bool(d > rel_tol),
+                         "absolute": r == 0}
+    return out
