@@ -1,0 +1,84 @@
+"""numba kernels: Stokeslet and stresslet weights on rotated quadrature grids.
+
+All geometry is given in the frame rotated so that the target sits on the z axis at height
+``rho_t`` (the target is ``(0, 0, rho_t)``). With ``r = R_target − R_source``:
+
+* single layer ``G_ij(r) = (δ_ij/r + r_i r_j/r³)/(8π)``,
+* double layer ``K_ijk(r) N_k = (3/4π) r_i r_j (r·N)/r⁵``.
+
+``r`` is computed as ``sqrt(r·r)`` without conjugation so that complex geometry (complex ε)
+gives the analytic continuation of the real operators.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def layer_weights_t(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
+    """Kernel weights laid out for the adjoint transforms (longitude-major, targets last).
+
+    Parameters
+    ----------
+    rho_t : (nb,) target heights (target b sits at (0, 0, rho_t[b]) in its rotated frame).
+    rho, g_t, g_p : (nq, nb) ``ρ = 1 + f`` and the components of ``∇_S f`` along ê_θ, ê_φ
+        at the rotated grid's points (rotated frames); source index ``q = ilat*nphi_q +
+        ilon``. Geometry: ``R = ρ ŷ``, ``N J = ρ(ρ ŷ − ∇_S ρ)``, ``J = ρ sqrt(ρ² + |∇_S ρ|²)``.
+    W : (nq,) singular weights.
+    Q : (nb, 3, 3) rotation of each target's frame to the original frame.
+    frame : (nq, 3, 3) rows ŷ, ê_θ, ê_φ of the rotated grid's points (rotated frame).
+    nphi_q : number of longitudes of the rotated grid; want_double : bool.
+    out : (nphi_q, nlat_q, 6nb [+ 9nb]) output. Columns ``c*nb + b``: single-layer weights
+        ``G_ic(Q r̂) J W`` in the ORIGINAL frame, components c = (xx, yy, zz, xy, xz, yz).
+        Columns ``6nb + s*3nb + i*nb + b`` (double layer): ``(Q K̂N)_{i·}·ê_s J W``, the
+        weights on the rotated-frame field w along ê_s = ŷ, ê_θ, ê_φ; since
+        ``K̂N_ac = k r̂_a r̂_c`` this is ``k (Q r̂)_i (r̂·ê_s)``.
+    KS : (nq, 6, nb) output: per-source terms ``k r̂_a r̂_c`` (rotated frame) whose sum over
+        q is ``Σ K̂ N J W`` (the caller sums: no shared accumulation).
+    """
+    nq, nb = rho.shape[0], rho.shape[1]
+    c1 = 1.0 / (8.0 * np.pi)
+    c2 = 3.0 / (4.0 * np.pi)
+    for q in prange(nq):
+        ilat = q // nphi_q
+        ilon = q - ilat * nphi_q
+        y0, y1, y2 = frame[q, 0, 0], frame[q, 0, 1], frame[q, 0, 2]
+        t0, t1, t2 = frame[q, 1, 0], frame[q, 1, 1], frame[q, 1, 2]
+        p0, p1, p2 = frame[q, 2, 0], frame[q, 2, 1], frame[q, 2, 2]
+        for b in range(nb):
+            u = rho[q, b]
+            gt = g_t[q, b]
+            gp = g_p[q, b]
+            r0 = -u * y0
+            r1 = -u * y1
+            r2 = rho_t[b] - u * y2
+            ir = 1.0 / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            ir3 = ir * ir * ir
+            o0 = Q[b, 0, 0] * r0 + Q[b, 0, 1] * r1 + Q[b, 0, 2] * r2
+            o1 = Q[b, 1, 0] * r0 + Q[b, 1, 1] * r1 + Q[b, 1, 2] * r2
+            o2 = Q[b, 2, 0] * r0 + Q[b, 2, 1] * r1 + Q[b, 2, 2] * r2
+            g = c1 * W[q] * u * np.sqrt(u * u + gt * gt + gp * gp)
+            out[ilon, ilat, b] = g * (ir + o0 * o0 * ir3)
+            out[ilon, ilat, nb + b] = g * (ir + o1 * o1 * ir3)
+            out[ilon, ilat, 2 * nb + b] = g * (ir + o2 * o2 * ir3)
+            out[ilon, ilat, 3 * nb + b] = g * o0 * o1 * ir3
+            out[ilon, ilat, 4 * nb + b] = g * o0 * o2 * ir3
+            out[ilon, ilat, 5 * nb + b] = g * o1 * o2 * ir3
+            if want_double:
+                n0 = u * (u * y0 - gt * t0 - gp * p0)
+                n1 = u * (u * y1 - gt * t1 - gp * p1)
+                n2 = u * (u * y2 - gt * t2 - gp * p2)
+                rn = r0 * n0 + r1 * n1 + r2 * n2
+                k = c2 * W[q] * rn * ir3 * ir * ir
+                for s in range(3):
+                    rs = k * (r0 * frame[q, s, 0] + r1 * frame[q, s, 1] + r2 * frame[q, s, 2])
+                    base = 6 * nb + 3 * s * nb + b
+                    out[ilon, ilat, base] = rs * o0
+                    out[ilon, ilat, base + nb] = rs * o1
+                    out[ilon, ilat, base + 2 * nb] = rs * o2
+                KS[q, 0, b] = k * r0 * r0
+                KS[q, 1, b] = k * r1 * r1
+                KS[q, 2, b] = k * r2 * r2
+                KS[q, 3, b] = k * r0 * r1
+                KS[q, 4, b] = k * r0 * r2
+                KS[q, 5, b] = k * r1 * r2

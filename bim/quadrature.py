@@ -1,0 +1,436 @@
+"""Rotated-grid machinery for the Graham–Sloan singular quadrature on the unit sphere.
+
+Conventions (shared with :mod:`bim.sh`): real orthonormal spherical harmonics without the
+Condon–Shortley phase, coefficient index ``k = l*l + l + m``; Gauss–Legendre latitudes
+(θ increasing) times ``nphi`` uniform longitudes ``φ_j = 2πj/nphi``. Internally the
+transforms here keep the *batch axis last*: grid arrays are ``(nlat, nphi, B)`` and
+coefficient arrays ``(ncoef, B)``; all arrays are real (complex data is split into real and
+imaginary batch columns by the callers, the transforms being real-linear).
+
+Vector spherical harmonics (VSH), orthonormal on the unit sphere, ``L = l(l+1)``:
+
+* radial   ``Y_lm x``            (l >= 0)
+* gradient ``Ψ_lm = ∇_S Y_lm / √L``     (l >= 1)
+* curl     ``Φ_lm = x × ∇_S Y_lm / √L`` (l >= 1)
+
+A VSH coefficient array is ``(3, ncoef, ...)`` in the order (radial, Ψ, Φ); the l = 0 entries
+of Ψ and Φ are zero.
+
+Rotations. ``Ry(θ)`` is the rotation by θ about the y axis with ``Ry(θ) e_z =
+(sinθ, 0, cosθ)``; ``Rz(α)`` the rotation about z. For a target at ``(θ_t, φ_t)`` the
+rotation ``Q = Rz(φ_t) Ry(θ_t)`` maps the north pole to the target, and a field with
+coefficients ``a`` satisfies ``f(Q ŷ) = Σ c_k Y_k(ŷ)`` with ``c = D(θ_t)ᵀ Rz(φ_t) a``, where
+``Y_l(Ry(θ) u) = D_l(θ) Y_l(u)`` defines the real Wigner matrices returned by
+:func:`wigner_y` and :func:`rotate_z` applies ``Rz``.
+
+Singular weights. On the degree-q rotated grid, ``∫ g(y)/|y − e_z| d²y = Σ_q W_q g_q``
+exactly for g of degree ≤ q, with ``W = w_θ w_φ Σ_{n=0}^{q} P_n(cosθ)`` (because
+``1/|y − e_z| = Σ_n P_n(cosθ)`` and higher degrees are orthogonal to g). The layer
+integrals are written ``∫ [kernel·density·J |y − e_z|] / |y − e_z|``; :func:`rotated_grid`
+returns the weights with the factor ``|y − e_z| = 2 sin(θ/2)`` already folded in.
+"""
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .sh import degree_order, gauss_legendre, legendre_table
+
+__all__ = ["SphereGrid", "sphere_grid", "rotated_grid", "wigner_y", "grid_wigner",
+           "apply_wigner", "rotate_z", "synth", "proj", "proj_layers_t", "vsh_synth", "vsh_proj",
+           "partner_index"]
+
+
+def _dtheta(table):
+    """``d/dθ`` of a :func:`bim.sh.legendre_table` by the order-shift identities."""
+    p = table.shape[0] - 1
+    l = np.arange(p + 1, dtype=float)
+    out = np.zeros_like(table)
+    if p >= 1:
+        out[0] = -np.sqrt(l * (l + 1.0)) * table[1]
+    for m in range(1, p + 1):
+        out[m] = 0.5 * np.sqrt(np.clip((l + m) * (l - m + 1.0), 0.0, None)) * table[m - 1]
+        if m < p:
+            out[m] -= 0.5 * np.sqrt(np.clip((l - m) * (l + m + 1.0), 0.0, None)) * table[m + 1]
+    mask = np.arange(p + 1)[None, :] >= np.arange(p + 1)[:, None]
+    return out * mask[:, None, :]
+
+
+@dataclass(frozen=True)
+class SphereGrid:
+    """Gauss–Legendre × uniform grid with degree-p transform tables (batch-last layout).
+
+    Attributes
+    ----------
+    p : band limit of the coefficient side; nlat, nphi : grid size (degree q = nlat − 1)
+    cost, sint, theta, wlat : latitude nodes and Gauss weights (in cosθ)
+    phi : longitudes; points, e_theta, e_phi : (nlat, nphi, 3) unit vectors and frame
+    weights : (nlat, nphi) product weights (sum 4π)
+    P, dP, Ps : (p+1, nlat, p+1) tables ``P[m, i, l] = N_lm P_l^m``, its θ-derivative and
+        ``P/sinθ``; PT, dPT, PsT their (m, l, i) transposes
+    """
+
+    p: int
+    nlat: int
+    nphi: int
+    cost: np.ndarray
+    sint: np.ndarray
+    theta: np.ndarray
+    wlat: np.ndarray
+    phi: np.ndarray
+    points: np.ndarray
+    e_theta: np.ndarray
+    e_phi: np.ndarray
+    weights: np.ndarray
+    P: np.ndarray
+    dP: np.ndarray
+    Ps: np.ndarray
+    PT: np.ndarray
+    dPT: np.ndarray
+    PsT: np.ndarray
+
+
+@lru_cache(maxsize=16)
+def sphere_grid(p, nlat=None, nphi=None):
+    """The (cached) :class:`SphereGrid` with band limit p on an ``nlat × nphi`` grid.
+
+    Defaults ``nlat = p+1``, ``nphi = 2p+2`` are the nodes of ``bim.sh.SHGrid(p)``.
+    """
+    nlat = p + 1 if nlat is None else int(nlat)
+    nphi = 2 * p + 2 if nphi is None else int(nphi)
+    if nlat < p + 1 or nphi < 2 * p + 1:
+        raise ValueError(f"grid {nlat}x{nphi} too coarse for degree {p}")
+    cost, wlat = gauss_legendre(nlat)
+    sint = np.sqrt((1.0 - cost) * (1.0 + cost))
+    phi = 2.0 * np.pi * np.arange(nphi) / nphi
+    cp, sp = np.cos(phi)[None, :], np.sin(phi)[None, :]
+    st, ct = sint[:, None], cost[:, None]
+    one = np.ones((nlat, nphi))
+    points = np.stack([st * cp, st * sp, ct * one], axis=-1)
+    e_theta = np.stack([ct * cp, ct * sp, -st * one], axis=-1)
+    e_phi = np.stack([-sp * one, cp * one, 0.0 * one], axis=-1)
+    weights = wlat[:, None] * np.full(nphi, 2.0 * np.pi / nphi)[None, :]
+    P = legendre_table(p, cost, sint)
+    dP = _dtheta(P)
+    Ps = P / sint[None, :, None]
+
+    def tr(a):
+        return np.ascontiguousarray(np.transpose(a, (0, 2, 1)))
+
+    return SphereGrid(p, nlat, nphi, cost, sint, np.arccos(cost), wlat, phi, points, e_theta,
+                      e_phi, weights, P, dP, Ps, tr(P), tr(dP), tr(Ps))
+
+
+@lru_cache(maxsize=16)
+def _index(p):
+    """Padded (m, l) layout: cos/sin coefficient indices, validity masks and √2 scale."""
+    mm, ll = np.meshgrid(np.arange(p + 1), np.arange(p + 1), indexing="ij")
+    vcos = ll >= mm
+    vsin = vcos & (mm >= 1)
+    kcos = np.where(vcos, ll * ll + ll + mm, 0)
+    ksin = np.where(vsin, ll * ll + ll - mm, 0)
+    scale = np.where(mm == 0, 1.0, np.sqrt(2.0))
+    return kcos, ksin, vcos, vsin, scale
+
+
+@lru_cache(maxsize=16)
+def partner_index(p):
+    """Index of ``(l, −m)`` for every coefficient index ``(l, m)``, and the orders m."""
+    l_of, m_of = degree_order(p)
+    return l_of * l_of + l_of - m_of, m_of.astype(float)
+
+
+@lru_cache(maxsize=32)
+def _dft(p, nphi):
+    """Real DFT matrices: forward (2(p+1), nphi) rows ``s_m cos mφ_k`` then ``s_m sin mφ_k``
+    (``s_0 = 1``, ``s_m = √2``), and its transpose for the synthesis.
+
+    Small dense matrix products are used instead of FFTs: for the sizes here (nphi ≤ ~130,
+    many columns) they are faster than strided FFTs along a middle axis.
+    """
+    m = np.arange(p + 1)[:, None]
+    ph = 2.0 * np.pi * np.arange(nphi)[None, :] / nphi
+    sc = np.where(m == 0, 1.0, np.sqrt(2.0))
+    E = np.concatenate([sc * np.cos(m * ph), sc * np.sin(m * ph)], axis=0)
+    return E, np.ascontiguousarray(E.T)
+
+
+@lru_cache(maxsize=16)
+def _gather(p):
+    """Flattened (m, l) positions of the coefficient indices: cos part and sin part."""
+    kcos, ksin, vcos, vsin, _ = _index(p)
+    flat = np.arange((p + 1) ** 2).reshape(p + 1, p + 1)
+    return flat[vcos], kcos[vcos], flat[vsin], ksin[vsin]
+
+
+def synth(grid, table, a):
+    """Sum ``Σ_k a_k T_k(θ) trig_k(φ)`` on the grid, T one of grid.P/dP/Ps.
+
+    ``a`` is (ncoef, B) real; returns (nlat, nphi, B).
+    """
+    p = grid.p
+    rc, kc, rs, ks = _gather(p)
+    B = a.shape[1]
+    both = np.zeros(((p + 1) * (p + 1), 2 * B))
+    both[rc, :B] = a[kc]
+    both[rs, B:] = a[ks]
+    both = both.reshape(p + 1, p + 1, 2 * B)
+    res = np.empty((p + 1, grid.nlat, 2 * B))
+    for m in range(p + 1):
+        np.matmul(table[m], both[m], out=res[m])
+    four = np.empty((grid.nlat, 2 * (p + 1), B))
+    four[:, : p + 1] = np.transpose(res[:, :, :B], (1, 0, 2))
+    four[:, p + 1:] = np.transpose(res[:, :, B:], (1, 0, 2))
+    Et = _dft(p, grid.nphi)[1]
+    out = np.empty((grid.nlat, grid.nphi, B))
+    for i in range(grid.nlat):  # explicit loop: matmul broadcasting a 2-D operand is slow
+        np.matmul(Et, four[i], out=out[i])
+    return out
+
+
+def _fourier(grid, g):
+    """Latitude-wise real DFT: (nlat, nphi, B) -> (m, nlat, 2B), cos parts then sin parts
+    (the √2 of m > 0 included)."""
+    p = grid.p
+    B = g.shape[2]
+    E = _dft(p, grid.nphi)[0]
+    four = np.empty((grid.nlat, 2 * (p + 1), B))
+    for i in range(grid.nlat):  # explicit loop: matmul broadcasting a 2-D operand is slow
+        np.matmul(E, g[i], out=four[i])
+    both = np.empty((p + 1, grid.nlat, 2 * B))
+    both[:, :, :B] = np.transpose(four[:, : p + 1], (1, 0, 2))
+    both[:, :, B:] = np.transpose(four[:, p + 1:], (1, 0, 2))
+    return both
+
+
+def _legendre(grid, tableT, both):
+    """Legendre step of :func:`proj` on :func:`_fourier` output (m, nlat, 2B) -> (ncoef, B)."""
+    p = grid.p
+    rc, kc, rs, ks = _gather(p)
+    B = both.shape[2] // 2
+    res = np.empty((p + 1, p + 1, 2 * B))
+    for m in range(p + 1):
+        np.matmul(tableT[m], both[m], out=res[m])
+    res = res.reshape((p + 1) * (p + 1), 2 * B)  # (m*l, 2B)
+    out = np.empty(((p + 1) ** 2, B))
+    out[kc] = res[rc, :B]
+    out[ks] = res[rs, B:]
+    return out
+
+
+def _legendre_cs(grid, tableT, C, S):
+    """Legendre step on separate cos/sin Fourier parts C, S (m, nlat, B) (views allowed)."""
+    p = grid.p
+    rc, kc, rs, ks = _gather(p)
+    B = C.shape[2]
+    rcos = np.empty((p + 1, p + 1, B))
+    rsin = np.empty((p + 1, p + 1, B))
+    for m in range(p + 1):
+        np.matmul(tableT[m], C[m], out=rcos[m])
+        np.matmul(tableT[m], S[m], out=rsin[m])
+    out = np.empty(((p + 1) ** 2, B))
+    out[kc] = rcos.reshape(-1, B)[rc]
+    out[ks] = rsin.reshape(-1, B)[rs]
+    return out
+
+
+def proj_layers_t(grid, out, ns, nv):
+    """Adjoint transforms of the layer weights written lon-major by the kernel.
+
+    ``out`` is (nphi, nlat, ns + 3·nv) real: ``ns`` scalar columns (projected with P), then
+    the local components (r, θ, φ) of ``nv`` vector fields. One DFT (a single matrix
+    product over the longitudes) serves all columns. Returns ``(hs (ncoef, ns),
+    hv (3, ncoef, nv))`` as :func:`proj` and :func:`vsh_proj_local` would.
+    """
+    p = grid.p
+    ntot = out.shape[2]
+    E = _dft(p, grid.nphi)[0]
+    F = (E @ out.reshape(grid.nphi, -1)).reshape(2 * (p + 1), grid.nlat, ntot)
+    C, S = F[: p + 1], F[p + 1:]
+    sr = _legendre_cs(grid, grid.PT, C[:, :, : ns + nv], S[:, :, : ns + nv])
+    if nv == 0:
+        return sr, None
+    lo = ns + nv
+    d = _legendre_cs(grid, grid.dPT, C[:, :, lo:], S[:, :, lo:])
+    s = _legendre_cs(grid, grid.PsT, C[:, :, lo:], S[:, :, lo:])
+    return sr[:, :ns], _vsh_combine(grid, sr[:, ns:], d, s)
+
+
+def proj(grid, tableT, g):
+    """Adjoint of :func:`synth`: ``out_k = Σ_grid g · T_k trig_k`` (no quadrature weights).
+
+    ``g`` is (nlat, nphi, B) real, ``tableT`` one of grid.PT/dPT/PsT; returns (ncoef, B).
+    """
+    return _legendre(grid, tableT, _fourier(grid, g))
+
+
+def _vsh_combine(grid, r, d, s):
+    """VSH functionals from the scalar projections r (P), d (dP of [g_θ, g_φ]) and s
+    (P/sinθ of [g_θ, g_φ])."""
+    sL = _sqrtL(grid.p)
+    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    partner, m_of = partner_index(grid.p)
+    B = r.shape[1]
+    s = -m_of[:, None] * s[partner]  # adjoint of the ∂φ step; s holds [g_θ, g_φ] parts
+    return np.stack([r, (d[:, :B] + s[:, B:]) * inv, (d[:, B:] - s[:, :B]) * inv])
+
+
+def _sqrtL(p):
+    l_of, _ = degree_order(p)
+    return np.sqrt(l_of * (l_of + 1.0))
+
+
+def vsh_synth(grid, vr, vpsi, vphi):
+    """Cartesian vector field (nlat, nphi, 3, B) from VSH coefficients, each (ncoef, B)."""
+    sL = _sqrtL(grid.p)
+    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    partner, m_of = partner_index(grid.p)
+    b, c = vpsi * inv, vphi * inv
+    bd, cd = m_of[:, None] * b[partner], m_of[:, None] * c[partner]  # ∂φ in coefficient space
+    B = vr.shape[1]
+    tab = np.concatenate
+    # one synth call per table, columns: [b, c] with dP ; [bd, cd] with Ps ; vr with P
+    t1 = synth(grid, grid.dP, tab([b, c], axis=1))
+    t2 = synth(grid, grid.Ps, tab([bd, cd], axis=1))
+    rad = synth(grid, grid.P, vr)
+    v_theta = t1[..., :B] - t2[..., B:]
+    v_phi = t2[..., :B] + t1[..., B:]
+    return (grid.points[..., None] * rad[:, :, None, :]
+            + grid.e_theta[..., None] * v_theta[:, :, None, :]
+            + grid.e_phi[..., None] * v_phi[:, :, None, :])
+
+
+def _dot3(e, g):
+    """``Σ_c e[i, j, c] g[i, j, c, b]`` without einsum (which is slow for large b)."""
+    return (e[:, :, 0, None] * g[:, :, 0] + e[:, :, 1, None] * g[:, :, 1]
+            + e[:, :, 2, None] * g[:, :, 2])
+
+
+def vsh_proj(grid, g):
+    """Adjoint of :func:`vsh_synth`: ``(Σ g·(Y x), Σ g·Ψ, Σ g·Φ)`` over the grid.
+
+    ``g`` is (nlat, nphi, 3, B); returns (3, ncoef, B). With g multiplied by the
+    quadrature weights this is the VSH analysis (orthogonal projection).
+    """
+    sL = _sqrtL(grid.p)
+    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    partner, m_of = partner_index(grid.p)
+    B = g.shape[3]
+    g_r = _dot3(grid.points, g)
+    tp = np.empty(g.shape[:2] + (2 * B,))
+    tp[:, :, :B] = _dot3(grid.e_theta, g)
+    tp[:, :, B:] = _dot3(grid.e_phi, g)
+    r = proj(grid, grid.PT, g_r)
+    d = proj(grid, grid.dPT, tp)
+    s = proj(grid, grid.PsT, np.concatenate([tp[:, :, B:], tp[:, :, :B]], axis=2))
+    s = -m_of[:, None] * s[partner]  # adjoint of the ∂φ step
+    bstar = d[:, :B] + s[:, :B]
+    cstar = d[:, B:] - s[:, B:]
+    return np.stack([r, bstar * inv, cstar * inv])
+
+
+def rotate_z(a, alpha):
+    """Coefficients of ``u -> f(Rz(α) u)`` for f with coefficients a (ncoef, ...).
+
+    ``alpha`` may be an array broadcasting against the trailing batch axes.
+    """
+    p = int(round(np.sqrt(a.shape[0]))) - 1
+    partner, m_of = partner_index(p)
+    shape = (-1,) + (1,) * (a.ndim - 1)
+    ang = m_of.reshape(shape) * np.asarray(alpha)
+    return np.cos(ang) * a + np.sin(ang) * a[partner]
+
+
+def _jy_eig(l):
+    """Eigen-decomposition of J_y in the standard |l, m> basis (Condon–Shortley)."""
+    m = np.arange(-l, l + 1, dtype=float)
+    cplus = np.sqrt(l * (l + 1.0) - m[:-1] * (m[:-1] + 1.0))  # <m+1|J+|m>
+    jp = np.diag(cplus, -1)  # row m+1, column m
+    jy = (jp - jp.T) / 2j
+    w, V = np.linalg.eigh(jy)
+    return np.round(w), V
+
+
+def _real_from_complex(l):
+    """Unitary U with ``Y_real = U Y_complex(CS)`` for this module's real basis."""
+    n = 2 * l + 1
+    U = np.zeros((n, n), dtype=complex)
+    s = 1.0 / np.sqrt(2.0)
+    U[l, l] = 1.0
+    for mu in range(1, l + 1):
+        sign = (-1.0) ** mu
+        U[l + mu, l + mu] = sign * s
+        U[l + mu, l - mu] = s
+        U[l - mu, l + mu] = sign * s / 1j
+        U[l - mu, l - mu] = -s / 1j
+    return U
+
+
+def wigner_y(p, angles):
+    """Real Wigner matrices for rotations about y: list over l of (nang, 2l+1, 2l+1).
+
+    ``Y_l(Ry(θ) u) = D_l(θ) Y_l(u)`` with Y_l the vector of the 2l+1 real harmonics of
+    degree l in the order m = −l..l. Built as ``U exp(iθJ_y)ᵀ U†`` from the spectral
+    decomposition of the angular-momentum matrix J_y (exact integer eigenvalues), which is
+    stable at every degree.
+    """
+    angles = np.atleast_1d(np.asarray(angles, dtype=float))
+    out = []
+    for l in range(p + 1):
+        w, V = _jy_eig(l)
+        U = _real_from_complex(l)
+        ph = np.exp(1j * angles[:, None] * w[None, :])  # d(−θ) = exp(+iθ J_y)
+        d = (V[None, :, :] * ph[:, None, :]) @ V.conj().T  # (nang, n, n)
+        D = U @ np.swapaxes(d, 1, 2) @ U.conj().T  # U dᵀ U†
+        out.append(np.ascontiguousarray(D.real))
+    return out
+
+
+@lru_cache(maxsize=8)
+def grid_wigner(p):
+    """:func:`wigner_y` at the latitudes of ``sphere_grid(p)``, as per-latitude lists."""
+    blocks = wigner_y(p, sphere_grid(p).theta)
+    return [[b[j] for b in blocks] for j in range(p + 1)]
+
+
+def apply_wigner(blocks, a, transpose):
+    """Apply per-degree matrices (2l+1, 2l+1) or stacked (B, 2l+1, 2l+1) to coefficients.
+
+    ``a`` has shape (ncoef, B). With ``transpose`` the matrices are applied transposed.
+    Stacked blocks act column-wise (column b uses block b).
+    """
+    out = np.empty_like(a)
+    for l, D in enumerate(blocks):
+        s = slice(l * l, (l + 1) * (l + 1))
+        if D.ndim == 2:
+            out[s] = (D.T if transpose else D) @ a[s]
+        else:
+            sub = "bji,jb->ib" if transpose else "bij,jb->ib"
+            out[s] = np.einsum(sub, D, a[s])
+    return out
+
+
+@lru_cache(maxsize=16)
+def rotated_grid(q, p):
+    """Degree-q rotated quadrature grid (tables to degree p) and its singular weights.
+
+    Returns ``(grid, W)`` with W (nlat,) such that ``Σ_ij W_i g_ij ≈ ∫ g d²y`` for
+    ``g = h/|y − e_z|`` — i.e. W already contains ``|y − e_z|`` — exact when h has degree
+    ≤ q (the target sits at the north pole e_z).
+    """
+    if q < p:
+        raise ValueError(f"quadrature degree q = {q} below the band limit p = {p}")
+    grid = sphere_grid(p, q + 1, 2 * q + 2)
+    x = grid.cost
+    pn_sum = np.zeros_like(x)
+    p0, p1 = np.ones_like(x), x.copy()
+    pn_sum += p0
+    if q >= 1:
+        pn_sum += p1
+    for n in range(2, q + 1):
+        p0, p1 = p1, ((2 * n - 1) * x * p1 - (n - 1) * p0) / n
+        pn_sum += p1
+    dist = np.sqrt(2.0) * grid.sint / np.sqrt(1.0 + x)  # |y − e_z| = 2 sin(θ/2)
+    W = grid.wlat * (2.0 * np.pi / grid.nphi) * pn_sum * dist
+    return grid, W
