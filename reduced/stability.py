@@ -1,0 +1,390 @@
+"""Tank-treading fixed point, its spectrum, and the critical viscosity contrast λ_c.
+
+TT is a steady state of the (f2, f4) equations. It is found by Newton's method on
+``[dc/dt = 0, N(c) = 1]`` (15 equations, 14 unknowns, consistent: the dynamics conserves N, so one
+combination of dc/dt = 0 is redundant), solved in the least-squares sense. Its stability is read
+from the Jacobian restricted to the tangent space of the constraint ``N = 1`` (13 dimensions; the
+direction normal to it carries a trivial zero eigenvalue).
+
+Loss of stability along a continuation in λ is classified as
+* ``"hopf"``: a complex pair of eigenvalues crosses the imaginary axis,
+* ``"fold"``: a real eigenvalue crosses zero (saddle-node; the TT branch turns back),
+* ``"pitchfork"``: a real eigenvalue crosses zero while the branch continues (e.g. a
+  symmetry-breaking bifurcation); reported, not followed.
+
+λ_c is the first loss of stability of the TT branch continued from λ = 0 (in the shear plane:
+the z -> −z symmetric state; ``mode_z_odd`` of the result says whether the critical mode breaks
+that symmetry). In both limits of the paper's model the critical mode is in-plane (z-even).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import null_space
+
+from .basis import N2, N4, f2_matrix
+from .lot import big_lambda, lot_lambda_c
+from .model import ReducedModel
+
+__all__ = ["FixedPoint", "LambdaC", "tt_fixed_point", "tt_spectrum", "tt_state", "lot_guess",
+           "tt_angle", "z_odd_fraction", "lambda_c_at_kappa", "lambda_c_ca", "KAPPA_BAR_CA0",
+           "KAPPA_BAR_CAINF"]
+
+NEWTON_TOL = 1e-11  # residual of dc/dt (per unit of the largest rate)
+
+
+@dataclass
+class FixedPoint:
+    """A steady state: ``c`` (14,), ``z0``, ``converged``, Newton ``iterations``, ``residual``."""
+
+    c: np.ndarray
+    z0: float
+    converged: bool
+    iterations: int
+    residual: float
+
+
+def lot_guess(lam, delta) -> np.ndarray:
+    """Leading-order TT state (f2 in the shear plane, f4 = 0), normalised to ``∫f2² = ½``."""
+    L = min(big_lambda(lam, delta), 1.0)
+    chi = math.acos(L)
+    r = math.sqrt(0.5)
+    c = np.zeros(N2 + N4)
+    c[4] = r * math.cos(chi)  # x² − y²
+    c[0] = r * math.sin(chi)  # xy
+    return c
+
+
+def _residual(model: ReducedModel, c):
+    d, z0 = model.rhs_z0(c)
+    return np.concatenate([d, [model.excess_area_norm(c) - 1.0]]), z0
+
+
+def tt_fixed_point(model: ReducedModel, guess=None, max_iter: int = 40) -> FixedPoint:
+    """Newton (least-squares) solution of the steady equations from ``guess`` (LOT by default)."""
+    c = np.array(lot_guess(model.lam, model.delta) if guess is None else guess, dtype=float)
+    c = model.normalize(c)
+    res = math.inf
+    z0 = math.nan
+    scale = 1.0
+    for it in range(1, max_iter + 1):
+        try:
+            r, z0 = _residual(model, c)
+        except ValueError:
+            return FixedPoint(c, math.nan, False, it, math.inf)
+        res = float(np.abs(r).max())
+        if not math.isfinite(res):
+            return FixedPoint(c, z0, False, it, res)
+        J = np.vstack([model.jacobian(c), model.excess_area_gradient(c)])
+        scale = max(1.0, float(np.abs(J).max()))
+        if res < NEWTON_TOL * scale:
+            return FixedPoint(c, z0, True, it, res)
+        dc = np.linalg.lstsq(J, -r, rcond=None)[0]
+        # damp steps that would leave the basin (|f2| is O(1) on the constraint manifold)
+        nrm = float(np.abs(dc).max())
+        if nrm > 0.5:
+            dc *= 0.5 / nrm
+        c = c + dc
+    return FixedPoint(c, z0, False, max_iter, res)
+
+
+def tt_spectrum(model: ReducedModel, c) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and eigenvectors of the Jacobian on the tangent space of ``N = 1``.
+
+    Returns
+    -------
+    eigvals : (13,) complex ndarray, sorted by decreasing real part
+    eigvecs : (14, 13) complex ndarray, in state coordinates
+    """
+    J = model.jacobian(c)
+    Q = null_space(model.excess_area_gradient(c)[None, :])
+    ev, vec = np.linalg.eig(Q.T @ J @ Q)
+    order = np.argsort(-ev.real)
+    return ev[order], Q @ vec[:, order]
+
+
+def tt_angle(c) -> float:
+    """Inclination of the long axis of f2 (largest eigenvalue of A) from the flow direction.
+
+    The angle of its projection on the shear plane, in (−π/2, π/2] radians, positive towards
+    the extensional axis (x = y) of simple shear.
+    """
+    A = f2_matrix(np.asarray(c, dtype=float)[:N2])
+    axis = np.linalg.eigh(A)[1][:, -1]
+    ang = math.atan2(axis[1], axis[0])
+    if ang > math.pi / 2:
+        ang -= math.pi
+    elif ang <= -math.pi / 2:
+        ang += math.pi
+    return float(ang)
+
+
+#: state components odd under z -> −z (out of the shear plane): Y2 yz, xz; Y4 m = −3, −1, 1, 3.
+Z_ODD = (1, 3, 6, 8, 10, 12)
+
+
+def z_odd_fraction(v) -> float:
+    """Norm fraction of a state / eigenvector in the components odd under z -> −z."""
+    v = np.asarray(v)
+    n = float(np.linalg.norm(v))
+    return float(np.linalg.norm(v[list(Z_ODD)])) / n if n > 0 else 0.0
+
+
+@dataclass
+class LambdaC:
+    """Result of :func:`lambda_c_at_kappa` / :func:`lambda_c_ca`.
+
+    ``kind``: "fold", "hopf" or "pitchfork"; ``frequency``: |Im| of the critical eigenvalue;
+    ``mode_z_odd``: z-odd fraction of the critical eigenvector (0: in-plane mode, 1: out of the
+    shear plane); ``tilt``: z-odd fraction of the TT state itself (0: branch in the shear plane).
+    """
+
+    lambda_c: float
+    kind: str
+    delta: float
+    kappa_bar: float
+    z0: float = math.nan
+    frequency: float = math.nan
+    history: list = field(default_factory=list)
+    mode_z_odd: float = math.nan
+    tilt: float = math.nan
+
+
+#: κ̄ values for the limit Ca → 0 (κ̄ → ∞): λ_c(κ̄) − λ_c(∞) ∝ 1/κ̄² (measured: the differences
+#: 1e3 -> 1e4 -> 1e5 drop by ~100), so the two values are extrapolated in 1/κ̄².
+KAPPA_BAR_CA0 = (1.0e3, 1.0e4)
+#: κ̄ values for the limit Ca → ∞ (κ̄ → 0⁺): λ_c(κ̄) − λ_c(0⁺) ∝ κ̄² (differences drop by ~4 per
+#: halving), extrapolated by the quadratic through the three values.
+KAPPA_BAR_CAINF = (2.0e-3, 1.0e-3, 5.0e-4)
+#: bisection / root tolerance on λ_c.
+LAMBDA_TOL = 1.0e-6
+#: a critical eigenvalue with |Im| above this (in units of the shear rate) is a complex pair.
+HOPF_IMAG_TOL = 1.0e-4
+#: largest change of the state (max norm) accepted in one continuation step.
+MAX_JUMP = 0.05
+#: time (units of 1/shear rate) of the relaxation used when Newton from the LOT state fails.
+RELAX_TIME = 200.0
+#: smallest continuation step in λ before the branch is declared ended (fold).
+MIN_STEP = 1.0e-4
+
+
+def _coeff_factory(coeffs):
+    from .coefficients import CoefficientSet
+
+    if coeffs is None:
+        return CoefficientSet.paper
+    if isinstance(coeffs, CoefficientSet):
+        raise ValueError("coeffs must be a callable lam -> CoefficientSet (λ varies here)")
+    if not callable(coeffs):
+        raise ValueError("coeffs must be None or a callable lam -> CoefficientSet")
+    return coeffs
+
+
+def _model(delta, lam, kappa_bar, coeffs, opts, flow=None):
+    # opts: ReducedModel keyword options ({"omega_in_f4": ..., "leading_order": ...})
+    return ReducedModel(delta, coeffs=coeffs(lam), kappa_bar=kappa_bar, flow=flow, **opts)
+
+
+def tt_state(delta, lam, kappa_bar, coeffs=None, omega_in_f4=True, flow=None, guess=None,
+             leading_order=False, require_stable=False):
+    """TT fixed point at (Δ, λ, κ̄): Newton from ``guess`` or the LOT state; failing that,
+    Newton after a relaxation by time integration (:data:`RELAX_TIME`); failing that,
+    continuation in κ̄ from κ̄ = ε (Ca = 1).
+
+    ``require_stable``: a direct Newton solution that is unstable is not accepted (Newton from
+    the LOT state can land on another steady state when κ̄ is large).
+
+    Returns
+    -------
+    FixedPoint
+    """
+    coeffs = _coeff_factory(coeffs)
+    omega_in_f4 = _options(omega_in_f4, leading_order)
+    eps = math.sqrt(delta)
+
+    def accept(fp):
+        if not fp.converged:
+            return False
+        if not require_stable:
+            return True
+        m = _model(delta, lam, kappa_bar, coeffs, omega_in_f4, flow)
+        return tt_spectrum(m, fp.c)[0][0].real < 0
+
+    if guess is not None:
+        fp = tt_fixed_point(_model(delta, lam, kappa_bar, coeffs, omega_in_f4, flow), guess)
+        if accept(fp):
+            return fp
+    fp = tt_fixed_point(_model(delta, lam, kappa_bar, coeffs, omega_in_f4, flow))
+    if accept(fp):
+        return fp
+    # relax towards the attractor by time integration, then polish by Newton
+    from .dynamics import integrate
+
+    m = _model(delta, lam, kappa_bar, coeffs, omega_in_f4, flow)
+    tr = integrate(m, lot_guess(lam, delta), RELAX_TIME, t_eval=[RELAX_TIME], rtol=1e-8,
+                   atol=1e-10, max_rhs_calls=200_000)
+    if tr.ok:
+        fp = tt_fixed_point(m, tr.c[-1])
+        if accept(fp):
+            return fp
+    # continuation in κ̄ (geometric; linear for the last step to κ̄ = 0) from κ̄ = ε (Ca = 1)
+    kb = eps
+    fp = tt_fixed_point(_model(delta, lam, kb, coeffs, omega_in_f4, flow))
+    factor = 2.0
+    while fp.converged and kb != kappa_bar:
+        if kappa_bar > kb:
+            kb_new = min(kb * factor, kappa_bar)
+        else:
+            kb_new = max(kb / factor, kappa_bar) if kb / factor > 1e-3 * eps else kappa_bar
+        fp_new = tt_fixed_point(_model(delta, lam, kb_new, coeffs, omega_in_f4, flow), fp.c)
+        if fp_new.converged:
+            kb, fp = kb_new, fp_new
+        elif factor > 1.05:
+            factor = math.sqrt(factor)
+        else:
+            return fp_new
+    return fp
+
+
+def _options(omega_in_f4, leading_order) -> dict:
+    if isinstance(omega_in_f4, dict):
+        return omega_in_f4
+    return {"omega_in_f4": bool(omega_in_f4), "leading_order": bool(leading_order)}
+
+
+def _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4, guess, vectors=False):
+    """(fixed point, spectrum) continued from ``guess``; stable means max Re < 0."""
+    m = _model(delta, lam, kappa_bar, coeffs, omega_in_f4)
+    fp = tt_fixed_point(m, guess)
+    if not fp.converged:
+        return fp, None
+    ev, vec = tt_spectrum(m, fp.c)
+    return fp, ((ev, vec) if vectors else ev)
+
+
+def lambda_c_at_kappa(delta, kappa_bar, coeffs=None, omega_in_f4=True, lam_start=0.0,
+                      dlam=None, lam_max=None, tol=LAMBDA_TOL, leading_order=False) -> LambdaC:
+    """Critical λ at which the TT fixed point loses stability, at fixed (Δ, κ̄).
+
+    Adaptive continuation in λ from ``lam_start`` (where TT must be stable), with a secant
+    predictor, steps of at most ``dlam`` (default max(0.5, λ_LOT/40)) halved whenever Newton
+    fails or jumps (a step is accepted
+    only if the state moves by less than :data:`MAX_JUMP`), until the fixed point becomes unstable
+    (``hopf``/``pitchfork``: refined by Brent's method on max Re(eigenvalue)) or disappears
+    (``fold``: refined by bisection on the existence of the stable branch), to ``tol`` in λ.
+    """
+    from scipy.optimize import brentq
+
+    coeffs = _coeff_factory(coeffs)
+    omega_in_f4 = _options(omega_in_f4, leading_order)
+    lot = max(lot_lambda_c(delta), 1.0)
+    dlam = max(0.5, lot / 40.0) if dlam is None else float(dlam)
+    lam_max = 5.0 * lot + 50.0 if lam_max is None else float(lam_max)
+    fp = tt_state(delta, lam_start, kappa_bar, coeffs, omega_in_f4, require_stable=True)
+    if not fp.converged:
+        raise RuntimeError(f"no TT fixed point at lam={lam_start}, delta={delta}, "
+                           f"kappa_bar={kappa_bar}")
+    ev = tt_spectrum(_model(delta, lam_start, kappa_bar, coeffs, omega_in_f4), fp.c)[0]
+    if ev[0].real >= 0:
+        raise RuntimeError(f"TT unstable already at lam={lam_start} (max Re = {ev[0].real:.3e})")
+    lo, c_lo, z_lo = lam_start, fp.c, fp.z0
+    slope = np.zeros_like(c_lo)
+    history = [(lo, float(ev[0].real))]
+    step = dlam
+    unstable_at = None
+    while True:
+        if lo >= lam_max:
+            raise RuntimeError(f"TT stable up to lam_max={lam_max}")
+        lam = lo + step
+        f, e = _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4, c_lo + slope * step)
+        ok = f.converged and float(np.abs(f.c - c_lo).max()) < MAX_JUMP
+        if ok and e[0].real < 0:
+            slope = (f.c - c_lo) / step
+            lo, c_lo, z_lo = lam, f.c, f.z0
+            history.append((lo, float(e[0].real)))
+            step = min(dlam, 1.5 * step)
+            continue
+        if ok:  # continuous, converged, unstable: crossing inside (lo, lam)
+            unstable_at = lam
+            break
+        if step <= MIN_STEP:  # the branch ends: fold inside (lo, lo + step)
+            break
+        step *= 0.5
+    hi = lo + step
+    if unstable_at is not None:
+        def g(lam):
+            f, e = _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4,
+                              c_lo + slope * (lam - lo))
+            if not f.converged:
+                raise _BranchLostError(lam)
+            return float(e[0].real)
+
+        try:
+            lc = brentq(g, lo, hi, xtol=tol, rtol=1e-14)
+        except _BranchLostError:  # the branch ends inside the bracket: treat as a fold below
+            lc = None
+    if unstable_at is not None and lc is not None:
+        f_c, (e_c, v_c) = _stable_at(delta, lc, kappa_bar, coeffs, omega_in_f4,
+                                     c_lo + slope * (lc - lo), vectors=True)
+        crit = e_c[0]
+        kind = "hopf" if abs(crit.imag) > HOPF_IMAG_TOL else "pitchfork"
+        return LambdaC(lc, kind, delta, kappa_bar, f_c.z0, abs(crit.imag), history,
+                       z_odd_fraction(v_c[:, 0]), z_odd_fraction(f_c.c[:N2 + N4]))
+    m_lo = _model(delta, lo, kappa_bar, coeffs, omega_in_f4)
+    e_c, v_c = tt_spectrum(m_lo, c_lo)
+    while hi - lo > tol:  # fold: bisection on the existence of the stable branch
+        mid = 0.5 * (lo + hi)
+        f, ev = _stable_at(delta, mid, kappa_bar, coeffs, omega_in_f4, c_lo, vectors=True)
+        if (f.converged and ev[0][0].real < 0
+                and float(np.abs(f.c - c_lo).max()) < MAX_JUMP):
+            lo, c_lo, z_lo = mid, f.c, f.z0
+            e_c, v_c = ev
+        else:
+            hi = mid
+    crit = e_c[0]
+    kind = "fold" if abs(crit.imag) <= HOPF_IMAG_TOL else "hopf"
+    return LambdaC(0.5 * (lo + hi), kind, delta, kappa_bar, z_lo, abs(crit.imag), history,
+                   z_odd_fraction(v_c[:, 0]), z_odd_fraction(c_lo))
+
+
+class _BranchLostError(Exception):
+    pass
+
+
+def lambda_c_ca(delta, ca, coeffs=None, omega_in_f4=True, leading_order=False) -> LambdaC:
+    """λ_c at capillary number ``ca`` (> 0), or in the limits ``ca = 0`` and ``ca = inf``.
+
+    * ``ca = 0``: λ_c at the two κ̄ of :data:`KAPPA_BAR_CA0`, extrapolated in 1/κ̄² to κ̄ = ∞.
+    * ``ca = inf``: Ca = ∞ taken literally (κ̄ = 0) is degenerate (the TT branch reaches zero
+      inclination with Z0 → 0 where the spectrum is purely imaginary), so the limit κ̄ → 0⁺ is
+      taken: λ_c at the κ̄ of :data:`KAPPA_BAR_CAINF`, extrapolated quadratically to κ̄ = 0.
+    """
+    from .model import check_delta
+
+    delta = check_delta(delta)
+    ca = float(ca)
+    if math.isnan(ca) or ca < 0:
+        raise ValueError(f"capillary number must be >= 0 or inf, got {ca}")
+    eps = math.sqrt(delta)
+    kw = dict(coeffs=coeffs, omega_in_f4=omega_in_f4, leading_order=leading_order)
+    if ca == 0.0:
+        runs = [lambda_c_at_kappa(delta, kb, **kw) for kb in KAPPA_BAR_CA0]
+        (k1, k2), (l1, l2) = KAPPA_BAR_CA0, (runs[0].lambda_c, runs[1].lambda_c)
+        # λ(κ̄) = λ∞ + A/κ̄²  through both points
+        lc = (l2 * k2**2 - l1 * k1**2) / (k2**2 - k1**2)
+        last = runs[-1]
+        return LambdaC(float(lc), last.kind, delta, math.inf, last.z0, last.frequency,
+                       [(k1, l1), (k2, l2)], last.mode_z_odd, last.tilt)
+    if math.isinf(ca):
+        runs = [lambda_c_at_kappa(delta, kb, **kw) for kb in KAPPA_BAR_CAINF]
+        kb = np.array(KAPPA_BAR_CAINF)
+        lc = np.array([r.lambda_c for r in runs])
+        poly = np.polyfit(kb, lc, len(kb) - 1)
+        last = runs[-1]
+        return LambdaC(float(poly[-1]), last.kind, delta, 0.0, last.z0, last.frequency,
+                       [(float(k), float(v)) for k, v in zip(kb, lc, strict=True)], last.mode_z_odd,
+                       last.tilt)
+    return lambda_c_at_kappa(delta, eps / ca, **kw)
