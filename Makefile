@@ -27,8 +27,8 @@ test-fast: install
 	$(PY) -m pytest -m "not slow"
 
 bench: install
-	$(PY) -m validation bench-reduced
-	$(PY) -m validation bench
+	$(PY) scripts/bench_reduced.py
+	$(PY) scripts/bench_bim.py
 
 lint: install
 	$(PY) -m ruff check bim reduced validation tests scripts

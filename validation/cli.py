@@ -163,6 +163,101 @@ def cmd_bench(args):
     return 0
 
 
+def _progress_bar(total_desc):
+    """A tqdm-backed ``progress(done, total)`` callback writing to stderr (None when quiet)."""
+    from tqdm import tqdm
+
+    state = {}
+
+    def cb(done, total):
+        if "bar" not in state:
+            state["bar"] = tqdm(total=total, desc=total_desc, file=sys.stderr, leave=False)
+        state["bar"].n = done
+        state["bar"].refresh()
+        if done >= total:
+            state["bar"].close()
+
+    return cb
+
+
+def coefficients_markdown(result):
+    """The per-coefficient comparison as a Markdown table."""
+    lines = [f"# Coefficients extracted from the full solver at lambda = {result['lam']}", "",
+             f"degree p = {result['degree']}, Cauchy circle |eps| = {result['radius']} with "
+             f"{result['n_points']} points, {result['n_states']} random states; "
+             f"largest Cauchy error estimate {result['taylor_error']:.1e}", "",
+             "| coefficient | part | extracted | paper | rel. diff | verdict |",
+             "|---|---|---|---|---|---|"]
+    for name, v in result["coefficients"].items():
+        verdict = "REFUTED" if v["flagged"] else "confirmed"
+        if isinstance(v["extracted"], dict):
+            for part in ("z0_part", "kappa_part"):
+                lines.append(f"| {name} | {part} | {v['extracted'][part]:.12g} | "
+                             f"{v['paper'][part]:.12g} | {v['rel_diff']:.1e} | {verdict} |")
+        else:
+            lines.append(f"| {name} | | {v['extracted']:.12g} | {v['paper']:.12g} | "
+                         f"{v['rel_diff']:.1e} | {verdict} |")
+    lines += ["", "Fit residuals (relative):", ""]
+    lines += [f"- {k}: {r:.1e}" for k, r in result["residual"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def cmd_coefficients(args):
+    from reduced.coefficients import CoefficientSet
+    from validation.extraction import bim_sampler, compare, extract
+
+    t0 = time.perf_counter()
+    max_order = 1 if args.quick else 2
+    res = extract(bim_sampler(args.lam, args.degree), n_states=args.states, n_flows=2,
+                  radius=args.radius, n_points=args.points, max_order=max_order, seed=args.seed,
+                  progress=None if args.quiet else _progress_bar("coefficients"))
+    cmp = compare(res, CoefficientSet.paper(args.lam), args.flag_tol)
+    result = {"lam": args.lam, "degree": args.degree, "radius": args.radius,
+              "n_points": args.points, "n_states": args.states, "max_order": max_order,
+              "taylor_error": res.taylor_error, "flag_rel_tol": args.flag_tol,
+              "coefficients": cmp,
+              "residual": {f"{p}/{e}/order{o}": r for (p, e, o), r in res.residual.items()},
+              "seconds": time.perf_counter() - t0}
+    out = _out_dir(args)
+    md = coefficients_markdown(result)
+    if out:
+        with open(os.path.join(out, f"coefficients_lam{args.lam:g}.md"), "w") as fh:
+            fh.write(md)
+        with open(os.path.join(out, f"coefficients_lam{args.lam:g}.json"), "w") as fh:
+            json.dump(_to_jsonable(result), fh, indent=2)
+    _emit(result, args.json, md)
+    return 0
+
+
+def cmd_convergence(args):
+    from validation.convergence import convergence_study, plot_convergence
+
+    t0 = time.perf_counter()
+    res = convergence_study(lam=args.lam, degree=args.degree, n_states=args.states,
+                            seed=args.seed,
+                            progress=None if args.quiet else _progress_bar("convergence"))
+    res["seconds"] = time.perf_counter() - t0
+    out = _out_dir(args)
+    if out:
+        plot_convergence(res, os.path.join(out, f"convergence_lam{args.lam:g}.png"))
+        with open(os.path.join(out, f"convergence_lam{args.lam:g}.json"), "w") as fh:
+            json.dump(_to_jsonable(res), fh, indent=2)
+    _emit(res, args.json, f"order_F2 = {res['order_F2']:.3f}, order_F4 = {res['order_F4']:.3f} "
+                          f"(truncated theory: {res['order_F2_truncated']:.3f}, "
+                          f"{res['order_F4_truncated']:.3f})")
+    return 0
+
+
+def _nonneg_float(text):
+    try:
+        v = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return v
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -198,6 +293,27 @@ def build_parser():
     s = sub.add_parser("run", parents=[common], help="the main job on its embedded default")
     s.add_argument("--grid", type=int, default=40, help="phase-diagram grid size per axis")
     s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("coefficients", parents=[common],
+                       help="every appendix coefficient extracted from the full solver")
+    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
+    s.add_argument("--quick", action="store_true", help="orders 0 and 1 only")
+    s.add_argument("--degree", type=int, default=16)
+    s.add_argument("--states", type=int, default=4, help="random states in the fits")
+    s.add_argument("--radius", type=_positive_float, default=0.1, help="Cauchy circle radius")
+    s.add_argument("--points", type=int, default=16, help="points on the Cauchy circle")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--flag-tol", type=_positive_float, default=1e-6,
+                   help="relative difference above which a coefficient is refuted")
+    s.set_defaults(func=cmd_coefficients)
+
+    s = sub.add_parser("convergence", parents=[common],
+                       help="full-vs-reduced F2/F4 differences over eps, fitted exponents")
+    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
+    s.add_argument("--degree", type=int, default=16)
+    s.add_argument("--states", type=int, default=2)
+    s.add_argument("--seed", type=int, default=0)
+    s.set_defaults(func=cmd_convergence)
 
     s = sub.add_parser("bench", parents=[common], help="full solver: run time against error over p")
     s.add_argument("--degrees", type=int, nargs="+", default=[8, 12, 16, 24, 32])

@@ -104,11 +104,23 @@ def reduced_sampler(coeffs: CoefficientSet):
     return sampler
 
 
-def sample_taylor(sampler, state, part, flow, radius, n_points, n_orders=3):
-    """Taylor coefficients (orders 0..n_orders-1) of F2 and F4 of one part at one state."""
+def sample_taylor(sampler, state, part, flow, radius, n_points, n_orders=3, conjugate=True):
+    """Taylor coefficients (orders 0..n_orders-1) of F2 and F4 of one part at one state.
+
+    With ``conjugate=True`` only the points with Im ε >= 0 are solved and the others filled by
+    ``F(conj ε) = conj F(ε)`` (the equations are real for real ε): half the solves. The
+    imaginary-part noise estimate of :class:`validation.orders.TaylorResult` then vanishes by
+    construction and the M-vs-M/2 estimate remains.
+    """
     pts = circle_points(radius, n_points)
-    vals = np.array([np.concatenate(sampler(state, e, part, flow)) for e in pts])
-    return taylor_coefficients(vals, pts, n_orders)
+    M = len(pts)
+    vals = [None] * M
+    for j in range(M):
+        if conjugate and j > M // 2:
+            vals[j] = np.conj(vals[M - j])
+        else:
+            vals[j] = np.concatenate(sampler(state, pts[j], part, flow))
+    return taylor_coefficients(np.array(vals), pts, n_orders)
 
 
 def _term_vectors(state, S):

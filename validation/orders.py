@@ -6,10 +6,12 @@
     c_n ≈ (1/M) Σ_j F(ε_j) ε_j^(−n),
 
 which is exact up to aliasing ``c_{n+M} r^M + c_{n+2M} r^{2M} + ...`` (geometric in ``r/ρ``, ρ the
-radius of analyticity) and the rounding error ``δ·max|F| / r^n``. Both are estimated: the aliasing by
-comparing ``M`` and ``M/2`` points on the same circle (the even-index subset, no new solves), the
-rounding from the imaginary part of coefficients that must be real (F is real for real ε, so every
-c_n is real).
+radius of analyticity) and the rounding error ``δ·max|F| / r^n``. Both are estimated. Aliasing:
+the ``M/2``-point rule on the even-index subset (no new solves) has error ``e_half ≈ |c_{n+M/2}|
+r^{M/2}``; under geometric decay of the Taylor coefficients the ``M``-point error is then
+``≈ e_half² / |c_n|`` (reported as ``alias_error``; ``e_half`` itself is the pessimistic bound
+``alias_error_half``). Rounding: ``10·(machine ε)·max|F| / r^n``, and the imaginary part of the
+coefficients, which must be real (F is real for real ε).
 """
 
 from __future__ import annotations
@@ -42,15 +44,17 @@ class TaylorResult:
         max |Im c_n|: the rounding/solver noise (the exact coefficients are real).
     """
 
-    def __init__(self, coeffs, alias_error, imag_error):
+    def __init__(self, coeffs, alias_error, imag_error, alias_error_half=None, rounding_error=None):
         self.coeffs = coeffs
         self.alias_error = alias_error
         self.imag_error = imag_error
+        self.alias_error_half = alias_error if alias_error_half is None else alias_error_half
+        self.rounding_error = np.zeros_like(alias_error) if rounding_error is None else rounding_error
 
     @property
     def error(self) -> np.ndarray:
-        """A combined error estimate per order: max of the aliasing and imaginary-part estimates."""
-        return np.maximum(self.alias_error, self.imag_error)
+        """Combined estimate per order: aliasing (geometric) + rounding, or the imaginary part."""
+        return np.maximum(self.alias_error + self.rounding_error, self.imag_error)
 
 
 def taylor_coefficients(values, points, n_orders: int) -> TaylorResult:
@@ -80,6 +84,12 @@ def taylor_coefficients(values, points, n_orders: int) -> TaylorResult:
     full = cauchy(values, points)
     half = cauchy(values[::2], points[::2])
     axes = tuple(range(1, full.ndim))
-    alias = np.abs(full - half).max(axis=axes) if axes else np.abs(full - half)
-    imag = np.abs(full.imag).max(axis=axes) if axes else np.abs(full.imag)
-    return TaylorResult(full.real, alias, imag)
+
+    def amax(a):
+        return np.abs(a).max(axis=axes) if axes else np.abs(a)
+
+    e_half = amax(full - half)
+    scale = np.maximum(amax(full), np.finfo(float).tiny)
+    radius = np.abs(points[0])
+    rounding = 10 * np.finfo(float).eps * np.abs(values).max() / radius ** np.arange(n_orders)
+    return TaylorResult(full.real, e_half**2 / scale, amax(full.imag), e_half, rounding)
