@@ -9,6 +9,8 @@ import pytest
 
 from reduced.coefficients import ALL_NAMES, CoefficientSet
 from validation.convergence import convergence_study
+from reduced.flows import decompose
+from reduced.projections import rotation_generators
 from validation.extraction import bim_sampler, compare, extract
 
 # Measured: orders 0-1 agree with the appendix to 1e-13..1e-12 at p = 8 (Cauchy circle |eps| = 0.1,
@@ -41,7 +43,7 @@ def test_orders_0_and_1_match_appendix(lam):
 @pytest.mark.slow
 @pytest.mark.parametrize("lam", [0.0, 0.5, 1.0, 4.0, 10.0])
 def test_all_coefficients_against_appendix(lam):
-    res = extract(bim_sampler(lam, 10), n_states=2, n_flows=2, max_order=2, seed=5)
+    res = extract(bim_sampler(lam, 8), n_states=2, n_flows=2, max_order=2, seed=5)
     cmp = compare(res, CoefficientSet.paper(lam), ALL_ORDERS_REL_TOL)
     assert set(cmp) == set(ALL_NAMES)
     drifted = {n: cmp[n]["rel_diff"] for n in CONFIRMED if cmp[n]["flagged"]}
@@ -60,3 +62,22 @@ def test_eps_convergence_orders():
     lo, hi = TRUNCATED_ORDER_RANGE
     assert lo < res["order_F2_truncated"] < hi
     assert lo < res["order_F4_truncated"] < hi
+
+
+def test_opposite_rotation_sign_is_refuted_by_full_solver():
+    """MATH.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2 fit fails."""
+    lam = 0.5
+    base = bim_sampler(lam, 8)
+
+    def flipped(state, eps, part, flow):
+        F2, F4 = base(state, eps, part, flow)
+        if part == "flow":  # F2_num holds eps*P2[(grad f2 x x).Omega]: flip Omega there
+            R2, R4 = rotation_generators(decompose(flow)[1])
+            F2 = F2 - 2 * eps * (R2 @ state.c2)
+            F4 = F4 - 2 * eps**2 * (R4 @ state.c4)
+        return F2, F4
+
+    res = extract(flipped, n_states=1, n_flows=2, max_order=1, seed=3)
+    cmp = compare(res, CoefficientSet.paper(lam), ORDER01_REL_TOL)
+    assert [n for n, v in cmp.items() if v["flagged"]] == ["b2"]
+    assert res.residual[("flow", "F2", 1)] > 0.5

@@ -137,15 +137,38 @@ def cmd_figures(args):
 
 
 def cmd_run(args):
-    """The main job on its embedded default: tables, then the figures, all under out/."""
+    """The headline job on its embedded default: the errata report, tables and figures."""
+    from reduced import figures as rf
+    from reduced import tables as rt
+    from validation.report import run_headline
+
     t0 = time.perf_counter()
-    _log("== reduced model: Tables 1 and 2 (critical viscosity contrasts) ==")
-    args.no_plots = False
-    cmd_tables(args)
-    _log("== reduced model: phase diagram and TT angle figures ==")
-    args.delta = 0.43
-    cmd_figures(args)
-    _log(f"main job done in {time.perf_counter() - t0:.1f} s; results under {args.out}/")
+    out = args.out
+    os.makedirs(out, exist_ok=True)
+    _log(f"== full solver vs paper: coefficients at lambda = {args.lams}, p = {args.degree} ==")
+    res = run_headline(out, lams=tuple(args.lams), degree=args.degree, progress=not args.quiet)
+    tab = res["tables"]
+    with open(os.path.join(out, "tables.md"), "w") as fh:
+        fh.write(rt.tables_markdown(tab))
+    with open(os.path.join(out, "tables.json"), "w") as fh:
+        json.dump(_to_jsonable(tab), fh, indent=2)
+    rf.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=tab)
+    _log(f"== reduced model: phase diagram at Delta = 0.43 ({args.grid} x {args.grid}) and "
+         "TT angle ==")
+    pd = rf.plot_phase_diagram(os.path.join(out, "fig1_phase_diagram.png"), delta=0.43,
+                               n_ca=args.grid, n_lam=args.grid, progress=not args.quiet)
+    rf.plot_tt_angle(os.path.join(out, "fig3_tt_angle.png"), progress=not args.quiet)
+    seconds = time.perf_counter() - t0
+    with open(os.path.join(out, "errata.md")) as fh:
+        report = fh.read()
+    summary = {"seconds": seconds, "out": out, "lams": args.lams, "degree": args.degree,
+               "refuted": sorted({n for c in res["comparisons"].values()
+                                  for n, v in c["coefficients"].items() if v["flagged"]}),
+               "convergence": [{k: c[k] for k in ("lam", "order_F2", "order_F4",
+                                                   "order_F2_truncated", "order_F4_truncated")}
+                               for c in res["convergence"]],
+               "phase_diagram": pd}
+    _emit(summary, args.json, report + f"\n(main job done in {seconds:.0f} s; files under {out}/)")
     return 0
 
 
@@ -291,7 +314,10 @@ def build_parser():
     s.set_defaults(func=cmd_figures)
 
     s = sub.add_parser("run", parents=[common], help="the main job on its embedded default")
-    s.add_argument("--grid", type=int, default=40, help="phase-diagram grid size per axis")
+    s.add_argument("--grid", type=int, default=24, help="phase-diagram grid size per axis")
+    s.add_argument("--lams", type=_nonneg_float, nargs="+", default=[0.5, 1.0, 4.0],
+                   help="viscosity contrasts of the coefficient extraction")
+    s.add_argument("--degree", type=int, default=8, help="solver degree p of the extraction")
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("coefficients", parents=[common],
