@@ -7,7 +7,18 @@ Public interface (see /work/shared/spec/API.md): :class:`Surface`, :class:`SHGri
 from .force import bending_force, helfrich_force, tension_force
 from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .sh import SHGrid, resample
-from .solver import FLOW_TRACE_TOL, GMRES_TOL, ConvergenceWarning, Solution, solve
+from .solver import (
+                     DIRECT_MAX_DEGREE,
+                     DIRECT_MAX_DEGREE_SINGLE,
+                     FLOW_TRACE_TOL,
+                     GMRES_TOL,
+                     ConvergenceWarning,
+                     Prepared,
+                     Solution,
+                     prepare,
+                     solve,
+                     system_matrix,
+)
 from .surface import Surface
 
 __all__ = [
@@ -15,6 +26,11 @@ __all__ = [
     "SHGrid",
     "resample",
     "solve",
+    "prepare",
+    "Prepared",
+    "system_matrix",
+    "DIRECT_MAX_DEGREE",
+    "DIRECT_MAX_DEGREE_SINGLE",
     "Solution",
     "ConvergenceWarning",
     "FLOW_TRACE_TOL",

@@ -14,6 +14,56 @@ import numpy as np
 from numba import njit, prange
 
 
+@njit(cache=True, inline="always")
+def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
+    """Weights of source point q for every target (the body of :func:`layer_weights_t`)."""
+    nb = rho.shape[1]
+    c1 = 1.0 / (8.0 * np.pi)
+    c2 = 3.0 / (4.0 * np.pi)
+    ilat = q // nphi_q
+    ilon = q - ilat * nphi_q
+    y0, y1, y2 = frame[q, 0, 0], frame[q, 0, 1], frame[q, 0, 2]
+    t0, t1, t2 = frame[q, 1, 0], frame[q, 1, 1], frame[q, 1, 2]
+    p0, p1, p2 = frame[q, 2, 0], frame[q, 2, 1], frame[q, 2, 2]
+    for b in range(nb):
+        u = rho[q, b]
+        gt = g_t[q, b]
+        gp = g_p[q, b]
+        r0 = -u * y0
+        r1 = -u * y1
+        r2 = rho_t[b] - u * y2
+        ir = 1.0 / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        ir3 = ir * ir * ir
+        o0 = Q[b, 0, 0] * r0 + Q[b, 0, 1] * r1 + Q[b, 0, 2] * r2
+        o1 = Q[b, 1, 0] * r0 + Q[b, 1, 1] * r1 + Q[b, 1, 2] * r2
+        o2 = Q[b, 2, 0] * r0 + Q[b, 2, 1] * r1 + Q[b, 2, 2] * r2
+        g = c1 * W[q] * u * np.sqrt(u * u + gt * gt + gp * gp)
+        out[ilon, ilat, b] = g * (ir + o0 * o0 * ir3)
+        out[ilon, ilat, nb + b] = g * (ir + o1 * o1 * ir3)
+        out[ilon, ilat, 2 * nb + b] = g * (ir + o2 * o2 * ir3)
+        out[ilon, ilat, 3 * nb + b] = g * o0 * o1 * ir3
+        out[ilon, ilat, 4 * nb + b] = g * o0 * o2 * ir3
+        out[ilon, ilat, 5 * nb + b] = g * o1 * o2 * ir3
+        if want_double:
+            n0 = u * (u * y0 - gt * t0 - gp * p0)
+            n1 = u * (u * y1 - gt * t1 - gp * p1)
+            n2 = u * (u * y2 - gt * t2 - gp * p2)
+            rn = r0 * n0 + r1 * n1 + r2 * n2
+            k = c2 * W[q] * rn * ir3 * ir * ir
+            for s in range(3):
+                rs = k * (r0 * frame[q, s, 0] + r1 * frame[q, s, 1] + r2 * frame[q, s, 2])
+                base = 6 * nb + 3 * s * nb + b
+                out[ilon, ilat, base] = rs * o0
+                out[ilon, ilat, base + nb] = rs * o1
+                out[ilon, ilat, base + 2 * nb] = rs * o2
+            KS[q, 0, b] = k * r0 * r0
+            KS[q, 1, b] = k * r1 * r1
+            KS[q, 2, b] = k * r2 * r2
+            KS[q, 3, b] = k * r0 * r1
+            KS[q, 4, b] = k * r0 * r2
+            KS[q, 5, b] = k * r1 * r2
+
+
 @njit(parallel=True, cache=True)
 def layer_weights_t(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
     """Kernel weights laid out for the adjoint transforms (longitude-major, targets last).
@@ -36,49 +86,13 @@ def layer_weights_t(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out,
     KS : (nq, 6, nb) output: per-source terms ``k r̂_a r̂_c`` (rotated frame) whose sum over
         q is ``Σ K̂ N J W`` (the caller sums: no shared accumulation).
     """
-    nq, nb = rho.shape[0], rho.shape[1]
-    c1 = 1.0 / (8.0 * np.pi)
-    c2 = 3.0 / (4.0 * np.pi)
-    for q in prange(nq):
-        ilat = q // nphi_q
-        ilon = q - ilat * nphi_q
-        y0, y1, y2 = frame[q, 0, 0], frame[q, 0, 1], frame[q, 0, 2]
-        t0, t1, t2 = frame[q, 1, 0], frame[q, 1, 1], frame[q, 1, 2]
-        p0, p1, p2 = frame[q, 2, 0], frame[q, 2, 1], frame[q, 2, 2]
-        for b in range(nb):
-            u = rho[q, b]
-            gt = g_t[q, b]
-            gp = g_p[q, b]
-            r0 = -u * y0
-            r1 = -u * y1
-            r2 = rho_t[b] - u * y2
-            ir = 1.0 / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-            ir3 = ir * ir * ir
-            o0 = Q[b, 0, 0] * r0 + Q[b, 0, 1] * r1 + Q[b, 0, 2] * r2
-            o1 = Q[b, 1, 0] * r0 + Q[b, 1, 1] * r1 + Q[b, 1, 2] * r2
-            o2 = Q[b, 2, 0] * r0 + Q[b, 2, 1] * r1 + Q[b, 2, 2] * r2
-            g = c1 * W[q] * u * np.sqrt(u * u + gt * gt + gp * gp)
-            out[ilon, ilat, b] = g * (ir + o0 * o0 * ir3)
-            out[ilon, ilat, nb + b] = g * (ir + o1 * o1 * ir3)
-            out[ilon, ilat, 2 * nb + b] = g * (ir + o2 * o2 * ir3)
-            out[ilon, ilat, 3 * nb + b] = g * o0 * o1 * ir3
-            out[ilon, ilat, 4 * nb + b] = g * o0 * o2 * ir3
-            out[ilon, ilat, 5 * nb + b] = g * o1 * o2 * ir3
-            if want_double:
-                n0 = u * (u * y0 - gt * t0 - gp * p0)
-                n1 = u * (u * y1 - gt * t1 - gp * p1)
-                n2 = u * (u * y2 - gt * t2 - gp * p2)
-                rn = r0 * n0 + r1 * n1 + r2 * n2
-                k = c2 * W[q] * rn * ir3 * ir * ir
-                for s in range(3):
-                    rs = k * (r0 * frame[q, s, 0] + r1 * frame[q, s, 1] + r2 * frame[q, s, 2])
-                    base = 6 * nb + 3 * s * nb + b
-                    out[ilon, ilat, base] = rs * o0
-                    out[ilon, ilat, base + nb] = rs * o1
-                    out[ilon, ilat, base + 2 * nb] = rs * o2
-                KS[q, 0, b] = k * r0 * r0
-                KS[q, 1, b] = k * r1 * r1
-                KS[q, 2, b] = k * r2 * r2
-                KS[q, 3, b] = k * r0 * r1
-                KS[q, 4, b] = k * r0 * r2
-                KS[q, 5, b] = k * r1 * r2
+    for q in prange(rho.shape[0]):
+        _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)
+
+
+@njit(cache=True)
+def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
+    """:func:`layer_weights_t` on one thread (small grids: no thread start-up and no
+    contention with other processes on a shared machine)."""
+    for q in range(rho.shape[0]):
+        _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)

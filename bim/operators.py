@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quadrature as qd
-from ._kernels import layer_weights_t
+from ._kernels import layer_weights_t, layer_weights_t_serial
 from .sh import degree_order
 
 __all__ = ["LayerOperators", "assemble_layers", "radial_geometry", "sphere_blocks",
@@ -142,6 +142,11 @@ def _rz(phi):
     return out
 
 
+#: source-target pairs per latitude above which the kernel runs in parallel; below, thread
+#: start-up dominates (p = 16 on the shared 2-core machine: 5 ms parallel vs 0.4 ms serial
+#: per call; p = 32: 2.57 s vs 2.65 s per solve, serial, at load 4). Serial up to p ≈ 50.
+PARALLEL_MIN_PAIRS = 10**6
+
 _SYM9 = np.array([0, 3, 4, 3, 1, 5, 4, 5, 2])  # G6 index of G_ic, flattened (i, c)
 
 
@@ -235,6 +240,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     Wd = Wq.astype(dtype)
     alpha = base.phi
     Qz = _rz(alpha)
+    kernel = layer_weights_t if nq * nphi >= PARALLEL_MIN_PAIRS else layer_weights_t_serial
     for j in range(nlat):
         t1 = time.perf_counter()
         blocks = wig[j]
@@ -246,8 +252,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
         g_p = _synth(rg, rg.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)  # (1/sinθ)∂φ
         rho_t = np.ascontiguousarray(rho_b[j, :, 0])
         t2 = time.perf_counter()
-        layer_weights_t(rho_t, rho, g_t, g_p, Wd, Q.astype(dtype), frame, rg.nphi, double, WT,
-                        KS)
+        kernel(rho_t, rho, g_t, g_p, Wd, Q.astype(dtype), frame, rg.nphi, double, WT, KS)
         t3 = time.perf_counter()
         # adjoint transforms on the rotated grid (one shared Fourier step for S and D)
         h, hv = _proj_layers_t(rg, WT, 6 * nphi, 3 * nphi if double else 0)

@@ -177,8 +177,8 @@ def synth(grid, table, a):
     both[rs, B:] = a[ks]
     both = both.reshape(p + 1, p + 1, 2 * B)
     res = np.empty((p + 1, grid.nlat, 2 * B))
-    for m in range(p + 1):
-        np.matmul(table[m], both[m], out=res[m])
+    for m in range(p + 1):  # coefficients with l < m are zero
+        np.matmul(table[m, :, m:], both[m, m:], out=res[m])
     four = np.empty((grid.nlat, 2 * (p + 1), B))
     four[:, : p + 1] = np.transpose(res[:, :, :B], (1, 0, 2))
     four[:, p + 1:] = np.transpose(res[:, :, B:], (1, 0, 2))
@@ -210,8 +210,8 @@ def _legendre(grid, tableT, both):
     rc, kc, rs, ks = _gather(p)
     B = both.shape[2] // 2
     res = np.empty((p + 1, p + 1, 2 * B))
-    for m in range(p + 1):
-        np.matmul(tableT[m], both[m], out=res[m])
+    for m in range(p + 1):  # rows l < m of the tables vanish and are never gathered
+        np.matmul(tableT[m, m:], both[m], out=res[m, m:])
     res = res.reshape((p + 1) * (p + 1), 2 * B)  # (m*l, 2B)
     out = np.empty(((p + 1) ** 2, B))
     out[kc] = res[rc, :B]
@@ -226,9 +226,9 @@ def _legendre_cs(grid, tableT, C, S):
     B = C.shape[2]
     rcos = np.empty((p + 1, p + 1, B))
     rsin = np.empty((p + 1, p + 1, B))
-    for m in range(p + 1):
-        np.matmul(tableT[m], C[m], out=rcos[m])
-        np.matmul(tableT[m], S[m], out=rsin[m])
+    for m in range(p + 1):  # rows l < m of the tables vanish and are never gathered
+        np.matmul(tableT[m, m:], C[m], out=rcos[m, m:])
+        np.matmul(tableT[m, m:], S[m], out=rsin[m, m:])
     out = np.empty(((p + 1) ** 2, B))
     out[kc] = rcos.reshape(-1, B)[rc]
     out[ks] = rsin.reshape(-1, B)[rs]

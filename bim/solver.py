@@ -15,23 +15,46 @@ removed by the Wielandt term ``(1−λ) N ⟨v·N⟩`` (⟨·⟩ the area mean),
 true solution (``∫ v·N dA = 0``, volume conservation), so it changes nothing but the
 conditioning. Linear solves: right-preconditioned GMRES, the preconditioner being the exact
 inverse of the same problem on the unit sphere (block diagonal in (l, m), from
-:func:`bim.operators.sphere_blocks`). λ = 1: the double layer is not computed and only the
-tension is solved for (Schur complement, ``C S T z = −C v0``).
+:func:`bim.operators.sphere_blocks`), or a dense LU of the same Galerkin matrix
+(:func:`system_matrix`, built column-batched by :mod:`bim.dense`). λ = 1: the double layer
+is not computed and only the tension is solved for (Schur complement, ``C S T z = −C v0``).
+
+Reuse. At fixed (surface, λ) the solve is linear in (κ, Z̄, G): :func:`prepare` holds the
+assembled operators, the geometry grid surface, the single layers of the κ = 1 bending
+force and of a unit uniform tension, and (method "direct") one LU per tension mode, built
+on first use; ``solve(..., prepared=P)`` then only forms the right-hand side and solves.
+
+Mean-tension scaling. The uniform tension acts through ``2 Z̄ (H + 1) N`` (bim.force), which
+is O(δ) on a near-sphere of deformation δ while Z̄ = O(1/δ) (the free tension keeps the area
+exactly); its unknown is scaled by ``s = rms(H + 1)`` in both solvers (a column scaling of
+the matrix, part of GMRES's right preconditioner); without it GMRES stalled for
+1e-10 ≤ δ ≤ 1e-6 and converged silently to the sphere's answer (Z̄ ≈ 0, wrong at O(1)) for
+δ ≤ 1e-12. Below ``rms(H + 1) = 1e-8`` the result is
+warned about (H + 1 is computed from 1 + f to ~1e-16 absolute).
+
+A-posteriori checks (ConvergenceWarning): GMRES not converged, LU residual above 1e-10,
+λ > 1e3 (condition ∝ λ²), the top two degrees holding > 10% of ∂t f, volume defect > 1e-3.
 """
 
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 
+from . import dense as dn
 from . import operators as op
 from . import quadrature as qd
 from .force import bending_force, tension_force
 from .sh import degree_order
 from .surface import Surface
 
-__all__ = ["solve", "Solution", "ConvergenceWarning", "FLOW_TRACE_TOL", "GMRES_TOL"]
+__all__ = ["solve", "prepare", "Prepared", "system_matrix", "Solution", "ConvergenceWarning",
+           "FLOW_TRACE_TOL", "GMRES_TOL", "DIRECT_MAX_DEGREE",
+           "DIRECT_MAX_DEGREE_SINGLE", "VOLUME_DEFECT_WARN",
+           "SPECTRAL_TAIL_WARN", "LAM_ACCURACY_LIMIT", "memory_estimate"]
 
 #: |tr G| allowed relative to the Frobenius norm of the velocity gradient.
 FLOW_TRACE_TOL = 1e-12
@@ -55,7 +78,15 @@ class Solution:
     velocity_vsh : (3, ncoef) VSH coefficients of v (radial, Ψ, Φ; see bim.quadrature)
     tension_mean : Z̄ = (1/4π)∫ Z d²x
     residual : relative residual of the final linear system; iterations : GMRES iterations
-    residual_history : relative residuals per iteration; timings : seconds per stage
+        (0 for a dense LU solve)
+    residual_history : relative residuals per iteration; timings : seconds per stage and
+        the linear solver used ("method")
+    volume_defect : ``|∫(1+f)²∂t f d²x| / ∫|(1+f)²∂t f| d²x``, zero for the exact solution
+        (an a-posteriori resolution indicator; a ConvergenceWarning above
+        :data:`VOLUME_DEFECT_WARN`)
+    spectral_tail : L2 fraction of ∂t f in the degrees p−1 and p (0 for p < 4), close to the
+        truncation error (ε = 0.2: 1.0e-4 vs 1.3e-4 at p = 16; ε = 0.5: 4.9e-2 vs 1.0e-1); a
+        ConvergenceWarning above :data:`SPECTRAL_TAIL_WARN` (real solves only)
     """
 
     points: np.ndarray
@@ -73,6 +104,8 @@ class Solution:
     quad_degree: int = 0
     lam: float = 1.0
     timings: dict = field(default_factory=dict)
+    volume_defect: float = 0.0
+    spectral_tail: float = 0.0
 
 
 # ------------------------------------------------------------------ input validation
@@ -157,8 +190,372 @@ def _tension_blocks(lam, p):
     return inv3, tor, schur
 
 
+#: largest degree at which :func:`prepare` with ``method="auto"`` uses dense LU: with 4
+#: right-hand sides (the extraction pipeline) LU wins up to p = 12 (0.24 s vs 0.30 s at
+#: p = 12, 0.52 s vs 0.43 s at p = 14; data/bim_solvers.json, docs/bim.md).
+DIRECT_MAX_DEGREE = 12
+#: the same for a single solve (``solve`` without ``prepared``): one LU costs about one
+#: GMRES solve at p = 8 and twice as much at p = 10.
+DIRECT_MAX_DEGREE_SINGLE = 8
+#: relative residual above which a dense LU solve warns (measured ≤ 1e-15 for λ ≤ 10,
+#: 2e-13 at λ = 1e3, 2e-12 at 1e4, 1.7e-10 at 1e6).
+DIRECT_RESIDUAL_TOL = 1e-10
+#: volume defect above which a solve warns that the shape is under-resolved (ordinary
+#: low-degree solves, ε ≤ 0.25 at p = 4..10, give 2e-6..7e-5 with ∂t f errors of 1e-3..1e-1:
+#: the defect is a weak, one-sided indicator, so only gross failures warn).
+VOLUME_DEFECT_WARN = 1e-3
+#: spectral tail of ∂t f above which a real solve warns that it is under-resolved: 10%
+#: (errors of order one; the ε = 0.75 and 1.0 shapes of docs/bim.md at p ≤ 24). Smaller
+#: tails are normal in low-degree exploratory solves and are only reported.
+SPECTRAL_TAIL_WARN = 0.1
+#: viscosity contrast above which :func:`prepare` warns: the condition number grows as λ²
+#: (5e7 at λ = 1e3, 5e9 at 1e4, 5e13 at 1e6 on an ε = 0.3 shape, p = 12), and the sphere's
+#: exact ∂t f = b1 E2 is met to 5e-12 (λ = 1e3), 5e-10 (1e4), 5e-6 (1e6).
+LAM_ACCURACY_LIMIT = 1e3
+#: rms(H + 1) below which a free-tension solve warns (Z̄ is then fixed by an O(δ) force
+#: computed from 1 + f, i.e. to ~1e-16/δ relative: 1e-8 keeps 8 digits).
+NEAR_SPHERE_WARN = 1e-8
+#: LU pivot ratio below which the system counts as singular (a few hundred ulps).
+SINGULAR_PIVOT_RATIO = 1e-13
+
+
+@dataclass(eq=False)
+class Prepared:
+    """Everything of a solve that depends only on (surface, λ): see :func:`prepare`.
+
+    Attributes
+    ----------
+    degree, quad_degree, geometry_degree : p, q and the geometry grid degree
+    lam : viscosity contrast; method : "direct" or "gmres"; shortcut : λ = 1 Schur path
+    coeffs, upsample : the surface's SH coefficients and grid degree (identity check)
+    ops : :class:`bim.operators.LayerOperators`; sg : Surface on the geometry grid
+    zbar_scale : scale s = min(1, rms(H + 1)) of the mean-tension unknown (module docstring)
+    near_sphere : 0 < rms(H + 1) < NEAR_SPHERE_WARN (free-tension solves warn)
+    timings : seconds spent preparing (assembly, forces, factorisation)
+    """
+
+    degree: int
+    quad_degree: int
+    geometry_degree: int
+    lam: float
+    method: str
+    shortcut: bool
+    coeffs: np.ndarray
+    upsample: int
+    is_complex: bool
+    ops: object
+    sg: object
+    grid: object
+    out_grid: object
+    inv3: np.ndarray
+    tor: np.ndarray
+    schur: np.ndarray
+    c_N: object = None
+    phi_N: object = None
+    v_zbar: object = None
+    _v_bend: object = None
+    zbar_scale: float = 1.0
+    near_sphere: bool = False
+    _lu: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+    def matches(self, surf, lam):
+        """True when this preparation belongs to ``surf`` and ``lam``."""
+        return (isinstance(surf, Surface) and surf.degree == self.degree
+                and surf.upsample == self.upsample and surf.is_complex == self.is_complex
+                and float(lam) == self.lam and np.array_equal(surf.coeffs, self.coeffs))
+
+
+def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=True):
+    """Bytes held by a preparation of degree p: the dense row matrices (S_rows, and D_rows
+    unless λ = 1 with the shortcut) and, for ``method="direct"``, the system matrix and its
+    LU factors. p = 32, real, λ ≠ 1: 343 MB; p = 64: 5.1 GB (grows as p⁴)."""
+    item = 16 if is_complex else 8
+    ncoef = (p + 1) ** 2
+    rows = 3 * (p + 1) * (2 * p + 2)
+    nmat = 1 if lam == 1.0 else 2  # no double layer at λ = 1
+    total = nmat * rows * 3 * ncoef * item
+    if method == "direct":
+        nsys = ncoef if (lam == 1.0 and lam1_shortcut) else 4 * ncoef
+        total += 2 * nsys * nsys * item
+    return int(total)
+
+
+def _physical_memory():
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_method(method):
+    if method not in ("auto", "direct", "gmres"):
+        raise ValueError(f"method must be 'auto', 'direct' or 'gmres', got {method!r}")
+
+
+def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
+            lam1_shortcut=True, memory_limit=None):
+    """Assemble everything of :func:`solve` that depends only on the shape and on λ.
+
+    The solve is linear in (κ, Z̄, G) at fixed (surface, λ): pass the result to
+    ``solve(surf, lam, kappa, flow, tension_mean, prepared=P)`` for any number of
+    right-hand sides; only the right-hand side and the linear solve are then repeated.
+
+    Parameters
+    ----------
+    surf : Surface
+    lam : float, viscosity contrast >= 0
+    quad_degree, geometry_degree : as in :func:`solve`
+    method : {"auto", "direct", "gmres"}
+        Linear solver. "direct": dense Galerkin matrix, LU-factorised once per tension
+        mode (lazily, on the first solve needing it) and reused; "gmres": the
+        right-preconditioned matrix-free GMRES; "auto": direct for ``p <=``
+        :data:`DIRECT_MAX_DEGREE`, GMRES above.
+    lam1_shortcut : bool, λ = 1: solve the tension Schur complement only
+    memory_limit : int, optional
+        Bytes the preparation may hold (:func:`memory_estimate`); default 80% of the
+        physical memory. A larger estimate raises ValueError before anything is allocated.
+
+    Returns
+    -------
+    Prepared
+    """
+    if not isinstance(surf, Surface):
+        raise ValueError(f"surf must be a bim.Surface, got {type(surf).__name__}")
+    if np.ndim(lam) != 0 or np.iscomplexobj(lam) or not np.isfinite(lam) or lam < 0:
+        raise ValueError(f"lam must be a finite real number >= 0, got {lam!r}")
+    _check_method(method)
+    lam = float(lam)
+    if lam > LAM_ACCURACY_LIMIT:
+        warnings.warn(f"lam = {lam:g} > {LAM_ACCURACY_LIMIT:g}: the system's condition number "
+                      f"grows as lam² and the result loses about 2·log10(lam/1e3) digits "
+                      f"from 1e-12", ConvergenceWarning, stacklevel=2)
+    t0 = time.perf_counter()
+    p = surf.degree
+    q = p if quad_degree is None else int(quad_degree)
+    qg = max(surf.upsample, 2 * p) if geometry_degree is None else int(geometry_degree)
+    if qg < p:
+        raise ValueError(f"geometry_degree {qg} below the degree {p}")
+    if q < p:
+        raise ValueError(f"quad_degree {q} below the degree {p}")
+    if method == "auto":
+        method = "direct" if p <= DIRECT_MAX_DEGREE else "gmres"
+    need = memory_estimate(p, lam, surf.is_complex, method, lam1_shortcut)
+    if memory_limit is None:
+        phys = _physical_memory()
+        memory_limit = None if phys is None else 0.8 * phys
+    if memory_limit is not None and need > memory_limit:
+        raise ValueError(f"degree p = {p} needs about {need / 1e9:.2f} GB for the dense layer "
+                         f"operators (limit {memory_limit / 1e9:.2f} GB): lower the degree")
+    sg = surf if qg == surf.upsample else Surface(surf.coeffs, p, upsample=qg)
+    grid = qd.sphere_grid(p, sg.grid.nlat, sg.grid.nphi)  # nodes of sg.grid
+    out_grid = qd.sphere_grid(p, surf.grid.nlat, surf.grid.nphi)
+    shortcut = lam1_shortcut and lam == 1.0
+    ops = op.assemble_layers(surf.coeffs, p, q, double=not shortcut and lam != 1.0)
+    t1 = time.perf_counter()
+    inv3, tor, schur = _tension_blocks(lam, p)
+    P = Prepared(p, q, qg, lam, method, shortcut, surf.coeffs.copy(), surf.upsample,
+                 surf.is_complex, ops, sg, grid, out_grid, inv3, tor, schur)
+    if not shortcut:
+        NJw = (sg.N * (sg.J * sg.grid.weights)[:, None]).reshape(grid.nlat, grid.nphi, 3, 1)
+        P.phi_N = op._vsh_proj(grid, NJw)[..., 0] / sg.area()
+        P.c_N = op.vsh_analysis(grid, sg.N)
+    # uniform unit tension Z̄ = 1: force 2(H + 1)N (uniform-tension trick, bim.force)
+    P.v_zbar = _single(P, tension_force(sg, np.zeros(sg.grid.n), tension_mean=1.0))
+    # the mean tension acts through 2 Z̄ (H + 1) N = O(δ) on a near-sphere, where Z̄ ~ 1/δ:
+    # its unknown is scaled by s = rms(H + 1) so that the column is O(1) (s = 0: exact sphere)
+    rms = float(np.sqrt(np.sum(sg.grid.weights * np.abs(sg.H + 1.0) ** 2) / (4 * np.pi)))
+    P.zbar_scale = min(1.0, rms) if rms > 0 else 1.0
+    P.near_sphere = 0.0 < rms < NEAR_SPHERE_WARN
+    P.timings = dict(assembly=t1 - t0, forces=time.perf_counter() - t1, factor=0.0,
+                     assembly_detail=ops.timings)
+    return P
+
+
+# ------------------------------------------------------------------ operator pieces
+def _single(P, F):
+    """VSH coefficients (3, ncoef) of S[F] for a force F (n_g, 3) on the geometry grid."""
+    return P.ops.single_from_coeffs(op.cart_analysis(P.grid, F).reshape(-1))
+
+
+def _v_bend(P):
+    """Single layer of the κ = 1 bending force (computed once, on first use)."""
+    if P._v_bend is None:
+        t = time.perf_counter()
+        P._v_bend = _single(P, bending_force(P.sg))
+        P.timings["forces"] += time.perf_counter() - t
+    return P._v_bend
+
+
+def _tforce(P, z):
+    zc = np.asarray(z).copy()
+    zbar = zc[0] * _Y00
+    zc[0] = 0.0
+    return tension_force(P.sg, P.sg.grid.synthesis(zc), tension_mean=zbar)
+
+
+def _constraint(P, v):
+    vg = op.vsh_synthesis(P.grid, v)
+    return P.sg.grid.analysis(P.sg.J * P.sg.surface_divergence(vg))
+
+
+_Y00 = 1.0 / np.sqrt(4.0 * np.pi)
+
+
+def _rows(P, free):
+    ncoef = (P.degree + 1) ** 2
+    return np.arange(ncoef) if free else np.arange(1, ncoef)
+
+
+def _schur_ops(P, free):
+    """λ = 1 Schur complement ``C S T`` on the tension unknowns and its preconditioner."""
+    ncoef = (P.degree + 1) ** 2
+    rows = _rows(P, free)
+    l_of, _ = degree_order(P.degree)
+
+    def apply_A(zv):
+        z = np.zeros(ncoef, dtype=zv.dtype)
+        z[rows] = zv
+        return _constraint(P, _single(P, _tforce(P, z)))[rows]
+
+    def apply_M(r):
+        out = P.schur[l_of[rows]] * r
+        if free:
+            out[0] = out[0] / P.zbar_scale
+        return out
+
+    return apply_A, apply_M
+
+
+def _full_ops(P, free):
+    """Saddle-point operator on x = [v (3·ncoef), z (ncoef)] and its preconditioner."""
+    ncoef = (P.degree + 1) ** 2
+    nv = 3 * ncoef
+    lam = P.lam
+    l_of, _ = degree_order(P.degree)
+
+    def A_v(v):
+        out = (1.0 + lam) * v
+        if lam != 1.0:
+            out = out - 2.0 * (1.0 - lam) * P.ops.double(v)
+            out = out + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
+        return out
+
+    def apply_A(x):
+        v, z = x[:nv].reshape(3, ncoef).copy(), x[nv:]
+        v[1:, 0] = 0.0
+        rv = A_v(v) - 2.0 * _single(P, _tforce(P, z))
+        rv[1:, 0] = x[ncoef], x[2 * ncoef]
+        rz = _constraint(P, v)
+        if not free:
+            rz[0] = z[0]
+        return np.concatenate([rv.reshape(-1), rz])
+
+    def apply_M(r):
+        rv, rz = r[:nv].reshape(3, ncoef), r[nv:]
+        blk = np.stack([rv[0], rv[1], rz])  # (3, ncoef)
+        sol = np.einsum("kij,jk->ik", P.inv3[l_of], blk)
+        outv = np.stack([sol[0], sol[1], P.tor[l_of] * rv[2]])
+        outv[1:, 0] = rv[1:, 0]
+        z = sol[2]
+        if free:
+            z[0] = z[0] / P.zbar_scale
+        return np.concatenate([outv.reshape(-1), z])
+
+    return apply_A, apply_M
+
+
+# ------------------------------------------------------------------ dense matrices
+def _single_tension_matrix(P):
+    """VSH coefficients (3·ncoef, ncoef) of S[T z] for the unit tension coefficients."""
+    ncoef = (P.degree + 1) ** 2
+    cols = []
+    for s in range(0, ncoef, dn.COLUMN_CHUNK):
+        eye = np.eye(ncoef)[:, s:s + dn.COLUMN_CHUNK]
+        F = dn.tension_force_batch(P.sg, eye)
+        cols.append(dn.single_batch(P.ops, dn.density_batch(P.grid, F)))
+    return np.concatenate(cols, axis=1)
+
+
+def system_matrix(P, free):
+    """Dense matrix of the linear system solved for ``P`` (free or prescribed tension).
+
+    λ = 1 shortcut: the Schur complement on the tension rows; otherwise the full
+    saddle-point matrix on ``[v, z]``. Equal column by column to the matrix-free operator.
+    """
+    ncoef = (P.degree + 1) ** 2
+    nv = 3 * ncoef
+    ST = _single_tension_matrix(P)
+    if P.shortcut:
+        rows = _rows(P, free)
+        return dn.constraint_batch(P.sg, P.grid, ST[:, rows])[rows]
+    lam = P.lam
+    Avv = (1.0 + lam) * np.eye(nv, dtype=ST.dtype)
+    if lam != 1.0:
+        Avv = Avv - 2.0 * (1.0 - lam) * dn.double_batch(P.ops, np.eye(nv))
+        Avv = Avv + (1.0 - lam) * np.outer(P.c_N.reshape(-1), P.phi_N.reshape(-1))
+    A = np.zeros((nv + ncoef, nv + ncoef), dtype=np.result_type(Avv, ST))
+    A[:nv, :nv] = Avv
+    A[:nv, nv:] = -2.0 * ST
+    A[nv:, :nv] = dn.constraint_batch(P.sg, P.grid, np.eye(nv))
+    dummy = [ncoef, 2 * ncoef]  # l = 0 entries of Ψ and Φ: identity rows, zero columns
+    A[:, dummy] = 0.0
+    A[dummy, :] = 0.0
+    A[dummy, dummy] = 1.0
+    if not free:
+        A[nv] = 0.0
+        A[nv, nv] = 1.0
+    return A
+
+
+def _zbar_index(P):
+    """Position of the mean-tension unknown in the free-tension system."""
+    return 0 if P.shortcut else 3 * (P.degree + 1) ** 2
+
+
+def _factor(P, free):
+    if free not in P._lu:
+        t = time.perf_counter()
+        A = system_matrix(P, free)
+        if free:  # the scaled mean-tension unknown (see prepare)
+            A[:, _zbar_index(P)] /= P.zbar_scale
+        if not np.all(np.isfinite(A)):
+            raise ValueError("the system matrix has non-finite entries (degenerate surface?)")
+        with warnings.catch_warnings():  # an exactly zero pivot is handled below
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            lu = scipy.linalg.lu_factor(A, check_finite=False)
+        piv = np.abs(np.diag(lu[0]))
+        # an exactly singular system (the sphere's free mean tension: any Z̄ solves it,
+        # its column vanishes) is left to GMRES, which picks the Krylov solution
+        P._lu[free] = None if piv.min() <= SINGULAR_PIVOT_RATIO * piv.max() else lu
+        P.timings["factor"] += time.perf_counter() - t
+    return P._lu[free]
+
+
+def _lu_solve(lu, b):
+    if np.iscomplexobj(b) and not np.iscomplexobj(lu[0]):
+        return (scipy.linalg.lu_solve(lu, b.real, check_finite=False)
+                + 1j * scipy.linalg.lu_solve(lu, b.imag, check_finite=False))
+    return scipy.linalg.lu_solve(lu, b, check_finite=False)
+
+
+def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter):
+    """x and the residual history: dense LU (method "direct") or GMRES."""
+    if P.method == "direct":
+        lu = _factor(P, free)
+        if lu is not None:
+            x = _lu_solve(lu, b)
+            if free:
+                x[_zbar_index(P)] /= P.zbar_scale
+            nb = np.linalg.norm(b)
+            return x, [float(np.linalg.norm(apply_A(x) - b) / nb) if nb > 0 else 0.0], "direct"
+    x, hist = _gmres(apply_A, apply_M, b, tol, maxiter)
+    return x, hist, "gmres"
+
+
 def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=None,
-          geometry_degree=None, tol=GMRES_TOL, maxiter=300, lam1_shortcut=True):
+          geometry_degree=None, tol=GMRES_TOL, maxiter=300, lam1_shortcut=True,
+          prepared=None, method="auto", skip_zero_terms=True):
     """Velocity, tension and ∂t f of a vesicle in the linear flow ``u∞ = G X``.
 
     Parameters
@@ -168,7 +565,7 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
     lam : float
         Viscosity contrast λ >= 0.
     kappa : float or complex
-        Bending rigidity (1/Ca), >= 0 when real.
+        Bending rigidity (1/Ca), >= 0 when real. κ = 0 skips the bending force.
     flow : (3, 3) array or None
         Traceless velocity gradient G (None: no imposed flow).
     tension_mean : None or scalar
@@ -185,140 +582,134 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
         issued when the tolerance is not reached).
     lam1_shortcut : bool
         For λ = 1 solve the tension Schur complement only (no double layer).
+    prepared : Prepared, optional
+        From :func:`prepare` for this very surface and λ (ValueError otherwise); the
+        assembly is then skipped and ``quad_degree``, ``geometry_degree``,
+        ``lam1_shortcut`` and ``method`` are those of the preparation (a conflicting
+        ``quad_degree``, ``geometry_degree`` or ``method`` raises ValueError).
+    method : {"auto", "direct", "gmres"}
+        Linear solver when ``prepared`` is None (see :func:`prepare`); "auto" is dense LU
+        for ``p <=`` :data:`DIRECT_MAX_DEGREE_SINGLE` (one right-hand side), else GMRES.
+    skip_zero_terms : bool
+        Skip the right-hand-side pieces that vanish (κ = 0: no bending force; G = 0: no
+        imposed flow; Z̄ = 0: no uniform-tension load). False computes them all (same
+        answer, tested).
 
     Returns
     -------
     Solution
     """
     lam, G = _check_inputs(surf, lam, kappa, flow, tension_mean)
+    _check_method(method)
     t0 = time.perf_counter()
-    p = surf.degree
-    ncoef = (p + 1) ** 2
-    q = p if quad_degree is None else int(quad_degree)
-    qg = max(surf.upsample, 2 * p) if geometry_degree is None else int(geometry_degree)
-    if qg < p:
-        raise ValueError(f"geometry_degree {qg} below the degree {p}")
-    sg = surf if qg == surf.upsample else Surface(surf.coeffs, p, upsample=qg)
-    grid = qd.sphere_grid(p, sg.grid.nlat, sg.grid.nphi)  # nodes of sg.grid
-    out_grid = qd.sphere_grid(p, surf.grid.nlat, surf.grid.nphi)
-    shortcut = lam1_shortcut and lam == 1.0
-    ops = op.assemble_layers(surf.coeffs, p, q, double=not shortcut and lam != 1.0)
+    if prepared is None:
+        if method == "auto":
+            method = "direct" if surf.degree <= DIRECT_MAX_DEGREE_SINGLE else "gmres"
+        P = prepare(surf, lam, quad_degree, geometry_degree, method, lam1_shortcut)
+    else:
+        P = prepared
+        if not isinstance(P, Prepared):
+            raise ValueError(f"prepared must come from bim.prepare, got {type(P).__name__}")
+        if not P.matches(surf, lam):
+            raise ValueError("prepared was built for another surface or viscosity contrast "
+                             f"(prepared: p = {P.degree}, lam = {P.lam}; "
+                             f"given: p = {surf.degree}, lam = {lam})")
+        for name, given, have in (("quad_degree", quad_degree, P.quad_degree),
+                                  ("geometry_degree", geometry_degree, P.geometry_degree)):
+            if given is not None and int(given) != have:
+                raise ValueError(f"{name} = {given} conflicts with the preparation's {have}")
+        if method != "auto" and method != P.method:
+            raise ValueError(f"method = {method!r} conflicts with the preparation's "
+                             f"{P.method!r}")
     t1 = time.perf_counter()
-    l_of, _ = degree_order(p)
-    y00 = 1.0 / np.sqrt(4.0 * np.pi)
+    p = P.degree
+    ncoef = (p + 1) ** 2
     free = tension_mean is None
+    if free and P.near_sphere:
+        warnings.warn(f"free tension on a near-sphere (rms(H+1) = {P.zbar_scale:.1e} < "
+                      f"{NEAR_SPHERE_WARN:.0e}): Z̄ ~ 1/deformation acts through H + 1, which "
+                      f"is known only to ~{1e-16 / P.zbar_scale:.0e} relative; prescribe "
+                      f"tension_mean instead", ConvergenceWarning, stacklevel=2)
     cplx = surf.is_complex or np.iscomplexobj(kappa) or np.iscomplexobj(tension_mean)
     dtype = complex if cplx else float
-
-    def density(F):  # Cartesian SH coefficients of a force density on sg.grid
-        return op.cart_analysis(grid, F).reshape(-1)
-
-    def single(F):
-        return ops.single_from_coeffs(density(F))
-
-    def tforce(z):
-        zc = np.asarray(z).copy()
-        zbar = zc[0] * y00
-        zc[0] = 0.0
-        return tension_force(sg, grid_synth(zc), tension_mean=zbar)
-
-    def grid_synth(a):
-        return sg.grid.synthesis(a)
-
-    def constraint(v):
-        vg = op.vsh_synthesis(grid, v)
-        return sg.grid.analysis(sg.J * sg.surface_divergence(vg))
-
-    # right-hand side pieces
-    uinf = sg.R @ G.T
-    v_inf = op.vsh_analysis(grid, uinf)
-    Fb = bending_force(sg)
-    v_b = single(kappa * Fb)
+    # right-hand side: linear in (G, κ, Z̄); vanishing pieces are skipped
+    v_rhs = np.zeros((3, ncoef), dtype=dtype)
+    skip = bool(skip_zero_terms)
+    if not skip or np.any(G != 0):
+        v_rhs = v_rhs + op.vsh_analysis(P.grid, P.sg.R @ G.T)
+    if not skip or kappa != 0:
+        v_rhs = v_rhs + kappa * _v_bend(P)
     z_fixed = np.zeros(ncoef, dtype=dtype)
     if not free:
-        z_fixed[0] = tension_mean / y00
-    inv3, tor, schur = _tension_blocks(lam, p)
+        z_fixed[0] = tension_mean / _Y00
+        if not skip or tension_mean != 0:
+            v_rhs = v_rhs + tension_mean * P.v_zbar
     t2 = time.perf_counter()
 
-    if shortcut:
-        v0 = v_inf + v_b + single(tforce(z_fixed))
-        rows = np.arange(ncoef) if free else np.arange(1, ncoef)
-
-        def apply_A(zv):
-            z = np.zeros(ncoef, dtype=np.result_type(zv, dtype))
-            z[rows] = zv
-            return constraint(single(tforce(z)))[rows]
-
-        def apply_M(r):
-            return schur[l_of[rows]] * r
-
-        b = -constraint(v0)[rows]
-        zsol, hist = _gmres(apply_A, apply_M, b.astype(np.result_type(b, dtype)), tol, maxiter)
+    if P.shortcut:
+        rows = _rows(P, free)
+        apply_A, apply_M = _schur_ops(P, free)
+        b = -_constraint(P, v_rhs)[rows]
+        b = b.astype(np.result_type(b, dtype))
+        zsol, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
         z = z_fixed.copy()
         z[rows] += zsol
-        v = v0 + single(tforce(z - z_fixed))
+        dz = np.zeros(ncoef, dtype=zsol.dtype)
+        dz[rows] = zsol
+        v = v_rhs + _single(P, _tforce(P, dz))
         nb = np.linalg.norm(b)
         res = np.linalg.norm(apply_A(zsol) - b) / nb if nb > 0 else 0.0
     else:
-        NJw = (sg.N * (sg.J * sg.grid.weights)[:, None]).reshape(grid.nlat, grid.nphi, 3, 1)
-        phi_N = op._vsh_proj(grid, NJw)[..., 0] / sg.area()
-        c_N = op.vsh_analysis(grid, sg.N)
-
-        def A_v(v):
-            out = (1.0 + lam) * v
-            if lam != 1.0:
-                out = out - 2.0 * (1.0 - lam) * ops.double(v)
-                out = out + (1.0 - lam) * c_N * np.sum(phi_N * v)
-            return out
-
-        nv = 3 * ncoef
-
-        def unpack(x):
-            return x[:nv].reshape(3, ncoef), x[nv:]
-
-        def apply_A(x):
-            v, z = unpack(x)
-            v = v.copy()
-            v[1:, 0] = 0.0
-            rv = A_v(v) - 2.0 * single(tforce(z))
-            rv[1:, 0] = x[ncoef], x[2 * ncoef]
-            rz = constraint(v)
-            if not free:
-                rz[0] = z[0]
-            return np.concatenate([rv.reshape(-1), rz])
-
-        def apply_M(r):
-            rv, rz = unpack(r)
-            rv = rv.reshape(3, ncoef)
-            blk = np.stack([rv[0], rv[1], rz])  # (3, ncoef)
-            sol = np.einsum("kij,jk->ik", inv3[l_of], blk)
-            outv = np.stack([sol[0], sol[1], tor[l_of] * rv[2]])
-            outv[1:, 0] = rv[1:, 0]
-            return np.concatenate([outv.reshape(-1), sol[2]])
-
-        bv = 2.0 * (v_inf + v_b + single(tforce(z_fixed)))
+        apply_A, apply_M = _full_ops(P, free)
+        bv = 2.0 * v_rhs
         bv[1:, 0] = 0.0
         b = np.concatenate([bv.reshape(-1), np.zeros(ncoef)]).astype(
             np.result_type(bv, dtype))
-        x, hist = _gmres(apply_A, apply_M, b, tol, maxiter)
+        x, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
         res = np.linalg.norm(apply_A(x) - b) / np.linalg.norm(b) if np.any(b) else 0.0
-        v, zsol = unpack(x)
-        v = v.copy()
+        v = x[:3 * ncoef].reshape(3, ncoef).copy()
         v[1:, 0] = 0.0
-        z = z_fixed + zsol
+        z = z_fixed + x[3 * ncoef:]
         if not free:
             z[0] = z_fixed[0]
     t3 = time.perf_counter()
-    if hist and hist[-1] >= tol:
+    if used == "gmres" and hist and hist[-1] >= tol:
         warnings.warn(f"GMRES stopped after {len(hist)} iterations at relative residual "
                       f"{hist[-1]:.2e} > tol = {tol:.1e}", ConvergenceWarning, stacklevel=2)
-    vel = op.vsh_synthesis(out_grid, v)
+    if used == "direct" and not res < DIRECT_RESIDUAL_TOL:
+        warnings.warn(f"dense LU solve left relative residual {res:.2e} > "
+                      f"{DIRECT_RESIDUAL_TOL:.0e} (ill-conditioned system)", ConvergenceWarning,
+                      stacklevel=2)
+    vel = op.vsh_synthesis(P.out_grid, v)
     dfdt = np.sum(vel * surf.n_raw, axis=1)
+    # a-posteriori check (MATH.md §7): the exact solution conserves the volume
+    w = surf.grid.weights * surf.u**2
+    scale = np.sum(np.abs(w * dfdt))
+    vol_defect = float(abs(np.sum(w * dfdt)) / scale) if scale > 0 else 0.0
+    if not np.all(np.isfinite(dfdt)):
+        raise ValueError("the solve produced non-finite values (degenerate surface or "
+                         "parameters)")
+    cf = surf.grid.analysis(dfdt)
+    top = (p - 1) ** 2 if p >= 4 else ncoef  # degrees p−1 and p
+    norm = np.sqrt(np.sum(np.abs(cf) ** 2))
+    tail = float(np.sqrt(np.sum(np.abs(cf[top:]) ** 2)) / norm) if norm > 0 else 0.0
+    if tail > SPECTRAL_TAIL_WARN and not cplx:  # complex steps: Re ∂t f may be pure noise
+        warnings.warn(f"under-resolved: the degrees p−1, p = {p} hold a fraction {tail:.1e} > "
+                      f"{SPECTRAL_TAIL_WARN:.0e} of ∂t f (expect errors of that order; raise "
+                      f"the degree)", ConvergenceWarning, stacklevel=2)
+    if vol_defect > VOLUME_DEFECT_WARN:
+        warnings.warn(f"volume is not conserved: |∫(1+f)²∂t f| / ∫|(1+f)²∂t f| = "
+                      f"{vol_defect:.1e} > {VOLUME_DEFECT_WARN:.0e}: the shape is under-"
+                      f"resolved at p = {p} (raise the degree)", ConvergenceWarning,
+                      stacklevel=2)
     Z = surf.grid.synthesis(z)
     t4 = time.perf_counter()
-    timings = dict(assembly=t1 - t0, rhs=t2 - t1, gmres=t3 - t2, output=t4 - t3,
-                   total=t4 - t0, assembly_detail=ops.timings)
+    timings = dict(assembly=t1 - t0, rhs=t2 - t1, gmres=t3 - t2, solve=t3 - t2,
+                   output=t4 - t3, total=t4 - t0, assembly_detail=P.ops.timings,
+                   method=used)
     return Solution(points=surf.grid.points.copy(), weights=surf.grid.weights.copy(),
                     dfdt=dfdt, velocity=vel, tension=Z, tension_coeffs=z, velocity_vsh=v,
-                    tension_mean=z[0] * y00, residual=float(res), iterations=len(hist),
-                    residual_history=hist, degree=p, quad_degree=q, lam=lam, timings=timings)
+                    tension_mean=z[0] * _Y00, residual=float(res),
+                    iterations=0 if used == "direct" else len(hist),
+                    residual_history=hist, degree=p, quad_degree=P.quad_degree, lam=lam,
+                    timings=timings, volume_defect=vol_defect, spectral_tail=tail)

@@ -269,4 +269,4 @@ def test_traceless_tolerance_is_relative(small_surface):
 
 def test_nonconvergence_warns(small_surface):
     with pytest.warns(bim.ConvergenceWarning):
-        bim.solve(small_surface, lam=3.0, flow=SHEAR, maxiter=2)
+        bim.solve(small_surface, lam=3.0, flow=SHEAR, maxiter=2, method="gmres")
