@@ -1,6 +1,9 @@
 # Set-up is idempotent: each target installs what it needs when it is missing.
 PY ?= python3
 STAMP := .install-stamp
+# Small dense products are 2-3x slower with threaded OpenBLAS on 2 shared cores (measured,
+# docs/bim.md); the solver's hot loops are its own numba kernels.
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: install run test test-fast bench lint clean
 

@@ -26,9 +26,10 @@ def test_cauchy_taylor_of_known_function():
     exact = [sum(0.5 ** (n - k) / math.factorial(k) for k in range(n + 1)) for n in range(4)]
     err = np.abs(tr.coeffs - exact)
     assert np.all(err < CAUCHY_ROUNDING_SCALE / 0.1 ** np.arange(4))
-    # the error estimates (M against M/2 points) are pessimistic, never below the true error
+    # the error estimates bound the true error, and are not wildly pessimistic
     assert np.all(tr.error >= err)
-    assert np.all(tr.error < 1e-9)
+    assert np.all(tr.error < 1e3 * np.maximum(err, CAUCHY_ROUNDING_SCALE))
+    assert np.all(tr.alias_error_half >= tr.alias_error)
 
 
 def test_cauchy_rejects_bad_input():

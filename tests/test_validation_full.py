@@ -81,3 +81,16 @@ def test_opposite_rotation_sign_is_refuted_by_full_solver():
     cmp = compare(res, CoefficientSet.paper(lam), ORDER01_REL_TOL)
     assert [n for n, v in cmp.items() if v["flagged"]] == ["b2"]
     assert res.residual[("flow", "F2", 1)] > 0.5
+
+
+@pytest.mark.slow
+def test_integer_numerators_recovered_from_full_solver():
+    """Fresh extractions at 7 lambda give every printed integer numerator exactly."""
+    from validation.rational import INTEGER_TOL, recover_numerators
+
+    lams = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0]
+    values = [extract(bim_sampler(lam, 8), n_states=2, n_flows=2, seed=5).values for lam in lams]
+    rec = recover_numerators(lams, values)
+    assert len(rec) == 26
+    bad = {k: v["max_dev_from_integer"] for k, v in rec.items() if not v["matches_printed"]}
+    assert not bad, f"numerators not recovered (tolerance {INTEGER_TOL}): {bad}"

@@ -93,8 +93,18 @@ def _omega_in_f4(args):
 def cmd_tables(args):
     from reduced import tables as rt
 
+    from validation.report import REFERENCE_FILE, corrected_coefficients, load_reference
+
     t0 = time.perf_counter()
     result = rt.tables(progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
+    if not args.no_corrected and REFERENCE_FILE.exists():
+        # the same fits with the coefficient set recovered from the full solver
+        corr = rt.tables(coeffs=corrected_coefficients(load_reference()), progress=not args.quiet,
+                         omega_in_f4=_omega_in_f4(args), omega_variants=False)
+        for key in ("lambda_c0", "lambda_cinf"):
+            result[key]["corrected"] = corr[key]["present"]
+            result[key]["corrected"]["source"] = ("integer numerators recovered from the full "
+                                                  "solver, data/coefficients_reference.json")
     result["seconds"] = time.perf_counter() - t0
     out = _out_dir(args)
     if out:
@@ -173,13 +183,14 @@ def cmd_run(args):
 
 
 def cmd_bench(args):
-    from validation.bench import run_bench
+    from validation.bench import plot_bench, run_bench
 
     result = run_bench(degrees=tuple(args.degrees), progress=not args.quiet)
     out = _out_dir(args)
     if out:
         with open(os.path.join(out, "bench.json"), "w") as fh:
             json.dump(_to_jsonable(result), fh, indent=2)
+        plot_bench(result, os.path.join(out, "bench.png"))
     rows = "\n".join(f"p={r['degree']:3d}  {r['seconds']:.3f} s  err={r['error']:.2e}"
                      for r in result["rows"])
     _emit(result, args.json, rows)
@@ -300,6 +311,8 @@ def build_parser():
 
     s = sub.add_parser("tables", parents=[common], help="Tables 1 and 2 of the paper (reduced model)")
     s.add_argument("--no-plots", action="store_true")
+    s.add_argument("--no-corrected", action="store_true",
+                   help="skip the fits with the coefficient set recovered from the full solver")
     s.set_defaults(func=cmd_tables)
 
     s = sub.add_parser("lambda-c", parents=[common], help="critical viscosity contrast of TT loss")

@@ -80,13 +80,22 @@ def _part_params(part):
     return {"kappa": (1.0, 0.0), "z0": (0.0, 1.0), "flow": (0.0, 0.0)}[part]
 
 
-def bim_sampler(lam, degree, solve_kw=None):
-    """Sampler running the full solver at viscosity contrast ``lam`` and degree ``degree``."""
+def bim_sampler(lam, degree, solve_kw=None, reuse=True):
+    """Sampler running the full solver at viscosity contrast ``lam`` and degree ``degree``.
+
+    With ``reuse`` the operators of each shape (state, ε) are assembled once and shared by the
+    parts and flows (the cache holds the shapes of the current state only).
+    """
+    cache = {} if reuse else None
+    current = {"state": None}
 
     def sampler(state, eps, part, flow):
+        if cache is not None and current["state"] is not state:
+            cache.clear()
+            current["state"] = state
         kb, z0 = _part_params(part)
         G = flow if part == "flow" else np.zeros((3, 3))
-        r = full_projections(state, eps, lam, kb, z0, G, degree, solve_kw=solve_kw)
+        r = full_projections(state, eps, lam, kb, z0, G, degree, solve_kw=solve_kw, cache=cache)
         return r["F2"], r["F4"]
 
     return sampler

@@ -119,7 +119,8 @@ def _omega_parts(state: ShapeState, G):
     return S, Om, a
 
 
-def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, solve_kw=None):
+def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, solve_kw=None,
+                     cache=None):
     """``F2_num`` (5,) and ``F4_num`` (9,) from the full boundary-integral solver.
 
     Parameters
@@ -135,6 +136,10 @@ def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, s
         Traceless velocity gradient.
     degree : int
         Spherical-harmonic degree p of the solver.
+    cache : dict, optional
+        Reuse of the shape's assembled operators across calls at the same (state, eps, lam,
+        degree): the solve is linear in (κ̄, Z0, flow), so several parts share one
+        :func:`bim.prepare`. The caller owns the dict (clear it to free memory).
 
     Returns
     -------
@@ -146,9 +151,18 @@ def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, s
         raise ValueError(f"eps must be finite and non-zero, got {eps}")
     G = np.asarray(flow, dtype=float)
     S, Om, a = _omega_parts(state, G)
-    surf = bim.Surface.from_function(shape_function(state, eps), degree)
-    sol = bim.solve(surf, lam=lam, kappa=kappa_bar / eps, flow=G, tension_mean=z0 / eps,
-                    **(solve_kw or {}))
+    key = (id(state), complex(eps), float(lam), int(degree))
+    if cache is not None and key in cache:
+        surf, prepared = cache[key]
+    else:
+        surf = bim.Surface.from_function(shape_function(state, eps), degree)
+        prepared = bim.prepare(surf, lam) if cache is not None else None
+        if cache is not None:
+            cache[key] = (surf, prepared)
+    kw = dict(solve_kw or {})
+    if prepared is not None:
+        kw["prepared"] = prepared
+    sol = bim.solve(surf, lam=lam, kappa=kappa_bar / eps, flow=G, tension_mean=z0 / eps, **kw)
     p2, p4 = project_grid(sol.points, sol.weights, sol.dfdt)
     R2o, R4o = rotation_generators(Om)
     R2a, R4a = rotation_generators(a)

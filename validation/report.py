@@ -146,7 +146,7 @@ def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
         L += ["## Tables 1 and 2 with the coefficient set from the full solver", ""]
         for key, title in (("lambda_c0", "lambda_c0 (Ca -> 0)"), ("lambda_cinf", "lambda_cinf")):
             e = tables_result[key]
-            pp = e["paper"]["present"]
+            pp = e["paper"]["Present"]
             L += [f"### {title}", "", "| row | slope | offset | fit |", "|---|---|---|---|",
                   f"| printed 'Present' | {pp['slope']} | {pp['offset']} | printed |"]
             for name in ("present", "corrected"):
