@@ -35,26 +35,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from .sh import degree_order, gauss_legendre, legendre_table
+from .sh import _dtheta_table, degree_order, gauss_legendre, legendre_table
 
 __all__ = ["SphereGrid", "sphere_grid", "rotated_grid", "wigner_y", "grid_wigner",
            "apply_wigner", "rotate_z", "synth", "proj", "proj_layers_t", "vsh_synth", "vsh_proj",
            "partner_index"]
-
-
-def _dtheta(table):
-    """``d/dθ`` of a :func:`bim.sh.legendre_table` by the order-shift identities."""
-    p = table.shape[0] - 1
-    l = np.arange(p + 1, dtype=float)
-    out = np.zeros_like(table)
-    if p >= 1:
-        out[0] = -np.sqrt(l * (l + 1.0)) * table[1]
-    for m in range(1, p + 1):
-        out[m] = 0.5 * np.sqrt(np.clip((l + m) * (l - m + 1.0), 0.0, None)) * table[m - 1]
-        if m < p:
-            out[m] -= 0.5 * np.sqrt(np.clip((l - m) * (l + m + 1.0), 0.0, None)) * table[m + 1]
-    mask = np.arange(p + 1)[None, :] >= np.arange(p + 1)[:, None]
-    return out * mask[:, None, :]
 
 
 @dataclass(frozen=True)
@@ -112,7 +97,7 @@ def sphere_grid(p, nlat=None, nphi=None):
     e_phi = np.stack([-sp * one, cp * one, 0.0 * one], axis=-1)
     weights = wlat[:, None] * np.full(nphi, 2.0 * np.pi / nphi)[None, :]
     P = legendre_table(p, cost, sint)
-    dP = _dtheta(P)
+    dP = _dtheta_table(P)
     Ps = P / sint[None, :, None]
 
     def tr(a):

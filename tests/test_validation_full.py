@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from reduced.coefficients import ALL_NAMES, CoefficientSet
-from validation.convergence import convergence_study
 from reduced.flows import decompose
 from reduced.projections import rotation_generators
+from validation.convergence import convergence_study
 from validation.extraction import bim_sampler, compare, extract
 
 # Measured: orders 0-1 agree with the appendix to 1e-13..1e-12 at p = 8 (Cauchy circle |eps| = 0.1,

@@ -60,7 +60,8 @@ def parse_capillary(text):
     try:
         ca = float(t)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"capillary number must be a number, 0 or inf, got {text!r}") from exc
+        raise argparse.ArgumentTypeError(
+            f"capillary number must be a number, 0 or inf, got {text!r}") from exc
     if math.isnan(ca) or ca < 0:
         raise argparse.ArgumentTypeError(f"capillary number must be >= 0 (or inf), got {text!r}")
     return ca
@@ -92,7 +93,6 @@ def _omega_in_f4(args):
 
 def cmd_tables(args):
     from reduced import tables as rt
-
     from validation.report import REFERENCE_FILE, corrected_coefficients, load_reference
 
     t0 = time.perf_counter()
@@ -216,21 +216,16 @@ def _progress_bar(total_desc):
 
 def coefficients_markdown(result):
     """The per-coefficient comparison as a Markdown table."""
+    from validation.report import coefficient_rows
+
     lines = [f"# Coefficients extracted from the full solver at lambda = {result['lam']}", "",
              f"degree p = {result['degree']}, Cauchy circle |eps| = {result['radius']} with "
              f"{result['n_points']} points, {result['n_states']} random states; "
              f"largest Cauchy error estimate {result['taylor_error']:.1e}", "",
-             "| coefficient | part | extracted | paper | rel. diff | verdict |",
+             "| coefficient | part | paper | extracted | rel. diff | verdict |",
              "|---|---|---|---|---|---|"]
     for name, v in result["coefficients"].items():
-        verdict = "REFUTED" if v["flagged"] else "confirmed"
-        if isinstance(v["extracted"], dict):
-            for part in ("z0_part", "kappa_part"):
-                lines.append(f"| {name} | {part} | {v['extracted'][part]:.12g} | "
-                             f"{v['paper'][part]:.12g} | {v['rel_diff']:.1e} | {verdict} |")
-        else:
-            lines.append(f"| {name} | | {v['extracted']:.12g} | {v['paper']:.12g} | "
-                         f"{v['rel_diff']:.1e} | {verdict} |")
+        lines += coefficient_rows(name, v)
     lines += ["", "Fit residuals (relative):", ""]
     lines += [f"- {k}: {r:.1e}" for k, r in result["residual"].items()]
     return "\n".join(lines) + "\n"
@@ -298,7 +293,8 @@ def _nonneg_float(text):
 def build_parser():
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    common.add_argument("--out", default=DEFAULT_OUT, help="folder for plots and tables (default out/)")
+    common.add_argument("--out", default=DEFAULT_OUT,
+                        help="folder for plots and tables (default out/)")
     common.add_argument("--no-files", action="store_true", help="write nothing under --out")
     common.add_argument("--quiet", action="store_true", help="no progress bars")
     common.add_argument("--omega-f4", choices=("paper", "plain"), default="paper",
@@ -309,14 +305,16 @@ def build_parser():
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("tables", parents=[common], help="Tables 1 and 2 of the paper (reduced model)")
+    s = sub.add_parser("tables", parents=[common],
+                       help="Tables 1 and 2 of the paper (reduced model)")
     s.add_argument("--no-plots", action="store_true")
     s.add_argument("--no-corrected", action="store_true",
                    help="skip the fits with the coefficient set recovered from the full solver")
     s.set_defaults(func=cmd_tables)
 
     s = sub.add_parser("lambda-c", parents=[common], help="critical viscosity contrast of TT loss")
-    s.add_argument("--delta", type=_positive_float, required=True, help="excess area (0 < D < 4 pi)")
+    s.add_argument("--delta", type=_positive_float, required=True,
+                   help="excess area (0 < D < 4 pi)")
     s.add_argument("--ca", type=parse_capillary, required=True,
                    help="capillary number: a positive number, 0 or inf for the limits")
     s.set_defaults(func=cmd_lambda_c)
@@ -337,7 +335,8 @@ def build_parser():
                        help="every appendix coefficient extracted from the full solver")
     s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
     s.add_argument("--quick", action="store_true", help="orders 0 and 1 only")
-    s.add_argument("--degree", type=int, default=16)
+    s.add_argument("--degree", type=int, default=10,
+                   help="solver degree p (orders <= 2 are exact from p = 8 on)")
     s.add_argument("--states", type=int, default=4, help="random states in the fits")
     s.add_argument("--radius", type=_positive_float, default=0.1, help="Cauchy circle radius")
     s.add_argument("--points", type=int, default=16, help="points on the Cauchy circle")

@@ -114,7 +114,8 @@ def plot_convergence(result, path):
               label=r"$\varepsilon^2$")
     ax.set_xlabel(r"$\varepsilon$")
     ax.set_ylabel("max |full − reduced|")
-    ax.set_title(rf"F2/F4: full solver vs reduced model, $\lambda$={result['lam']}, p={result['degree']}")
+    ax.set_title(rf"F2/F4: full solver vs reduced model, $\lambda$={result['lam']}, "
+                 f"p={result['degree']}")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

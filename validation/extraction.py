@@ -230,7 +230,7 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
         r = float(np.linalg.norm(A @ x - y))
         res.residual[(part, eq, order)] = r / ynorm if ynorm > 0 else r
         res.condition[(part, eq, order)] = float(np.linalg.cond(A))
-        for n, v in zip(names, x):
+        for n, v in zip(names, x, strict=True):
             if part == "flow":
                 res.values[n] = float(v)
             else:

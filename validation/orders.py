@@ -49,7 +49,8 @@ class TaylorResult:
         self.alias_error = alias_error
         self.imag_error = imag_error
         self.alias_error_half = alias_error if alias_error_half is None else alias_error_half
-        self.rounding_error = np.zeros_like(alias_error) if rounding_error is None else rounding_error
+        self.rounding_error = (np.zeros_like(alias_error) if rounding_error is None
+                               else rounding_error)
 
     @property
     def error(self) -> np.ndarray:
@@ -79,7 +80,8 @@ def taylor_coefficients(values, points, n_orders: int) -> TaylorResult:
     tail = (1,) * (values.ndim - 1)
 
     def cauchy(v, z):
-        return np.stack([np.mean(v * z.reshape(-1, *tail) ** (-n), axis=0) for n in range(n_orders)])
+        return np.stack([np.mean(v * z.reshape(-1, *tail) ** (-n), axis=0)
+                         for n in range(n_orders)])
 
     full = cauchy(values, points)
     half = cauchy(values[::2], points[::2])

@@ -9,8 +9,8 @@ prescribed mean tension ``Z̄ = Z0/ε`` and gives ``∂t f``; then
     F4_num = P_4[∂t f] + ε²  P_4[(∇f4 × x)·ω],      ω = Ω + ε e_jkl (S A)_kl  (f2 = xᵀAx),
 
 which the theory claims equal ``P_2[F2]`` and ``P_4[F4]`` up to O(ε³). Everything here is analytic
-in ε, so ``eps`` may be complex (order extraction by Cauchy integrals); ``c2``, ``c4``, ``Z0``, ``κ̄``
-and the flow are real.
+in ε, so ``eps`` may be complex (order extraction by Cauchy integrals); ``c2``, ``c4``, ``Z0``,
+``κ̄`` and the flow are real.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def exact_f0(state: ShapeState, eps) -> complex | float:
 
 
 def shape_function(state: ShapeState, eps):
-    """Callable ``f(x)`` (``x`` of shape (n, 3)) of the shape ``ε²f0 + εf2 + ε²f4``, exact volume."""
+    """Callable ``f(x)``, ``x`` of shape (n, 3): the shape ``ε²f0 + εf2 + ε²f4``, exact volume."""
     shift = exact_f0(state, eps)
     c2, c4 = state.c2, state.c4
 
@@ -186,8 +186,9 @@ def reduced_projections(state: ShapeState, eps, coeffs: CoefficientSet, kappa_ba
     G = np.asarray(flow, dtype=float)
     S, _ = decompose(G)
     t = project_terms(state.c2, state.c4, S)
-    z = dict(zip(("a1", "a2", "a3", "a4", "c1", "c2", "c3", "c4"),
-                 (zp * z0 + kp * kappa_bar for zp, kp in zip(coeffs.z0_parts, coeffs.kappa_parts))))
+    values = [zp * z0 + kp * kappa_bar
+              for zp, kp in zip(coeffs.z0_parts, coeffs.kappa_parts, strict=True)]
+    z = dict(zip(("a1", "a2", "a3", "a4", "c1", "c2", "c3", "c4"), values, strict=True))
     b1, b2, b3, b4, b5, b6, d1, d2, d3, d5 = coeffs.plain
     e = eps
     F2 = z["a1"] * state.c2 + b1 * t["E2"][0]

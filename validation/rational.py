@@ -77,7 +77,7 @@ def numerator_values(key, lams, values_per_lam):
     """``N(λ_i) = value_i · D(λ_i) / prefactor`` for one coefficient (part)."""
     pref, factors, _ = DENOMINATORS[key]
     return np.array([_value(v, key) * _denominator(factors, lam) / float(pref)
-                     for lam, v in zip(lams, values_per_lam)])
+                     for lam, v in zip(lams, values_per_lam, strict=True)])
 
 
 def _fit(lams, y, degree):

@@ -21,7 +21,7 @@ from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, CoefficientSet
 from .rational import DENOMINATORS, _denominator
 
 __all__ = ["REFERENCE_FILE", "load_reference", "corrected_coefficients", "errata_markdown",
-           "run_headline", "MISPRINTS"]
+           "coefficient_rows", "run_headline", "MISPRINTS"]
 
 REFERENCE_FILE = Path(__file__).resolve().parents[1] / "data" / "coefficients_reference.json"
 
@@ -31,7 +31,8 @@ MISPRINTS = [
      "with 2(1-lambda) rigid translations and rotations solve the equation for every lambda "
      "(tests/test_bim_solver.py) and the solver reproduces all 18 appendix coefficients to ~1e-12 "
      "at lambda != 1; with (1-lambda) a rigid translation is not a solution unless lambda = 1"),
-    ("Definition of Omega (before eq. (dotf2))", "Omega is MINUS half the curl: x cross Omega = W x",
+    ("Definition of Omega (before eq. (dotf2))",
+     "Omega is MINUS half the curl: x cross Omega = W x",
      "with this sign a pure rotation rotates the shape rigidly with the fluid and the TT long axis "
      "lies between the flow and the extensional axis (tests/test_reduced_*.py); F2_num holds "
      "eps P2[(grad f2 x x).Omega], and with the opposite sign the full solver's order-1 F2 no "
@@ -39,7 +40,8 @@ MISPRINTS = [
     ("Appendix 'd4'", "is the d5 of F4",
      "the full solver's coefficient of f2 dE2.df2 in F4 equals the printed 'd4' formula "
      "(this report's d5 rows; integer numerators recovered exactly)"),
-    ("Identities after eq. (ke)", "Y_{2,6,l}.x printed twice; the second is Y_{3,6,l}.x = 6 Y_{6,l}",
+    ("Identities after eq. (ke)",
+     "Y_{2,6,l}.x printed twice; the second is Y_{3,6,l}.x = 6 Y_{6,l}",
      "Y_{3,k,l}.x = x.grad Y_{k,l} = k Y_{k,l} for a homogeneous harmonic of degree k (Euler), "
      "and Y_{2,k,l}.x = (2k+1)Y - kY = (k+1) Y = 7 Y_{6,l}"),
 ]
@@ -87,6 +89,22 @@ def _fmt(v):
     return f"{v:.12g}"
 
 
+def coefficient_rows(name, v, lam=None) -> list:
+    """Markdown table rows (paper, extracted, rel. diff, verdict) of one compared coefficient.
+
+    ``v`` is one entry of :func:`validation.extraction.compare`; affine coefficients give one row
+    per part. With ``lam`` a λ column is included.
+    """
+    verdict = "REFUTED" if v["flagged"] else "confirmed"
+    col = "" if lam is None else f" {lam:g} |"
+    if isinstance(v["extracted"], dict):
+        return [f"| {name} | {part} |{col} {_fmt(v['paper'][part])} | "
+                f"{_fmt(v['extracted'][part])} | {v['rel_diff']:.1e} | {verdict} |"
+                for part in ("z0_part", "kappa_part")]
+    return [f"| {name} | |{col} {_fmt(v['paper'])} | {_fmt(v['extracted'])} | "
+            f"{v['rel_diff']:.1e} | {verdict} |"]
+
+
 def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
                     convergence: list, tables_result: dict | None) -> str:
     """The errata report as Markdown."""
@@ -101,15 +119,7 @@ def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
           "|---|---|---|---|---|---|---|"]
     for name in ALL_NAMES:
         for lam in lams:
-            v = comparisons[lam]["coefficients"][name]
-            verdict = "REFUTED" if v["flagged"] else "confirmed"
-            if isinstance(v["extracted"], dict):
-                for part in ("z0_part", "kappa_part"):
-                    L.append(f"| {name} | {part} | {lam:g} | {_fmt(v['paper'][part])} | "
-                             f"{_fmt(v['extracted'][part])} | {v['rel_diff']:.1e} | {verdict} |")
-            else:
-                L.append(f"| {name} | | {lam:g} | {_fmt(v['paper'])} | {_fmt(v['extracted'])} | "
-                         f"{v['rel_diff']:.1e} | {verdict} |")
+            L += coefficient_rows(name, comparisons[lam]["coefficients"][name], lam)
     n_ref = sum(v["flagged"] for c in comparisons.values() for v in c["coefficients"].values())
     worst = max(v["rel_diff"] for c in comparisons.values() for v in c["coefficients"].values())
     L += ["", f"**{len(ALL_NAMES)} coefficients x {len(lams)} lambda: {n_ref} refuted; largest "
@@ -119,7 +129,8 @@ def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
         nums = reference["numerators"]
         ok = sum(v["matches_printed"] for v in nums.values())
         L += ["## Exact integer numerators recovered from the full solver", "",
-              f"From the stored extraction at lambda = {[e['lam'] for e in reference['extractions']]}"
+              "From the stored extraction at lambda = "
+              f"{[e['lam'] for e in reference['extractions']]}"
               f" (p = {reference['settings']['degree']}, made by `{reference['script']}`): "
               f"**{ok} of {len(nums)} numerators recovered as integers and equal to the printed "
               "ones.**", "",
