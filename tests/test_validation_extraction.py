@@ -74,3 +74,16 @@ def test_planted_error_is_flagged_alone(name):
 
 def test_plain_names_cover_paper():
     assert set(PLAIN_NAMES) | set(AFFINE_NAMES) == set(ALL_NAMES)
+
+
+def test_corrected_set_equals_paper_set():
+    """The set rebuilt from the numerators recovered from the full solver is the printed one,
+    so tables and phase diagrams recomputed with it are the appendix-as-printed ones."""
+    from validation.report import corrected_coefficients, load_reference
+
+    make = corrected_coefficients(load_reference())
+    for lam in (0.0, 0.3, 1.0, 2.0, 7.5, 40.0):
+        a, b = make(lam), CoefficientSet.paper(lam)
+        np.testing.assert_allclose(a.z0_parts, b.z0_parts, rtol=1e-14, atol=0)
+        np.testing.assert_allclose(a.kappa_parts, b.kappa_parts, rtol=1e-14, atol=0)
+        np.testing.assert_allclose(a.plain, b.plain, rtol=1e-14, atol=1e-16)

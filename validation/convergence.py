@@ -14,6 +14,7 @@ import numpy as np
 from reduced.coefficients import CoefficientSet
 from reduced.flows import simple_shear
 
+from .extraction import random_flow
 from .projection import ShapeState, full_projections, reduced_projections
 
 __all__ = ["convergence_study", "fit_order", "plot_convergence"]
@@ -30,7 +31,8 @@ def fit_order(eps, err, noise_floor=0.0) -> float:
 
 
 def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar=0.5, z0=1.0,
-                      flow=None, seed=0, fit_max_eps=0.1, noise_floor=1e-12, progress=None):
+                      flow=None, seed=0, fit_max_eps=0.1, noise_floor=1e-12, progress=None,
+                      random_flows=True):
     """Full-vs-reduced differences of F2, F4 over ε, and the fitted exponents.
 
     Parameters
@@ -47,6 +49,9 @@ def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar
         Scaled bending rigidity and mean tension.
     flow : (3, 3) array_like, optional
         Velocity gradient (simple shear by default).
+    random_flows : bool
+        Each state after the first gets its own random traceless flow (seeded) instead of
+        ``flow``, so the study covers general linear flows, not only shear.
     fit_max_eps : float
         The exponent is fitted on ε <= fit_max_eps (the asymptotic range).
     noise_floor : float
@@ -67,15 +72,16 @@ def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar
     coeffs = CoefficientSet.paper(lam)
     rng = np.random.default_rng(seed)
     states = [ShapeState.random(rng) for _ in range(n_states)]
+    flows = [G] + [random_flow(rng) if random_flows else G for _ in range(n_states - 1)]
     keys = ("err_F2", "err_F4", "err_F2_truncated", "err_F4_truncated")
     out = {k: np.zeros(len(eps_values)) for k in keys}
     total = len(eps_values) * n_states
     done = 0
     for i, e in enumerate(eps_values):
-        for st in states:
-            full = full_projections(st, e, lam, kappa_bar, z0, G, degree)
-            red = reduced_projections(st, e, coeffs, kappa_bar, z0, G)
-            tru = reduced_projections(st, e, coeffs, kappa_bar, z0, G, max_order=1)
+        for st, Gs in zip(states, flows, strict=True):
+            full = full_projections(st, e, lam, kappa_bar, z0, Gs, degree)
+            red = reduced_projections(st, e, coeffs, kappa_bar, z0, Gs)
+            tru = reduced_projections(st, e, coeffs, kappa_bar, z0, Gs, max_order=1)
             out["err_F2"][i] = max(out["err_F2"][i], np.abs(full["F2"] - red["F2"]).max())
             out["err_F4"][i] = max(out["err_F4"][i], np.abs(full["F4"] - red["F4"]).max())
             out["err_F2_truncated"][i] = max(out["err_F2_truncated"][i],
@@ -87,7 +93,8 @@ def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar
                 progress(done, total)
     sel = eps_values <= fit_max_eps
     res = {"eps": eps_values.tolist(), "lam": lam, "degree": degree, "kappa_bar": kappa_bar,
-           "z0": z0, "n_states": n_states, "fit_max_eps": fit_max_eps}
+           "z0": z0, "n_states": n_states, "fit_max_eps": fit_max_eps,
+           "flows": "shear + random" if random_flows and n_states > 1 else "given"}
     for k in keys:
         res[k] = out[k].tolist()
         res[k.replace("err", "order")] = fit_order(eps_values[sel], out[k][sel], noise_floor)

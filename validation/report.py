@@ -173,7 +173,10 @@ def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
         L += ["The corrected set is the appendix's (every numerator recovered exactly), so the "
               "corrected tables equal the appendix-as-printed ones: the printed slopes are "
               "reproduced, the printed offsets are not. The offsets' disagreement therefore lies "
-              "in how the paper computed or fitted lambda_c, not in its coefficients.", ""]
+              "in how the paper computed or fitted lambda_c, not in its coefficients. The rebuilt "
+              "set equals the printed one to 1e-14 at every lambda (tests/"
+              "test_validation_extraction.py), so the Delta = 0.43 phase diagram recomputed with "
+              "it is the appendix-as-printed one (fig1_phase_diagram.png).", ""]
     return "\n".join(L)
 
 
