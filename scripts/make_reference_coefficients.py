@@ -32,7 +32,7 @@ def main():
         t = time.perf_counter()
         res = extract(bim_sampler(lam, args.degree), n_states=2, n_flows=2, seed=5)
         per_lam.append({"lam": lam, "values": res.values, "taylor_error": res.taylor_error,
-                        "max_fit_residual": max(r for k, r in res.residual.items() if k[2] > 0)})
+                        "max_fit_residual": max(res.residual.values())})
         print(f"lam={lam}: {time.perf_counter() - t:.1f} s", file=sys.stderr, flush=True)
     rec = recover_numerators(LAMS, [e["values"] for e in per_lam])
     data = {"script": "scripts/make_reference_coefficients.py",

@@ -18,8 +18,9 @@ from validation.extraction import bim_sampler, compare, extract
 ORDER01_REL_TOL = 3e-11
 # Measured: all orders agree to <= 7e-12 (b5 and c3 worst) at p = 8..12.
 ALL_ORDERS_REL_TOL = 1e-10
-# F4 has no order-0 part: its Taylor coefficient is solver noise (measured <= 5e-12).
-F4_ORDER0_ABS_TOL = 1e-10
+# F4 has no order-0 part: its Taylor coefficient is solver noise (measured <= 5e-12 relative
+# to the part's data scale).
+F4_ORDER0_TOL = 1e-10
 # Coefficients the project confirms (all) and refutes (none so far, each would be listed with
 # the value the full solver gives and the evidence).
 CONFIRMED = set(ALL_NAMES)
@@ -37,11 +38,11 @@ def test_orders_0_and_1_match_appendix(lam):
     bad = {n: v["rel_diff"] for n, v in cmp.items() if v["flagged"]}
     assert not bad, f"disagreement with the appendix at lam={lam}: {bad}"
     for part in ("kappa", "z0", "flow"):
-        assert res.residual[(part, "F4", 0)] < F4_ORDER0_ABS_TOL
+        assert res.residual[(part, "F4", 0)] < F4_ORDER0_TOL
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("lam", [0.0, 0.5, 1.0, 4.0, 10.0])
+@pytest.mark.parametrize("lam", [0.0, 0.5, 2.0, 4.0, 10.0])
 def test_all_coefficients_against_appendix(lam):
     res = extract(bim_sampler(lam, 8), n_states=2, n_flows=2, max_order=2, seed=5)
     cmp = compare(res, CoefficientSet.paper(lam), ALL_ORDERS_REL_TOL)
@@ -51,7 +52,7 @@ def test_all_coefficients_against_appendix(lam):
     for name, expected in REFUTED.items():
         assert cmp[name]["flagged"] and cmp[name]["extracted"] == pytest.approx(expected)
     # the ansatz is complete: every fit residual is at solver noise
-    assert max(r for k, r in res.residual.items() if k[2] > 0) < 1e-10
+    assert max(res.residual.values()) < 1e-10
 
 
 def test_eps_convergence_orders():

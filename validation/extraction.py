@@ -147,8 +147,10 @@ class ExtractionResult:
     values : dict
         name -> value for b_i, d_i; name -> (z0_part, kappa_part) for a_i, c_i.
     residual : dict
-        (part, equation, order) -> relative least-squares residual ‖Ax − y‖/‖y‖ (or the absolute
-        norm of the data when the ansatz is empty, as for F4 at order 0).
+        (part, equation, order) -> least-squares residual ‖Ax − y‖ relative to the largest data
+        norm ‖y‖ of the same part over all equations and orders (so a block whose data vanishes
+        with its coefficient, like b2 at λ = 2, is judged on the part's scale), or, when the
+        ansatz is empty (F4 at order 0), the data norm on that scale.
     taylor_error : float
         Largest Cauchy error estimate over all samples (absolute).
     condition : dict
@@ -217,18 +219,21 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
 
     res = ExtractionResult(taylor_error=taylor_err)
     affine = {}
+    scale = {}
+    for (part, _, _), blocks in rows.items():
+        y = np.concatenate([b[1] for b in blocks])
+        scale[part] = max(scale.get(part, 0.0), float(np.linalg.norm(y)))
     for (part, eq, order), blocks in rows.items():
         A = np.concatenate([b[0] for b in blocks])
         y = np.concatenate([b[1] for b in blocks])
         kind = "flow" if part == "flow" else "affine"
         names = [n for n, _ in ANSATZ[(kind, eq, order)]]
-        ynorm = float(np.linalg.norm(y))
+        sc = scale[part] if scale[part] > 0 else 1.0
         if not names:
-            res.residual[(part, eq, order)] = ynorm
+            res.residual[(part, eq, order)] = float(np.linalg.norm(y)) / sc
             continue
         x, *_ = np.linalg.lstsq(A, y, rcond=None)
-        r = float(np.linalg.norm(A @ x - y))
-        res.residual[(part, eq, order)] = r / ynorm if ynorm > 0 else r
+        res.residual[(part, eq, order)] = float(np.linalg.norm(A @ x - y)) / sc
         res.condition[(part, eq, order)] = float(np.linalg.cond(A))
         for n, v in zip(names, x, strict=True):
             if part == "flow":
