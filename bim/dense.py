@@ -46,7 +46,7 @@ def density_batch(grid, F):
 def single_batch(ops, dens):
     """VSH coefficients (3·ncoef, B) of S[σ] from density coefficients (3·ncoef, B)."""
     grid = ops.grid
-    vals = (ops.S_rows @ dens).reshape(grid.nlat, grid.nphi, 3, -1)
+    vals = ops.single_values(dens)
     return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(
         -1, dens.shape[1])
 
@@ -54,11 +54,8 @@ def single_batch(ops, dens):
 def double_batch(ops, V):
     """VSH coefficients (3·ncoef, B) of D[v] for VSH coefficient columns V (3·ncoef, B)."""
     grid = ops.grid
-    B = V.shape[1]
-    vals = (ops.D_rows @ V).reshape(grid.nlat, grid.nphi, 3, B)
-    v = op._vsh_synth(grid, V.reshape(3, -1, B))
-    vals = vals + np.einsum("ijab,ijbk->ijak", ops.local, v)
-    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, B)
+    vals = ops.double_values(V)
+    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, V.shape[1])
 
 
 def constraint_batch(sg, vgrid, V):

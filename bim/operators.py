@@ -19,12 +19,19 @@ the *adjoint* transforms (kernel weights → coefficient functional), so the den
 cost O(p⁵) to build and are then reused for every right-hand side. The target side is
 Galerkin-projected onto vector spherical harmonics (VSH, see :mod:`bim.quadrature`):
 
-* ``S_rows`` (3n × 3·ncoef): the velocity at the target grid points from the Cartesian SH
-  coefficients (component-major) of the density σ (the area element J is inside);
-* ``D_rows`` (3n × 3·ncoef): the integral part ``∫ K (v(x') ...) N dA'`` at the targets from
-  the VSH coefficients of v, and ``local`` (nlat, nphi, 3, 3), the pointwise matrix
-  ``−Σ_q K N J W − ½ I`` that multiplies v(x) (applied on the fly);
+* ``S_fun`` (nphi, nlat, 6, ncoef): for every target (latitude j, longitude k) the six
+  distinct components ``G_ic`` (xx, yy, zz, xy, xz, yz; G is symmetric) of the single-layer
+  functional on the SH coefficients of a density *rotated by Rz(φ_k)* (the target's
+  longitude); the area element J is inside;
+* ``D_fun`` (nphi, nlat, 3, 3·ncoef): the integral part ``∫ K (v(x') ...) N dA'`` at the
+  targets from the VSH coefficients of v rotated by Rz(φ_k), and ``local`` (nlat, nphi, 3,
+  3), the pointwise matrix ``−Σ_q K N J W − ½ I`` that multiplies v(x) (applied on the fly);
 * the Galerkin projection onto VSH over the targets is applied after each product.
+
+The Rz(φ_k) rotation of the *input* (cheap: nphi rotated copies of one coefficient vector
+per product) replaces the rotation of every stored functional (an O(p⁵) step of the
+assembly), and storing the 6 distinct components of the symmetric G instead of 9 cuts the
+single layer's memory and its memory traffic per product by a third.
 """
 
 import time
@@ -150,31 +157,126 @@ PARALLEL_MIN_PAIRS = 10**6
 _SYM9 = np.array([0, 3, 4, 3, 1, 5, 4, 5, 2])  # G6 index of G_ic, flattened (i, c)
 
 
+#: columns from which the layer products rotate the stored functionals per longitude
+#: instead of the input (dense matrices; GMRES applies one or two columns)
+MANY_COLUMNS = 16
+
+#: (i, c) -> index of ``G_ic`` among the six stored components, as a (3, 3) table
+_SYM33 = _SYM9.reshape(3, 3)
+
+
 @dataclass
 class LayerOperators:
     """Assembled layer operators (see module docstring) and assembly timings.
 
-    ``S_rows`` (3n × 3·ncoef) gives the single layer at the n target grid points (rows
-    ordered target-major, then Cartesian component) from the Cartesian SH coefficients of
-    the density; ``D_rows`` (3n × 3·ncoef) the integral part of the double layer from the
-    VSH coefficients of v. The Galerkin (VSH) projection over the targets is applied to the
-    product, which is cheaper than storing the projected matrices.
+    ``S_fun`` (nphi, nlat, 6, ncoef: G_xx, G_yy, G_zz, G_xy, G_xz, G_yz) gives the single
+    layer at the n target grid points
+    from the Cartesian SH coefficients of the density, ``D_fun`` (nphi, nlat, 3, 3·ncoef)
+    the integral part of the double layer from the VSH coefficients of v, both acting on
+    the coefficients rotated by ``Rz(φ_k)`` for the target longitude k (:meth:`_rotated`).
+    The Galerkin (VSH) projection over the targets is applied to the product, which is
+    cheaper than storing the projected matrices.
     """
 
     p: int
     q: int
     grid: object
-    S_rows: np.ndarray
-    D_rows: object
+    S_fun: np.ndarray
+    D_fun: object
     local: object
     NJ: np.ndarray
     J: np.ndarray
+    rot_c: np.ndarray
+    rot_s: np.ndarray
     timings: dict = field(default_factory=dict)
+
+    def _rotated(self, a):
+        """Coefficients (nc, ncoef, B) -> (nphi, nc·ncoef, B): ``Rz(φ_k)`` applied per target
+        longitude k (the functional of target k acts on ``a_k[n] = cos(m_n φ_k) a[n] +
+        sin(m_n φ_k) a[partner(n)]``, partner(n) the index of (l, −m): the coefficients
+        of ``u -> a(Rz(φ_k) u)``, as :func:`bim.quadrature.rotate_z`)."""
+        partner, _ = qd.partner_index(self.p)
+        nc, ncoef, B = a.shape
+        out = (self.rot_c[:, None, :, None] * a[None]
+               + self.rot_s[:, None, :, None] * a[None][:, :, partner])
+        return out.reshape(self.grid.nphi, nc * ncoef, B)
+
+    def _product(self, mat, a):
+        """Batched per-longitude product ``mat[k] @ _rotated(a)[k]``; a (nc, ncoef, B) real
+        or complex (a real matrix is applied to real and imaginary parts separately)."""
+        if np.iscomplexobj(a) and not np.iscomplexobj(mat):
+            B = a.shape[2]
+            out = self._product(mat, np.concatenate([a.real, a.imag], axis=2))
+            return out[..., :B] + 1j * out[..., B:]
+        nphi = self.grid.nphi
+        return np.matmul(mat.reshape(nphi, -1, mat.shape[-1]), self._rotated(a))
+
+    def _product_many(self, mat, nc, a):
+        """``mat[k] @ _rotated(a)[k]`` for many columns, a (nc·ncoef, Bc): the stored
+        functionals of each longitude are rotated instead of the nphi-times larger input
+        (``Σ_n G[n] a_k[n] = Σ_n (c_n G[n] + s_partner(n) G[partner(n)]) a[n]``)."""
+        partner, _ = qd.partner_index(self.p)
+        nphi = self.grid.nphi
+        ncoef = (self.p + 1) ** 2
+        fun = mat.reshape(nphi, -1, nc, ncoef)
+        out = np.empty((nphi, fun.shape[1], a.shape[1]), dtype=np.result_type(mat, a))
+        for k in range(nphi):
+            g = fun[k]
+            gk = self.rot_c[k] * g + self.rot_s[k, partner] * g[..., partner]
+            np.matmul(gk.reshape(fun.shape[1], nc * ncoef), a, out=out[k])
+        return out
+
+    def single_values(self, dens):
+        """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef, B)
+        (Cartesian, component-major)."""
+        dens = np.asarray(dens)
+        if np.iscomplexobj(dens) and not np.iscomplexobj(self.S_fun):
+            B = dens.shape[1]
+            out = self.single_values(np.concatenate([dens.real, dens.imag], axis=1))
+            return out[..., :B] + 1j * out[..., B:]
+        nphi, nlat = self.grid.nphi, self.grid.nlat
+        ncoef = (self.p + 1) ** 2
+        B = dens.shape[1]
+        partner, _ = qd.partner_index(self.p)
+        if B >= MANY_COLUMNS:  # dense matrices: rotate the functionals, not the input
+            vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(self.S_fun, dens))
+            for k in range(nphi):
+                g = self.S_fun[k]
+                g = self.rot_c[k] * g + self.rot_s[k, partner] * g[..., partner]
+                # all 9 G_ic (rows (j, i), columns (c, n)): the flops of the full matrix
+                g9 = g[:, _SYM9].reshape(nlat * 3, 3 * ncoef)
+                vals[:, k] = (g9 @ dens).reshape(nlat, 3, B)
+            return vals
+        aT = np.transpose(dens.reshape(3, ncoef, B), (2, 0, 1)).reshape(3 * B, ncoef)
+        rot = self.rot_c[:, None, :] * aT[None] + self.rot_s[:, None, :] * aT[:, partner][None]
+        # (nphi, 3B, nlat·6): the product as aᵀ Gᵀ, measured 15-25% faster than G a for
+        # the three columns per target
+        u = np.matmul(rot, np.swapaxes(self.S_fun.reshape(nphi, nlat * 6, ncoef), 1, 2))
+        u = u.reshape(nphi, B, 3, nlat, 6)  # G_s · a_c per (k, b, c, j, s)
+        vals = (u[:, :, 0][..., _SYM33[:, 0]] + u[:, :, 1][..., _SYM33[:, 1]]
+                + u[:, :, 2][..., _SYM33[:, 2]])  # (k, b, j, i): Σ_c G_ic a_c
+        return np.transpose(vals, (2, 0, 3, 1))
+
+    def double_values(self, V):
+        """Grid values (nlat, nphi, 3, B) of ``D[v]`` (local part included) from VSH
+        coefficient columns V (3·ncoef, B)."""
+        if self.D_fun is None:
+            raise ValueError("double layer was not assembled")
+        V = np.asarray(V)
+        B = V.shape[1]
+        ncoef = (self.p + 1) ** 2
+        if B >= MANY_COLUMNS and not (np.iscomplexobj(V) and not np.iscomplexobj(self.D_fun)):
+            u = self._product_many(self.D_fun, 3, V)
+        else:
+            u = self._product(self.D_fun, V.reshape(3, ncoef, B))  # (nphi, nlat·3, B)
+        vals = np.swapaxes(u.reshape(self.grid.nphi, self.grid.nlat, 3, B), 0, 1)
+        v = _vsh_synth(self.grid, V.reshape(3, ncoef, B))
+        return vals + np.einsum("ijab,ijbk->ijak", self.local, v)
 
     def single_from_coeffs(self, density_coeffs):
         """VSH coefficients (3, ncoef) of ``S[σ]`` from σ's Cartesian coefficients (3·ncoef,)."""
-        vals = (self.S_rows @ np.asarray(density_coeffs).reshape(-1)).reshape(-1, 3)
-        return vsh_analysis(self.grid, vals)
+        vals = self.single_values(np.asarray(density_coeffs).reshape(-1, 1))
+        return vsh_analysis(self.grid, vals.reshape(-1, 3))
 
     def single(self, sigma):
         """VSH coefficients (3, ncoef) of ``S[σ]`` for a density σ (n, 3) on the grid."""
@@ -182,19 +284,14 @@ class LayerOperators:
 
     def double(self, v_vsh):
         """VSH coefficients (3, ncoef) of ``D[v]`` for v given by VSH coefficients."""
-        if self.D_rows is None:
-            raise ValueError("double layer was not assembled")
-        vals = (self.D_rows @ np.asarray(v_vsh).reshape(-1)).reshape(self.grid.nlat,
-                                                                      self.grid.nphi, 3)
-        v = vsh_synthesis(self.grid, v_vsh).reshape(self.grid.nlat, self.grid.nphi, 3)
-        vals = vals + np.einsum("ijab,ijb->ija", self.local, v)
+        vals = self.double_values(np.asarray(v_vsh).reshape(-1, 1))
         return vsh_analysis(self.grid, vals.reshape(-1, 3))
 
     def galerkin_single(self):
         """The dense Galerkin matrix (3·ncoef × 3·ncoef) of the single layer."""
-        rows = self.S_rows.reshape(self.grid.nlat, self.grid.nphi, 3, -1)
-        return _vsh_proj(self.grid, rows * self.grid.weights[:, :, None, None]).reshape(
-            3 * (self.p + 1) ** 2, -1)
+        n3 = 3 * (self.p + 1) ** 2
+        vals = self.single_values(np.eye(n3))
+        return _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None]).reshape(n3, -1)
 
 
 def assemble_layers(f_coeffs, p, q=None, double=True):
@@ -225,12 +322,11 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     Wq = np.repeat(W, rg.nphi)
     wig = qd.grid_wigner(p)
     partner, m_of = qd.partner_index(p)
-    cz = np.cos(-m_of[:, None] * base.phi[None, :])  # Rz(−φ_k) on coefficients (ncoef, nphi)
-    sz = np.sin(-m_of[:, None] * base.phi[None, :])
     l_of, _ = degree_order(p)
     rho_b, _, NJ_b, _, J_b = radial_geometry(base, a_f[:, None])
-    Srow = np.empty((nlat, nphi, 3, 3 * ncoef), dtype=dtype)
-    Drow = np.empty((nlat, nphi, 3, 3 * ncoef), dtype=dtype) if double else None
+    Sfun = np.empty((nphi, nlat, 6, ncoef), dtype=dtype)
+    Dfun = np.empty((nphi, nlat, 3, 3 * ncoef), dtype=dtype) if double else None
+    D5 = Dfun.reshape(nphi, nlat, 3, 3, ncoef) if double else None  # a view: (k, j, i, s, ·)
     local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
     tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
     frame = np.ascontiguousarray(np.stack([rg.points, rg.e_theta, rg.e_phi], axis=2)
@@ -241,12 +337,12 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     alpha = base.phi
     Qz = _rz(alpha)
     kernel = layer_weights_t if nq * nphi >= PARALLEL_MIN_PAIRS else layer_weights_t_serial
+    a_z = qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)), alpha[None, :])
     for j in range(nlat):
         t1 = time.perf_counter()
         blocks = wig[j]
         Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
-        c = qd.apply_wigner(blocks, qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)),
-                                                alpha[None, :]), transpose=True)
+        c = qd.apply_wigner(blocks, a_z, transpose=True)  # shape rotated to each target
         rho = 1.0 + _synth(rg, rg.P, c).reshape(nq, nphi)
         g_t = _synth(rg, rg.dP, c).reshape(nq, nphi)
         g_p = _synth(rg, rg.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)  # (1/sinθ)∂φ
@@ -258,13 +354,11 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
         h, hv = _proj_layers_t(rg, WT, 6 * nphi, 3 * nphi if double else 0)
         # single layer: functional on the original-frame density coefficients
         h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef, 6, nphi)
-        h = cz[:, None, :] * h + sz[:, None, :] * h[partner]  # Rz(−φ_k) per target k
-        Srow[j] = np.transpose(h[:, _SYM9, :], (2, 1, 0)).reshape(nphi, 3, -1)
+        Sfun[:, j] = np.transpose(h, (2, 1, 0))  # Rz(φ_k) is applied to the input instead
         if double:
-            hv = qd.apply_wigner(blocks, np.moveaxis(hv, 1, 0).reshape(ncoef, 9 * nphi),
+            hv = qd.apply_wigner(blocks, hv.reshape(ncoef, 9 * nphi),
                                  transpose=False).reshape(ncoef, 3, 3, nphi)  # (·, vsh, i, k)
-            hv = cz[:, None, None, :] * hv + sz[:, None, None, :] * hv[partner]
-            Drow[j] = np.transpose(hv, (3, 2, 1, 0)).reshape(nphi, 3, -1)
+            D5[:, j] = np.transpose(hv, (3, 2, 1, 0))  # one strided copy, no temporary
             Ks = np.moveaxis(KS.sum(axis=0)[_SYM9], 0, 1).reshape(nphi, 3, 3)
             local[j] = -np.einsum("kia,kab,kcb->kic", Q, Ks, Q) - 0.5 * np.eye(3)
         t4 = time.perf_counter()
@@ -272,10 +366,11 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
         tim["kernel"] += t3 - t2
         tim["adjoint"] += t4 - t3
     tim["total"] = time.perf_counter() - t0
-    S_rows = Srow.reshape(3 * nlat * nphi, 3 * ncoef)
-    D_rows = Drow.reshape(3 * nlat * nphi, 3 * ncoef) if double else None
-    return LayerOperators(p, q, base, S_rows, D_rows, local, NJ_b[..., 0].reshape(-1, 3),
-                          J_b[..., 0].reshape(-1), tim)
+    # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z)
+    rot_c = np.ascontiguousarray(np.cos(m_of[None, :] * alpha[:, None]))
+    rot_s = np.ascontiguousarray(np.sin(m_of[None, :] * alpha[:, None]))
+    return LayerOperators(p, q, base, Sfun, Dfun, local, NJ_b[..., 0].reshape(-1, 3),
+                          J_b[..., 0].reshape(-1), rot_c, rot_s, tim)
 
 
 def sphere_blocks(l):

@@ -226,7 +226,8 @@ def proj_layers_t(grid, out, ns, nv):
     ``out`` is (nphi, nlat, ns + 3·nv) real: ``ns`` scalar columns (projected with P), then
     the local components (r, θ, φ) of ``nv`` vector fields. One DFT (a single matrix
     product over the longitudes) serves all columns. Returns ``(hs (ncoef, ns),
-    hv (3, ncoef, nv))`` as :func:`proj` and :func:`vsh_proj_local` would.
+    hv (ncoef, 3, nv))``: hs as :func:`proj` would, hv the VSH functionals (radial, Ψ, Φ)
+    laid out coefficient-major, as the assembly stores them (no transposed copy).
     """
     p = grid.p
     ntot = out.shape[2]
@@ -239,7 +240,7 @@ def proj_layers_t(grid, out, ns, nv):
     lo = ns + nv
     d = _legendre_cs(grid, grid.dPT, C[:, :, lo:], S[:, :, lo:])
     s = _legendre_cs(grid, grid.PsT, C[:, :, lo:], S[:, :, lo:])
-    return sr[:, :ns], _vsh_combine(grid, sr[:, ns:], d, s)
+    return sr[:, :ns], _vsh_combine(grid, sr[:, ns:], d, s, axis=1)
 
 
 def proj(grid, tableT, g):
@@ -250,15 +251,21 @@ def proj(grid, tableT, g):
     return _legendre(grid, tableT, _fourier(grid, g))
 
 
-def _vsh_combine(grid, r, d, s):
+def _vsh_combine(grid, r, d, s, axis=0):
     """VSH functionals from the scalar projections r (P), d (dP of [g_θ, g_φ]) and s
-    (P/sinθ of [g_θ, g_φ])."""
+    (P/sinθ of [g_θ, g_φ]), stacked along ``axis`` (0: (3, ncoef, B); 1: (ncoef, 3, B))."""
     sL = _sqrtL(grid.p)
     inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
     partner, m_of = partner_index(grid.p)
     B = r.shape[1]
     s = -m_of[:, None] * s[partner]  # adjoint of the ∂φ step; s holds [g_θ, g_φ] parts
-    return np.stack([r, (d[:, :B] + s[:, B:]) * inv, (d[:, B:] - s[:, :B]) * inv])
+    out = np.empty((r.shape[0], 3, B) if axis == 1 else (3, r.shape[0], B))
+    o = np.moveaxis(out, axis, 0)  # a view: written in place, no stacking copy
+    o[0] = r
+    np.add(d[:, :B], s[:, B:], out=o[1])
+    np.subtract(d[:, B:], s[:, :B], out=o[2])
+    o[1:] *= inv
+    return out
 
 
 def _sqrtL(p):

@@ -267,14 +267,16 @@ class Prepared:
 
 
 def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=True):
-    """Bytes held by a preparation of degree p: the dense row matrices (S_rows, and D_rows
-    unless λ = 1 with the shortcut) and, for ``method="direct"``, the system matrix and its
-    LU factors. p = 32, real, λ ≠ 1: 343 MB; p = 64: 5.1 GB (grows as p⁴)."""
+    """Bytes held by a preparation of degree p: the dense layer functionals (``S_fun``: 6
+    components of G per target, and ``D_fun``: 9 per target unless λ = 1, each on ncoef
+    coefficients; :class:`bim.operators.LayerOperators`) and, for ``method="direct"``, the
+    system matrix and its LU factors. p = 32, real, λ ≠ 1: 285 MB; p = 64: 4.3 GB (grows
+    as p⁴)."""
     item = 16 if is_complex else 8
     ncoef = (p + 1) ** 2
-    rows = 3 * (p + 1) * (2 * p + 2)
-    nmat = 1 if lam == 1.0 else 2  # no double layer at λ = 1
-    total = nmat * rows * 3 * ncoef * item
+    targets = (p + 1) * (2 * p + 2)
+    ncomp = 6 if lam == 1.0 else 6 + 9  # no double layer at λ = 1
+    total = ncomp * targets * ncoef * item
     if method == "direct":
         nsys = ncoef if (lam == 1.0 and lam1_shortcut) else 4 * ncoef
         total += 2 * nsys * nsys * item

@@ -174,3 +174,40 @@ def test_complex_geometry_is_analytic():
     dz = S(a + 1j * h * b).imag / h
     fd = (S(a + d * b) - S(a - d * b)) / (2 * d)
     assert np.abs(dz - fd).max() < 1e-8 * np.abs(dz).max()
+
+
+def test_layer_input_rotation_convention():
+    """The stored functionals act on the input rotated by Rz(φ_k) (LayerOperators._rotated):
+    the rotated coefficients are those of u -> a(Rz(φ_k) u), for every target longitude."""
+    p = 5
+    rng = np.random.default_rng(11)
+    ops = op.assemble_layers(0.05 * rng.standard_normal((p + 1) ** 2), p, double=False)
+    a = rng.standard_normal((2, (p + 1) ** 2, 3))
+    rot = ops._rotated(a).reshape(ops.grid.nphi, 2, -1, 3)
+    g = SHGrid(p)
+    u = rng.standard_normal((7, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    for k, phi in enumerate(ops.grid.phi):
+        want = np.stack([qd.rotate_z(ai, phi) for ai in a])
+        np.testing.assert_allclose(rot[k], want, rtol=0, atol=TRANSFORM_TOL)
+        want = g.evaluate(a[0], u @ _rz(phi).T)  # a(Rz(φ_k) u)
+        np.testing.assert_allclose(g.evaluate(rot[k, 0], u), want, rtol=0, atol=TRANSFORM_TOL)
+    # a complex density is applied to its real and imaginary parts (real operator)
+    shape = (3 * (p + 1) ** 2, 2)
+    dens = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    got = ops.single_values(dens)
+    want = ops.single_values(dens.real) + 1j * ops.single_values(dens.imag)
+    np.testing.assert_allclose(got, want, rtol=0, atol=TRANSFORM_TOL)
+
+
+def test_layer_products_many_columns_match_single_columns():
+    """Dense batches (functionals rotated, op.MANY_COLUMNS columns or more) equal the
+    one-column products (input rotated) used by GMRES."""
+    p = 6
+    rng = np.random.default_rng(12)
+    ops = op.assemble_layers(0.05 * rng.standard_normal((p + 1) ** 2), p)
+    X = rng.standard_normal((3 * (p + 1) ** 2, op.MANY_COLUMNS))
+    for fn in (ops.single_values, ops.double_values):
+        many = fn(X)
+        few = np.concatenate([fn(X[:, i:i + 1]) for i in range(X.shape[1])], axis=3)
+        np.testing.assert_allclose(many, few, rtol=0, atol=TRANSFORM_TOL * np.abs(few).max())

@@ -45,9 +45,11 @@ def test_memory_limit_is_loud():
     need = bim.solver.memory_estimate(8, 5.0, method="gmres")
     with pytest.raises(ValueError, match="GB"):
         bim.prepare(surf, 5.0, method="gmres", memory_limit=need - 1)
-    bim.prepare(surf, 5.0, method="gmres", memory_limit=need)
-    # p = 64 estimate: two 2.57 GB row matrices (real)
-    assert bim.solver.memory_estimate(64, 5.0) == 2 * 3 * 65 * 130 * 3 * 65**2 * 8
+    P = bim.prepare(surf, 5.0, method="gmres", memory_limit=need)
+    # the estimate counts exactly the stored layer functionals (6 + 9 components per target)
+    assert P.ops.S_fun.nbytes + P.ops.D_fun.nbytes == need
+    # p = 64 estimate: 1.7 GB (single layer) + 2.6 GB (double layer), real
+    assert bim.solver.memory_estimate(64, 5.0) == (6 + 9) * 65 * 130 * 65**2 * 8
 
 
 def test_large_viscosity_contrast_warns():
