@@ -43,7 +43,8 @@ from . import quadrature as qd
 from ._kernels import layer_weights_t, layer_weights_t_serial
 from .sh import degree_order
 
-__all__ = ["LayerOperators", "assemble_layers", "radial_geometry", "sphere_blocks",
+__all__ = ["LayerOperators", "assemble_layers", "is_centro_symmetric", "CENTRO_SYMMETRY_TOL",
+           "radial_geometry", "sphere_blocks",
            "cart_analysis", "cart_synthesis", "vsh_analysis", "vsh_synthesis"]
 
 
@@ -294,7 +295,29 @@ class LayerOperators:
         return _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None]).reshape(n3, -1)
 
 
-def assemble_layers(f_coeffs, p, q=None, double=True):
+#: largest odd-degree coefficient of f, relative to the largest coefficient, for which a
+#: shape counts as centro-symmetric (``f(−x) = f(x)``): rounding of an even function's
+#: analysis; a genuine odd part, however small, above it disables the shortcut.
+CENTRO_SYMMETRY_TOL = 1e-15
+
+
+def is_centro_symmetric(f_coeffs, p):
+    """True when f has no odd-degree part above :data:`CENTRO_SYMMETRY_TOL` (relative)."""
+    a = np.abs(np.asarray(f_coeffs))
+    odd = degree_order(p)[0] % 2 == 1
+    scale = a.max() if a.size else 0.0
+    return bool(scale == 0.0 or a[odd].max(initial=0.0) <= CENTRO_SYMMETRY_TOL * scale)
+
+
+def _inversion_signs(p):
+    """Parities ``(−1)^(l+|m|)`` of the real SH under ``θ -> π−θ`` and the VSH signs of the
+    southern functionals (see :func:`assemble_layers`): (ncoef,), (3, ncoef)."""
+    l_of, m_of = degree_order(p)
+    par = np.where((l_of + np.abs(m_of)) % 2 == 0, 1.0, -1.0)
+    return par, np.stack([-par, -par, par])
+
+
+def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     """Assemble the Galerkin layer operators of the surface ``R = x(1 + f)``.
 
     Parameters
@@ -303,6 +326,23 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     p : int, band limit of shape, densities and velocity.
     q : int, optional, degree of the rotated quadrature grid (default p).
     double : bool, also assemble the double layer.
+    symmetry : {"auto", "none"}
+        "auto": for a centro-symmetric f (:func:`is_centro_symmetric`) compute only the
+        northern target latitudes and obtain the southern ones by inversion; "none":
+        compute every latitude.
+
+    Notes
+    -----
+    Inversion shortcut. Target (j', k') = (nlat−1−j, k + nphi/2) is ``−x_jk``; with
+    Z = diag(1, 1, −1), ``Rz(φ_k + π) = −Rz(φ_k) Z`` and ``Rz(π) Ry(π−θ) = Ry(θ) Rx(π)``
+    the substitution ``u -> Z u`` maps its rotated quadrature nodes onto those of (j, k)
+    with the same weights (node by node: the rotated grid is invariant under
+    ``φ -> π−φ`` for its even nphi, and the weights depend on latitude only).
+    For even f, ``R(−x) = −R(x)``, J even, NJ odd, and
+    G(−r) = G(r), K(−r) = −K(r) give ``S_fun[k', j'][g] = S_fun[k, j][g∘Z]`` and
+    ``D_fun[k', j'][w] = D_fun[k, j][−Z w(Z·)]``; on coefficients ``g∘Z`` multiplies
+    (l, m) by ``(−1)^(l+|m|)``, and ``w -> Z w(Z·)`` multiplies the radial and Ψ
+    coefficients by it and Φ by its negative (Z is improper). ``local`` is even.
 
     Returns
     -------
@@ -313,6 +353,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     ncoef = (p + 1) ** 2
     if a_f.shape != (ncoef,):
         raise ValueError(f"f_coeffs must have shape ({ncoef},), got {a_f.shape}")
+    if symmetry not in ("auto", "none"):
+        raise ValueError(f"symmetry must be 'auto' or 'none', got {symmetry!r}")
     dtype = complex if np.iscomplexobj(a_f) else float
     t0 = time.perf_counter()
     base = qd.sphere_grid(p)
@@ -338,7 +380,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
     Qz = _rz(alpha)
     kernel = layer_weights_t if nq * nphi >= PARALLEL_MIN_PAIRS else layer_weights_t_serial
     a_z = qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)), alpha[None, :])
-    for j in range(nlat):
+    use_sym = symmetry == "auto" and nphi % 2 == 0 and is_centro_symmetric(a_f, p)
+    for j in range((nlat + 1) // 2 if use_sym else nlat):
         t1 = time.perf_counter()
         blocks = wig[j]
         Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
@@ -365,6 +408,16 @@ def assemble_layers(f_coeffs, p, q=None, double=True):
         tim["geometry"] += t2 - t1
         tim["kernel"] += t3 - t2
         tim["adjoint"] += t4 - t3
+    if use_sym:  # southern latitudes by inversion (see Notes)
+        par, vsign = _inversion_signs(p)
+        half = nlat // 2
+        south = np.arange(nlat - 1, nlat - 1 - half, -1)  # j' = nlat−1−j for j < half
+        kk = (np.arange(nphi) + nphi // 2) % nphi  # k' for k
+        Sfun[kk[:, None], south[None, :]] = Sfun[:, :half] * par
+        if double:
+            D5[kk[:, None], south[None, :]] = D5[:, :half] * vsign
+            local[south[:, None], kk[None, :]] = local[:half]
+    tim["symmetry"] = bool(use_sym)
     tim["total"] = time.perf_counter() - t0
     # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z)
     rot_c = np.ascontiguousarray(np.cos(m_of[None, :] * alpha[:, None]))

@@ -296,7 +296,7 @@ def _check_method(method):
 
 
 def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
-            lam1_shortcut=True, memory_limit=None):
+            lam1_shortcut=True, memory_limit=None, symmetry="auto"):
     """Assemble everything of :func:`solve` that depends only on the shape and on λ.
 
     The solve is linear in (κ, Z̄, G) at fixed (surface, λ): pass the result to
@@ -317,6 +317,11 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
     memory_limit : int, optional
         Bytes the preparation may hold (:func:`memory_estimate`); default 80% of the
         physical memory. A larger estimate raises ValueError before anything is allocated.
+    symmetry : {"auto", "none"}
+        "auto": a centro-symmetric shape (no odd-degree part above
+        :data:`bim.operators.CENTRO_SYMMETRY_TOL`) assembles only the northern target
+        latitudes and the southern ones by inversion (:func:`bim.operators.assemble_layers`;
+        equal to "none" to rounding, about half the assembly time); "none": all latitudes.
 
     Returns
     -------
@@ -327,6 +332,8 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
     if np.ndim(lam) != 0 or np.iscomplexobj(lam) or not np.isfinite(lam) or lam < 0:
         raise ValueError(f"lam must be a finite real number >= 0, got {lam!r}")
     _check_method(method)
+    if symmetry not in ("auto", "none"):
+        raise ValueError(f"symmetry must be 'auto' or 'none', got {symmetry!r}")
     lam = float(lam)
     if lam > LAM_ACCURACY_LIMIT:
         warnings.warn(f"lam = {lam:g} > {LAM_ACCURACY_LIMIT:g}: the system's condition number "
@@ -353,7 +360,8 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
     grid = qd.sphere_grid(p, sg.grid.nlat, sg.grid.nphi)  # nodes of sg.grid
     out_grid = qd.sphere_grid(p, surf.grid.nlat, surf.grid.nphi)
     shortcut = lam1_shortcut and lam == 1.0
-    ops = op.assemble_layers(surf.coeffs, p, q, double=not shortcut and lam != 1.0)
+    ops = op.assemble_layers(surf.coeffs, p, q, double=not shortcut and lam != 1.0,
+                              symmetry=symmetry)
     t1 = time.perf_counter()
     inv3, tor, schur = _tension_blocks(lam, p)
     P = Prepared(p, q, qg, lam, method, shortcut, surf.coeffs.copy(), surf.upsample,
@@ -557,7 +565,7 @@ def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter):
 
 def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=None,
           geometry_degree=None, tol=GMRES_TOL, maxiter=300, lam1_shortcut=True,
-          prepared=None, method="auto", skip_zero_terms=True):
+          prepared=None, method="auto", skip_zero_terms=True, symmetry="auto"):
     """Velocity, tension and ∂t f of a vesicle in the linear flow ``u∞ = G X``.
 
     Parameters
@@ -596,6 +604,9 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
         Skip the right-hand-side pieces that vanish (κ = 0: no bending force; G = 0: no
         imposed flow; Z̄ = 0: no uniform-tension load). False computes them all (same
         answer, tested).
+    symmetry : {"auto", "none"}
+        Inversion shortcut of the assembly for centro-symmetric shapes (see
+        :func:`prepare`); ignored when ``prepared`` is given.
 
     Returns
     -------
@@ -607,7 +618,8 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
     if prepared is None:
         if method == "auto":
             method = "direct" if surf.degree <= DIRECT_MAX_DEGREE_SINGLE else "gmres"
-        P = prepare(surf, lam, quad_degree, geometry_degree, method, lam1_shortcut)
+        P = prepare(surf, lam, quad_degree, geometry_degree, method, lam1_shortcut,
+                    symmetry=symmetry)
     else:
         P = prepared
         if not isinstance(P, Prepared):
