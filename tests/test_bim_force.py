@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from _shapes import random_shape
 
 from bim.force import bending_force, helfrich_force, tension_force
 from bim.sh import lm_index
@@ -20,15 +21,6 @@ LINEARISATION_TOL = 1e-14
 ENERGY_VARIATION_TOL = 1e-13
 # bending energy of a sphere, 8π for κ = 1 at any radius (reached 2e-15)
 SPHERE_ENERGY_TOL = 1e-13
-
-
-def _random_shape(seed, lmax, amp):
-    rng = np.random.default_rng(seed)
-    coeffs = np.zeros((lmax + 1) ** 2)
-    for l in range(1, lmax + 1):
-        for m in range(-l, l + 1):
-            coeffs[lm_index(l, m)] = amp * rng.standard_normal() / l**2
-    return coeffs
 
 
 @pytest.mark.parametrize("r", [0.7, 1.0, 2.0])
@@ -72,8 +64,8 @@ def test_total_force_and_torque_vanish(trick):
     # F = -δE/δR of a translation and rotation invariant energy: ∫F dA = ∫R×F dA = 0 for any
     # shape and tension (odd degrees included); the trick adds 2Z̄N, which integrates to 0 too
     p = 6
-    surf = Surface.from_coefficients(_random_shape(2, p, 0.15), p, upsample=6 * p)
-    Z = surf.grid.synthesis(_random_shape(4, p, 0.5))
+    surf = Surface.from_coefficients(random_shape(2, p, 0.15), p, upsample=6 * p)
+    Z = surf.grid.synthesis(random_shape(4, p, 0.5))
     parts = [bending_force(surf), tension_force(surf, Z, 2.0, uniform_tension_trick=trick)]
     for force in parts + [helfrich_force(surf, 0.8, Z, 2.0, uniform_tension_trick=trick)]:
         assert np.abs(force).max() > 0.1  # a genuinely nonzero force
@@ -105,9 +97,9 @@ def test_energy_variation():
     # F = -δE/δR: d/dt E(f + t g) = -∫ F·(x g) dA, E = (κ/2)∫(2H)² dA + ∫Z dA with Z(x) fixed
     p, kappa, zbar = 6, 0.8, 1.7
     q = 6 * p
-    base = _random_shape(2, p, 0.15)
-    pert = _random_shape(11, p, 0.2)
-    z_coeffs = _random_shape(4, p, 0.5)
+    base = random_shape(2, p, 0.15)
+    pert = random_shape(11, p, 0.2)
+    z_coeffs = random_shape(4, p, 0.5)
     h = 1e-20
 
     def energy(coeffs):

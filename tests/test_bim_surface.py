@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from _shapes import random_shape
 from scipy.special import ellipeinc, ellipkinc
 
 from bim.sh import SHGrid, lm_index
@@ -55,16 +56,6 @@ def _ellipsoid_curvatures(R, abc):
     # sign: H = -1/r on a sphere of radius r
     H = (X**2 + Y**2 + Z**2 - a * a - b * b - c * c) / (2 * a * a * b * b * c * c * q**1.5)
     return H, K
-
-
-def _random_shape(seed, lmax, amp):
-    """Band-limited coefficients with every degree 1..lmax (odd ones included)."""
-    rng = np.random.default_rng(seed)
-    coeffs = np.zeros((lmax + 1) ** 2)
-    for l in range(1, lmax + 1):
-        for m in range(-l, l + 1):
-            coeffs[lm_index(l, m)] = amp * rng.standard_normal() / l**2
-    return coeffs
 
 
 @pytest.mark.parametrize("r", [0.6, 1.0, 2.5])
@@ -122,14 +113,14 @@ def test_ellipsoid_exponential_convergence():
 
 @pytest.mark.parametrize("seed,lmax,amp", [(1, 3, 0.2), (2, 6, 0.15), (3, 9, 0.1)])
 def test_gauss_bonnet(seed, lmax, amp):
-    surf = Surface.from_coefficients(_random_shape(seed, lmax, amp), lmax, upsample=6 * lmax)
+    surf = Surface.from_coefficients(random_shape(seed, lmax, amp), lmax, upsample=6 * lmax)
     assert abs(surf.integrate(surf.K) - 4 * np.pi) < GAUSS_BONNET_TOL
 
 
 def test_band_limited_identities():
     # exact (rounding level) on a grid with q = p+1: R_i has degree p+1
     p = 6
-    surf = Surface.from_coefficients(_random_shape(2, p, 0.15), p, upsample=p + 1)
+    surf = Surface.from_coefficients(random_shape(2, p, 0.15), p, upsample=p + 1)
     n = surf.grid.n
     # tangency and unit length of N, orthogonality to the tangent map image of ∇_S f
     assert np.abs(np.einsum("ki,ki->k", surf.N, surf.N) - 1).max() < IDENTITY_TOL
@@ -166,7 +157,7 @@ def test_band_limited_identities():
 
 def test_integral_identities():
     p = 6
-    surf = Surface.from_coefficients(_random_shape(2, p, 0.15), p, upsample=6 * p)
+    surf = Surface.from_coefficients(random_shape(2, p, 0.15), p, upsample=6 * p)
     x = surf.x
     h = x[:, 0] * x[:, 1] + x[:, 2] ** 3
     h2 = x[:, 1] - x[:, 2] ** 2
@@ -193,14 +184,14 @@ def test_mean_curvature_is_minus_half_div_normal():
     # closed-form H vs the pseudo-spectral -½ div_Σ N (converges with q: 1.6e-3, 1.5e-6,
     # 1.6e-9, 1.8e-12 at q = 12, 24, 36, 48 for this p = 5 shape with odd degrees)
     p = 5
-    surf = Surface.from_coefficients(_random_shape(3, p, 0.15), p, upsample=48)
+    surf = Surface.from_coefficients(random_shape(3, p, 0.15), p, upsample=48)
     assert np.abs(surf.H + 0.5 * surf.surface_divergence(surf.N)).max() < H_DIV_N_TOL
 
 
 def test_laplace_beltrami_matches_div_grad_when_resolved():
     # the closed-form Δ_Σ and the composition div_Σ ∇_Σ (pseudo-spectral, converges with q)
     p = 4
-    coeffs = _random_shape(5, p, 0.1)
+    coeffs = random_shape(5, p, 0.1)
     diffs = []
     for q in (12, 24, 36):
         surf = Surface.from_coefficients(coeffs, p, upsample=q)
@@ -218,8 +209,8 @@ def _fd4(fun, h=1e-3):
 def test_complex_f_is_the_analytic_continuation():
     # complex step: Im Q(f + i h g) / h = dQ/dt (f + t g) at t = 0 (exact to O(h²))
     p = 6
-    base = _random_shape(7, p, 0.1)
-    pert = _random_shape(8, p, 0.1)
+    base = random_shape(7, p, 0.1)
+    pert = random_shape(8, p, 0.1)
     q = 4 * p
     h_cs = 1e-20
 
@@ -247,8 +238,8 @@ def test_complex_f_is_the_analytic_continuation():
 def test_complex_pointwise_geometry():
     # the pointwise fields are analytic too: complex step of H and J vs finite differences
     p = 5
-    base = _random_shape(9, p, 0.1)
-    pert = _random_shape(10, p, 0.1)
+    base = random_shape(9, p, 0.1)
+    pert = random_shape(10, p, 0.1)
     h_cs = 1e-20
     s_c = Surface.from_coefficients(base + 1j * h_cs * pert, p)
     for name in ("H", "K", "J"):
@@ -279,10 +270,10 @@ def test_validation_errors():
         Surface.from_function(_ellipsoid_f(ABC), 4)
     Surface.from_function(_ellipsoid_f(ABC), 4, truncation_tol=0.1)  # explicit opt-in works
     with pytest.raises(ValueError, match="too small"):
-        Surface.from_coefficients(_random_shape(1, 8, 0.2), 4)
+        Surface.from_coefficients(random_shape(1, 8, 0.2), 4)
     with pytest.raises(ValueError, match="coefficient"):
         Surface.from_coefficients(np.zeros(10), 4)
-    surf = Surface.from_coefficients(_random_shape(1, 3, 0.1), 3)
+    surf = Surface.from_coefficients(random_shape(1, 3, 0.1), 3)
     with pytest.raises(ValueError):
         surf.surface_gradient(np.zeros(surf.grid.n + 1))
     with pytest.raises(ValueError):
@@ -290,7 +281,7 @@ def test_validation_errors():
 
 
 def test_grid_and_degree_semantics():
-    surf = Surface.from_coefficients(_random_shape(1, 3, 0.1), 5, upsample=8)
+    surf = Surface.from_coefficients(random_shape(1, 3, 0.1), 5, upsample=8)
     assert surf.degree == 5 and surf.grid.degree == 5
     assert (surf.grid.nlat, surf.grid.nphi) == (9, 18)
     assert surf.coeffs.shape == (36,)
