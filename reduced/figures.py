@@ -29,6 +29,13 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path):
+    """Write ``fig`` as PNG at ``path`` (120 dpi, tight layout) and free it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    _pyplot().close(fig)
+
+
 def phase_diagram(delta=0.43, ca_values=None, lam_values=None, coeffs=None, progress=True,
                   t_transient=300.0, t_window=150.0, n_ca=40, n_lam=40, ca_range=(0.1, 100.0),
                   lam_range=(0.5, 20.0)) -> dict:
@@ -100,9 +107,7 @@ def plot_phase_diagram(path, delta=0.43, data=None, **kw) -> dict:
     ax.set_ylabel(r"$\lambda$")
     ax.set_title(f"reduced model, $\\Delta$ = {data['delta']}")
     ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(fig, path)
     return data
 
 
@@ -135,9 +140,7 @@ def plot_lambda_c(path, result=None, coeffs=None, progress=True) -> dict:
     ax.set_xlabel(r"$\Delta^{-1/2}$")
     ax.set_ylabel(r"$\lambda_c$")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(fig, path)
     return table
 
 
@@ -180,7 +183,5 @@ def plot_tt_angle(path, deltas=(0.15, 0.24, 0.42), ca=100.0, data=None, **kw) ->
     ax.set_ylabel("TT inclination angle (degrees)")
     ax.set_title(f"Ca = {data['ca']:g}")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(fig, path)
     return data

@@ -14,7 +14,7 @@ import os
 import sys
 import time
 
-import numpy as np
+from validation.output import progress_bar, to_jsonable
 
 DEFAULT_OUT = "out"
 
@@ -23,24 +23,9 @@ def _log(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
-def _to_jsonable(obj):
-    """Convert numpy scalars/arrays (and non-finite floats) into plain JSON values."""
-    if isinstance(obj, dict):
-        return {str(k): _to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return _to_jsonable(obj.item())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    return obj
-
-
 def _emit(result, as_json, summary):
     if as_json:
-        json.dump(_to_jsonable(result), sys.stdout, indent=2)
+        json.dump(to_jsonable(result), sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         print(summary)
@@ -93,31 +78,26 @@ def _omega_in_f4(args):
 
 def cmd_tables(args):
     from reduced import tables as rt
-    from validation.report import REFERENCE_FILE, corrected_coefficients, load_reference
+    from validation.report import add_corrected_tables
 
     t0 = time.perf_counter()
     result = rt.tables(progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
-    if not args.no_corrected and REFERENCE_FILE.exists():
-        # the same fits with the coefficient set recovered from the full solver
-        corr = rt.tables(coeffs=corrected_coefficients(load_reference()), progress=not args.quiet,
-                         omega_in_f4=_omega_in_f4(args), omega_variants=False)
-        for key in ("lambda_c0", "lambda_cinf"):
-            result[key]["corrected"] = corr[key]["present"]
-            result[key]["corrected"]["source"] = ("integer numerators recovered from the full "
-                                                  "solver, data/coefficients_reference.json")
+    if not args.no_corrected:
+        add_corrected_tables(result, progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
     result["seconds"] = time.perf_counter() - t0
+    md = rt.tables_markdown(result)
     out = _out_dir(args)
     if out:
-        md = rt.tables_markdown(result)
         with open(os.path.join(out, "tables.md"), "w") as fh:
             fh.write(md)
         with open(os.path.join(out, "tables.json"), "w") as fh:
-            json.dump(_to_jsonable(result), fh, indent=2)
+            json.dump(to_jsonable(result), fh, indent=2)
         if not args.no_plots:
-            rt_fig = __import__("reduced.figures", fromlist=["plot_lambda_c"])
-            rt_fig.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=result)
+            from reduced.figures import plot_lambda_c
+
+            plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=result)
         _log(f"wrote {out}/tables.md, {out}/tables.json")
-    _emit(result, args.json, rt.tables_markdown(result))
+    _emit(result, args.json, md)
     return 0
 
 
@@ -161,7 +141,7 @@ def cmd_run(args):
     with open(os.path.join(out, "tables.md"), "w") as fh:
         fh.write(rt.tables_markdown(tab))
     with open(os.path.join(out, "tables.json"), "w") as fh:
-        json.dump(_to_jsonable(tab), fh, indent=2)
+        json.dump(to_jsonable(tab), fh, indent=2)
     rf.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=tab)
     _log(f"== reduced model: phase diagram at Delta = 0.43 ({args.grid} x {args.grid}) and "
          "TT angle ==")
@@ -189,29 +169,12 @@ def cmd_bench(args):
     out = _out_dir(args)
     if out:
         with open(os.path.join(out, "bench.json"), "w") as fh:
-            json.dump(_to_jsonable(result), fh, indent=2)
+            json.dump(to_jsonable(result), fh, indent=2)
         plot_bench(result, os.path.join(out, "bench.png"))
     rows = "\n".join(f"p={r['degree']:3d}  {r['seconds']:.3f} s  err={r['error']:.2e}"
                      for r in result["rows"])
     _emit(result, args.json, rows)
     return 0
-
-
-def _progress_bar(total_desc):
-    """A tqdm-backed ``progress(done, total)`` callback writing to stderr (None when quiet)."""
-    from tqdm import tqdm
-
-    state = {}
-
-    def cb(done, total):
-        if "bar" not in state:
-            state["bar"] = tqdm(total=total, desc=total_desc, file=sys.stderr, leave=False)
-        state["bar"].n = done
-        state["bar"].refresh()
-        if done >= total:
-            state["bar"].close()
-
-    return cb
 
 
 def coefficients_markdown(result):
@@ -239,7 +202,7 @@ def cmd_coefficients(args):
     max_order = 1 if args.quick else 2
     res = extract(bim_sampler(args.lam, args.degree), n_states=args.states, n_flows=2,
                   radius=args.radius, n_points=args.points, max_order=max_order, seed=args.seed,
-                  progress=None if args.quiet else _progress_bar("coefficients"))
+                  progress=None if args.quiet else progress_bar("coefficients"))
     cmp = compare(res, CoefficientSet.paper(args.lam), args.flag_tol)
     result = {"lam": args.lam, "degree": args.degree, "radius": args.radius,
               "n_points": args.points, "n_states": args.states, "max_order": max_order,
@@ -253,7 +216,7 @@ def cmd_coefficients(args):
         with open(os.path.join(out, f"coefficients_lam{args.lam:g}.md"), "w") as fh:
             fh.write(md)
         with open(os.path.join(out, f"coefficients_lam{args.lam:g}.json"), "w") as fh:
-            json.dump(_to_jsonable(result), fh, indent=2)
+            json.dump(to_jsonable(result), fh, indent=2)
     _emit(result, args.json, md)
     return 0
 
@@ -264,13 +227,13 @@ def cmd_convergence(args):
     t0 = time.perf_counter()
     res = convergence_study(lam=args.lam, degree=args.degree, n_states=args.states,
                             seed=args.seed,
-                            progress=None if args.quiet else _progress_bar("convergence"))
+                            progress=None if args.quiet else progress_bar("convergence"))
     res["seconds"] = time.perf_counter() - t0
     out = _out_dir(args)
     if out:
         plot_convergence(res, os.path.join(out, f"convergence_lam{args.lam:g}.png"))
         with open(os.path.join(out, f"convergence_lam{args.lam:g}.json"), "w") as fh:
-            json.dump(_to_jsonable(res), fh, indent=2)
+            json.dump(to_jsonable(res), fh, indent=2)
     _emit(res, args.json, f"order_F2 = {res['order_F2']:.3f}, order_F4 = {res['order_F4']:.3f} "
                           f"(truncated theory: {res['order_F2_truncated']:.3f}, "
                           f"{res['order_F4_truncated']:.3f})")

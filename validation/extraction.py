@@ -76,8 +76,10 @@ def random_flow(rng) -> np.ndarray:
     return G - np.trace(G) / 3.0 * np.eye(3)
 
 
-def _part_params(part):
-    return {"kappa": (1.0, 0.0), "z0": (0.0, 1.0), "flow": (0.0, 0.0)}[part]
+def _part_inputs(part, flow):
+    """(κ̄, Z0, flow) of one linear part: κ̄ = 1, Z0 = 1 or the flow alone."""
+    kb, z0 = {"kappa": (1.0, 0.0), "z0": (0.0, 1.0), "flow": (0.0, 0.0)}[part]
+    return kb, z0, (flow if part == "flow" else np.zeros((3, 3)))
 
 
 def bim_sampler(lam, degree, solve_kw=None, reuse=True):
@@ -93,8 +95,7 @@ def bim_sampler(lam, degree, solve_kw=None, reuse=True):
         if cache is not None and current["state"] is not state:
             cache.clear()
             current["state"] = state
-        kb, z0 = _part_params(part)
-        G = flow if part == "flow" else np.zeros((3, 3))
+        kb, z0, G = _part_inputs(part, flow)
         r = full_projections(state, eps, lam, kb, z0, G, degree, solve_kw=solve_kw, cache=cache)
         return r["F2"], r["F4"]
 
@@ -105,8 +106,7 @@ def reduced_sampler(coeffs: CoefficientSet):
     """Sampler evaluating the reduced model's P2[F2], P4[F4] with the set ``coeffs``."""
 
     def sampler(state, eps, part, flow):
-        kb, z0 = _part_params(part)
-        G = flow if part == "flow" else np.zeros((3, 3))
+        kb, z0, G = _part_inputs(part, flow)
         r = reduced_projections(state, eps, coeffs, kb, z0, G)
         return r["F2"], r["F4"]
 

@@ -23,7 +23,7 @@ import numpy as np
 from reduced.basis import B2, N2, N4, eval_f2, eval_f4, eval_y2, eval_y4, sphere_cubature
 from reduced.coefficients import CoefficientSet
 from reduced.flows import decompose
-from reduced.projections import project_terms, rotation_generators
+from reduced.projections import project_terms
 
 __all__ = [
     "ShapeState",
@@ -164,10 +164,12 @@ def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, s
         kw["prepared"] = prepared
     sol = bim.solve(surf, lam=lam, kappa=kappa_bar / eps, flow=G, tension_mean=z0 / eps, **kw)
     p2, p4 = project_grid(sol.points, sol.weights, sol.dfdt)
-    R2o, R4o = rotation_generators(Om)
-    R2a, R4a = rotation_generators(a)
-    F2 = p2 + eps * ((R2o + eps * R2a) @ state.c2)
-    F4 = p4 + eps * eps * ((R4o + eps * R4a) @ state.c4)
+    # P_k[(∇f_k × x)·ω] is linear in ω = Ω + ε a: project the two real parts separately
+    zero = np.zeros((3, 3))
+    rot_o = project_terms(state.c2, state.c4, zero, Om)
+    rot_a = project_terms(state.c2, state.c4, zero, a)
+    F2 = p2 + eps * (rot_o["rot f2"][0] + eps * rot_a["rot f2"][0])
+    F4 = p4 + eps * eps * (rot_o["rot f4"][1] + eps * rot_a["rot f4"][1])
     return {"F2": F2, "F4": F4, "solution": sol}
 
 

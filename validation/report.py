@@ -10,17 +10,17 @@ appendix-as-printed ("present") and the printed values, and writes the errata re
 from __future__ import annotations
 
 import json
-import math
 import os
-import sys
 import time
 from pathlib import Path
 
 from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, CoefficientSet
 
+from .output import progress_bar, to_jsonable
 from .rational import DENOMINATORS, _denominator
 
-__all__ = ["REFERENCE_FILE", "load_reference", "corrected_coefficients", "errata_markdown",
+__all__ = ["REFERENCE_FILE", "load_reference", "corrected_coefficients", "add_corrected_tables",
+           "errata_markdown",
            "coefficient_rows", "run_headline", "MISPRINTS"]
 
 REFERENCE_FILE = Path(__file__).resolve().parents[1] / "data" / "coefficients_reference.json"
@@ -83,6 +83,29 @@ def corrected_coefficients(reference: dict):
         return CoefficientSet.from_dict(lam, vals, source="full solver (recovered numerators)")
 
     return make
+
+
+def add_corrected_tables(result: dict, reference: dict | None = None, progress=True,
+                         omega_in_f4=True) -> dict:
+    """Add the ``"corrected"`` rows to a :func:`reduced.tables.tables` result, in place.
+
+    They are the same fits with the coefficient set rebuilt from the integer numerators
+    recovered from the full solver (``reference``, default the stored one; nothing is added when
+    no reference exists).
+    """
+    from reduced.tables import tables
+
+    if reference is None:
+        if not REFERENCE_FILE.exists():
+            return result
+        reference = load_reference()
+    corr = tables(coeffs=corrected_coefficients(reference), progress=progress,
+                  omega_in_f4=omega_in_f4, omega_variants=False)
+    for key in ("lambda_c0", "lambda_cinf"):
+        result[key]["corrected"] = corr[key]["present"]
+        result[key]["corrected"]["source"] = ("integer numerators recovered from the full solver, "
+                                              "data/coefficients_reference.json")
+    return result
 
 
 def _fmt(v):
@@ -195,20 +218,7 @@ def run_headline(out, lams=(0.5, 1.0, 4.0), degree=8, radius=0.1, n_points=16, n
     t0 = time.perf_counter()
 
     def bar(desc):
-        if not progress:
-            return None
-        from tqdm import tqdm
-
-        b = tqdm(desc=desc, file=sys.stderr, leave=False)
-
-        def cb(done, total):
-            b.total = total
-            b.n = done
-            b.refresh()
-            if done >= total:
-                b.close()
-
-        return cb
+        return progress_bar(desc) if progress else None
 
     comparisons = {}
     for lam in lams:
@@ -229,11 +239,7 @@ def run_headline(out, lams=(0.5, 1.0, 4.0), degree=8, radius=0.1, n_points=16, n
         from reduced.tables import tables
 
         tables_result = tables(progress=progress, omega_variants=False)
-        if reference is not None:
-            corr = tables(coeffs=corrected_coefficients(reference), progress=progress,
-                          omega_variants=False)
-            for key in ("lambda_c0", "lambda_cinf"):
-                tables_result[key]["corrected"] = corr[key]["present"]
+        add_corrected_tables(tables_result, reference, progress=progress)
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
                 "flag_tol": flag_tol}
     md = errata_markdown(comparisons, settings, reference, conv, tables_result)
@@ -242,17 +248,5 @@ def run_headline(out, lams=(0.5, 1.0, 4.0), degree=8, radius=0.1, n_points=16, n
     result = {"settings": settings, "comparisons": comparisons, "convergence": conv,
               "tables": tables_result, "seconds": time.perf_counter() - t0}
     with open(os.path.join(out, "errata.json"), "w") as fh:
-        json.dump(_jsonable(result), fh, indent=1)
+        json.dump(to_jsonable(result), fh, indent=1)
     return result
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    if hasattr(obj, "item"):
-        return _jsonable(obj.item())
-    return obj
