@@ -4,6 +4,8 @@ Public interface (see /work/shared/spec/API.md): :class:`Surface`, :class:`SHGri
 :func:`solve`, :class:`Solution`, the membrane forces, and the layer-operator assembly.
 """
 
+from ._threads import blas_threads, set_blas_threads
+from .flows import SHEAR
 from .force import bending_force, helfrich_force, tension_force
 from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .sh import SHGrid, resample
@@ -22,6 +24,9 @@ from .solver import (
 from .surface import Surface
 
 __all__ = [
+    "SHEAR",
+    "blas_threads",
+    "set_blas_threads",
     "Surface",
     "SHGrid",
     "resample",

@@ -36,7 +36,8 @@ def tension_force_batch(sg, zc):
 
 
 def density_batch(grid, F):
-    """Cartesian SH coefficients (3·ncoef, B) (component-major) of forces F (n, 3, B)."""
+    """Cartesian SH coefficients (3·ncoef, B) (component-major) of forces F (n, 3, B), to
+    the band limit of ``grid`` (the solver passes its density grid, degree p + 1)."""
     B = F.shape[2]
     g = np.asarray(F).reshape(grid.nlat, grid.nphi, 3 * B) * grid.weights[:, :, None]
     c = op._proj(grid, grid.PT, g)  # (ncoef, 3B)

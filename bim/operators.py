@@ -19,10 +19,15 @@ the *adjoint* transforms (kernel weights → coefficient functional), so the den
 cost O(p⁵) to build and are then reused for every right-hand side. The target side is
 Galerkin-projected onto vector spherical harmonics (VSH, see :mod:`bim.quadrature`):
 
-* ``S_fun`` (nphi, nlat, 6, ncoef): for every target (latitude j, longitude k) the six
+* ``S_fun`` (nphi, nlat, 6, ncoef_d): for every target (latitude j, longitude k) the six
   distinct components ``G_ic`` (xx, yy, zz, xy, xz, yz; G is symmetric) of the single-layer
   functional on the SH coefficients of a density *rotated by Rz(φ_k)* (the target's
-  longitude); the area element J is inside;
+  longitude); the area element J is inside. The density's Cartesian components have
+  degree ≤ p + 1 (``ncoef_d = (p + 2)²``): a force of VSH degree p — the top degree of
+  the velocity and the tension — has Cartesian components of degrees p − 1 and p + 1, so
+  a degree-p truncation of the density would keep only one combination of its radial and
+  Ψ parts, and the degree-p shape modes would not move (issue 7). The rotated grid
+  therefore has degree q ≥ p + 1;
 * ``D_fun`` (nphi, nlat, 3, 3·ncoef): the integral part ``∫ K (v(x') ...) N dA'`` at the
   targets from the VSH coefficients of v rotated by Rz(φ_k), and ``local`` (nlat, nphi, 3,
   3), the pointwise matrix ``−Σ_q K N J W − ½ I`` that multiplies v(x) (applied on the fly);
@@ -170,9 +175,9 @@ _SYM33 = _SYM9.reshape(3, 3)
 class LayerOperators:
     """Assembled layer operators (see module docstring) and assembly timings.
 
-    ``S_fun`` (nphi, nlat, 6, ncoef: G_xx, G_yy, G_zz, G_xy, G_xz, G_yz) gives the single
-    layer at the n target grid points
-    from the Cartesian SH coefficients of the density, ``D_fun`` (nphi, nlat, 3, 3·ncoef)
+    ``S_fun`` (nphi, nlat, 6, (p + 2)²: G_xx, G_yy, G_zz, G_xy, G_xz, G_yz) gives the single
+    layer at the n target grid points from the Cartesian SH coefficients of the density
+    (degree ≤ p + 1), ``D_fun`` (nphi, nlat, 3, 3·ncoef)
     the integral part of the double layer from the VSH coefficients of v, both acting on
     the coefficients rotated by ``Rz(φ_k)`` for the target longitude k (:meth:`_rotated`).
     The Galerkin (VSH) projection over the targets is applied to the product, which is
@@ -191,15 +196,27 @@ class LayerOperators:
     rot_s: np.ndarray
     timings: dict = field(default_factory=dict)
 
+    @property
+    def density_degree(self):
+        """Band limit p + 1 of the Cartesian density coefficients of the single layer."""
+        return self.p + 1
+
+    @property
+    def density_grid(self):
+        """Default grid of :meth:`single`: ``sphere_grid(p + 1)``."""
+        return qd.sphere_grid(self.p + 1)
+
     def _rotated(self, a):
         """Coefficients (nc, ncoef, B) -> (nphi, nc·ncoef, B): ``Rz(φ_k)`` applied per target
         longitude k (the functional of target k acts on ``a_k[n] = cos(m_n φ_k) a[n] +
         sin(m_n φ_k) a[partner(n)]``, partner(n) the index of (l, −m): the coefficients
-        of ``u -> a(Rz(φ_k) u)``, as :func:`bim.quadrature.rotate_z`)."""
-        partner, _ = qd.partner_index(self.p)
+        of ``u -> a(Rz(φ_k) u)``, as :func:`bim.quadrature.rotate_z`). Any degree up to
+        the density degree p + 1."""
         nc, ncoef, B = a.shape
-        out = (self.rot_c[:, None, :, None] * a[None]
-               + self.rot_s[:, None, :, None] * a[None][:, :, partner])
+        partner, _ = qd.partner_index(int(round(np.sqrt(ncoef))) - 1)
+        c, s = self.rot_c[:, :ncoef], self.rot_s[:, :ncoef]
+        out = (c[:, None, :, None] * a[None]
+               + s[:, None, :, None] * a[None][:, :, partner])
         return out.reshape(self.grid.nphi, nc * ncoef, B)
 
     def _product(self, mat, a):
@@ -223,22 +240,25 @@ class LayerOperators:
         out = np.empty((nphi, fun.shape[1], a.shape[1]), dtype=np.result_type(mat, a))
         for k in range(nphi):
             g = fun[k]
-            gk = self.rot_c[k] * g + self.rot_s[k, partner] * g[..., partner]
+            gk = self.rot_c[k, :ncoef] * g + self.rot_s[k, partner] * g[..., partner]
             np.matmul(gk.reshape(fun.shape[1], nc * ncoef), a, out=out[k])
         return out
 
     def single_values(self, dens):
-        """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef, B)
-        (Cartesian, component-major)."""
+        """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef_d, B)
+        (Cartesian, component-major, degree ≤ p + 1: ncoef_d = (p + 2)²)."""
         dens = np.asarray(dens)
         if np.iscomplexobj(dens) and not np.iscomplexobj(self.S_fun):
             B = dens.shape[1]
             out = self.single_values(np.concatenate([dens.real, dens.imag], axis=1))
             return out[..., :B] + 1j * out[..., B:]
         nphi, nlat = self.grid.nphi, self.grid.nlat
-        ncoef = (self.p + 1) ** 2
+        ncoef = (self.p + 2) ** 2
+        if dens.shape[0] != 3 * ncoef:
+            raise ValueError(f"density coefficients must have {3 * ncoef} rows (degree "
+                             f"p + 1 = {self.p + 1}), got {dens.shape[0]}")
         B = dens.shape[1]
-        partner, _ = qd.partner_index(self.p)
+        partner, _ = qd.partner_index(self.p + 1)
         if B >= MANY_COLUMNS:  # dense matrices: rotate the functionals, not the input
             vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(self.S_fun, dens))
             for k in range(nphi):
@@ -275,13 +295,18 @@ class LayerOperators:
         return vals + np.einsum("ijab,ijbk->ijak", self.local, v)
 
     def single_from_coeffs(self, density_coeffs):
-        """VSH coefficients (3, ncoef) of ``S[σ]`` from σ's Cartesian coefficients (3·ncoef,)."""
+        """VSH coefficients (3, ncoef) of ``S[σ]`` from σ's Cartesian coefficients
+        (3·(p + 2)²,), degree ≤ p + 1."""
         vals = self.single_values(np.asarray(density_coeffs).reshape(-1, 1))
         return vsh_analysis(self.grid, vals.reshape(-1, 3))
 
-    def single(self, sigma):
-        """VSH coefficients (3, ncoef) of ``S[σ]`` for a density σ (n, 3) on the grid."""
-        return self.single_from_coeffs(cart_analysis(self.grid, sigma))
+    def single(self, sigma, grid=None):
+        """VSH coefficients (3, ncoef) of ``S[σ]`` for a density σ (n, 3) given at the nodes
+        of ``grid`` (a :class:`bim.quadrature.SphereGrid` resolving degree p + 1; default
+        :attr:`density_grid`)."""
+        grid = self.density_grid if grid is None else grid
+        dgrid = qd.sphere_grid(self.p + 1, grid.nlat, grid.nphi)
+        return self.single_from_coeffs(cart_analysis(dgrid, sigma))
 
     def double(self, v_vsh):
         """VSH coefficients (3, ncoef) of ``D[v]`` for v given by VSH coefficients."""
@@ -289,24 +314,37 @@ class LayerOperators:
         return vsh_analysis(self.grid, vals.reshape(-1, 3))
 
     def galerkin_single(self):
-        """The dense Galerkin matrix (3·ncoef × 3·ncoef) of the single layer."""
-        n3 = 3 * (self.p + 1) ** 2
-        vals = self.single_values(np.eye(n3))
-        return _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None]).reshape(n3, -1)
+        """The dense Galerkin matrix (3·ncoef × 3·(p + 2)²) of the single layer, from the
+        Cartesian density coefficients (degree ≤ p + 1) to the VSH of S[σ] (degree ≤ p)."""
+        vals = self.single_values(np.eye(3 * (self.p + 2) ** 2))
+        out = _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None])
+        return out.reshape(3 * (self.p + 1) ** 2, -1)
 
 
 #: largest odd-degree coefficient of f, relative to the largest coefficient, for which a
 #: shape counts as centro-symmetric (``f(−x) = f(x)``): rounding of an even function's
-#: analysis; a genuine odd part, however small, above it disables the shortcut.
+#: analysis; a genuine odd part, however small, above it disables the shortcut. The real
+#: and imaginary parts are judged separately, each against its own scale.
 CENTRO_SYMMETRY_TOL = 1e-15
 
 
 def is_centro_symmetric(f_coeffs, p):
-    """True when f has no odd-degree part above :data:`CENTRO_SYMMETRY_TOL` (relative)."""
-    a = np.abs(np.asarray(f_coeffs))
+    """True when f has no odd-degree part above :data:`CENTRO_SYMMETRY_TOL`.
+
+    Complex f: the real and imaginary parts must each be centro-symmetric relative to
+    their own largest coefficient. A complex step ``f + i h Y_lm`` (h ~ 1e-20) along an odd
+    Y_lm from an even base has an odd part far below the tolerance relative to |f|, yet it
+    carries the whole derivative: it must take the general path.
+    """
+    a = np.asarray(f_coeffs)
     odd = degree_order(p)[0] % 2 == 1
-    scale = a.max() if a.size else 0.0
-    return bool(scale == 0.0 or a[odd].max(initial=0.0) <= CENTRO_SYMMETRY_TOL * scale)
+    parts = (a.real, a.imag) if np.iscomplexobj(a) else (a,)
+    for part in parts:
+        mag = np.abs(part)
+        scale = mag.max() if mag.size else 0.0
+        if scale > 0.0 and mag[odd].max(initial=0.0) > CENTRO_SYMMETRY_TOL * scale:
+            return False
+    return True
 
 
 def _inversion_signs(p):
@@ -323,8 +361,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     Parameters
     ----------
     f_coeffs : (ncoef,) real or complex SH coefficients of f (degree p, bim.sh convention).
-    p : int, band limit of shape, densities and velocity.
-    q : int, optional, degree of the rotated quadrature grid (default p).
+    p : int, band limit of the shape and the velocity (the density has degree p + 1).
+    q : int, optional, degree of the rotated quadrature grid, >= p + 1 (default p + 1).
     double : bool, also assemble the double layer.
     symmetry : {"auto", "none"}
         "auto": for a centro-symmetric f (:func:`is_centro_symmetric`) compute only the
@@ -348,25 +386,29 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     -------
     LayerOperators
     """
-    q = p if q is None else int(q)
+    pd = p + 1  # density degree: a degree-p VSH has Cartesian components of degree p ± 1
+    q = pd if q is None else int(q)
     a_f = np.asarray(f_coeffs)
     ncoef = (p + 1) ** 2
+    ncoef_d = (pd + 1) ** 2
     if a_f.shape != (ncoef,):
         raise ValueError(f"f_coeffs must have shape ({ncoef},), got {a_f.shape}")
+    if q < pd:
+        raise ValueError(f"quadrature degree q = {q} below the density degree p + 1 = {pd}")
     if symmetry not in ("auto", "none"):
         raise ValueError(f"symmetry must be 'auto' or 'none', got {symmetry!r}")
     dtype = complex if np.iscomplexobj(a_f) else float
     t0 = time.perf_counter()
     base = qd.sphere_grid(p)
-    rg, W = qd.rotated_grid(q, p)
+    rg, W = qd.rotated_grid(q, pd)  # tables to the density degree
+    rg_f = qd.sphere_grid(p, rg.nlat, rg.nphi)  # the same nodes, tables to the shape degree
     nlat, nphi = base.nlat, base.nphi
     nq = rg.nlat * rg.nphi
     Wq = np.repeat(W, rg.nphi)
-    wig = qd.grid_wigner(p)
+    wig = qd.grid_wigner(pd, p)
     partner, m_of = qd.partner_index(p)
-    l_of, _ = degree_order(p)
     rho_b, _, NJ_b, _, J_b = radial_geometry(base, a_f[:, None])
-    Sfun = np.empty((nphi, nlat, 6, ncoef), dtype=dtype)
+    Sfun = np.empty((nphi, nlat, 6, ncoef_d), dtype=dtype)
     Dfun = np.empty((nphi, nlat, 3, 3 * ncoef), dtype=dtype) if double else None
     D5 = Dfun.reshape(nphi, nlat, 3, 3, ncoef) if double else None  # a view: (k, j, i, s, ·)
     local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
@@ -385,10 +427,10 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         t1 = time.perf_counter()
         blocks = wig[j]
         Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
-        c = qd.apply_wigner(blocks, a_z, transpose=True)  # shape rotated to each target
-        rho = 1.0 + _synth(rg, rg.P, c).reshape(nq, nphi)
-        g_t = _synth(rg, rg.dP, c).reshape(nq, nphi)
-        g_p = _synth(rg, rg.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)  # (1/sinθ)∂φ
+        c = qd.apply_wigner(blocks[:p + 1], a_z, transpose=True)  # shape rotated to targets
+        rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, nphi)
+        g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, nphi)
+        g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)  # ∂φ/sinθ
         rho_t = np.ascontiguousarray(rho_b[j, :, 0])
         t2 = time.perf_counter()
         kernel(rho_t, rho, g_t, g_p, Wd, Q.astype(dtype), frame, rg.nphi, double, WT, KS)
@@ -396,10 +438,10 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         # adjoint transforms on the rotated grid (one shared Fourier step for S and D)
         h, hv = _proj_layers_t(rg, WT, 6 * nphi, 3 * nphi if double else 0)
         # single layer: functional on the original-frame density coefficients
-        h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef, 6, nphi)
+        h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef_d, 6, nphi)
         Sfun[:, j] = np.transpose(h, (2, 1, 0))  # Rz(φ_k) is applied to the input instead
-        if double:
-            hv = qd.apply_wigner(blocks, hv.reshape(ncoef, 9 * nphi),
+        if double:  # v has degree p: the functionals of degree p + 1 are dropped
+            hv = qd.apply_wigner(blocks[:p + 1], hv[:ncoef].reshape(ncoef, 9 * nphi),
                                  transpose=False).reshape(ncoef, 3, 3, nphi)  # (·, vsh, i, k)
             D5[:, j] = np.transpose(hv, (3, 2, 1, 0))  # one strided copy, no temporary
             Ks = np.moveaxis(KS.sum(axis=0)[_SYM9], 0, 1).reshape(nphi, 3, 3)
@@ -409,7 +451,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         tim["kernel"] += t3 - t2
         tim["adjoint"] += t4 - t3
     if use_sym:  # southern latitudes by inversion (see Notes)
-        par, vsign = _inversion_signs(p)
+        par = _inversion_signs(pd)[0]
+        vsign = _inversion_signs(p)[1]
         half = nlat // 2
         south = np.arange(nlat - 1, nlat - 1 - half, -1)  # j' = nlat−1−j for j < half
         kk = (np.arange(nphi) + nphi // 2) % nphi  # k' for k
@@ -419,9 +462,11 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             local[south[:, None], kk[None, :]] = local[:half]
     tim["symmetry"] = bool(use_sym)
     tim["total"] = time.perf_counter() - t0
-    # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z)
-    rot_c = np.ascontiguousarray(np.cos(m_of[None, :] * alpha[:, None]))
-    rot_s = np.ascontiguousarray(np.sin(m_of[None, :] * alpha[:, None]))
+    # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z), to the
+    # density degree; velocities use the leading (p + 1)² columns
+    m_d = qd.partner_index(pd)[1]
+    rot_c = np.ascontiguousarray(np.cos(m_d[None, :] * alpha[:, None]))
+    rot_s = np.ascontiguousarray(np.sin(m_d[None, :] * alpha[:, None]))
     return LayerOperators(p, q, base, Sfun, Dfun, local, NJ_b[..., 0].reshape(-1, 3),
                           J_b[..., 0].reshape(-1), rot_c, rot_s, tim)
 

@@ -380,10 +380,13 @@ def wigner_y(p, angles):
 
 
 @lru_cache(maxsize=8)
-def grid_wigner(p):
-    """:func:`wigner_y` at the latitudes of ``sphere_grid(p)``, as per-latitude lists."""
-    blocks = wigner_y(p, sphere_grid(p).theta)
-    return [[b[j] for b in blocks] for j in range(p + 1)]
+def grid_wigner(p, lat_degree=None):
+    """:func:`wigner_y` to degree p at the latitudes of ``sphere_grid(lat_degree)`` (default
+    p), as per-latitude lists (the layer assembly rotates densities of degree p + 1 to the
+    targets of the degree-p grid)."""
+    lat = p if lat_degree is None else int(lat_degree)
+    blocks = wigner_y(p, sphere_grid(lat).theta)
+    return [[b[j] for b in blocks] for j in range(lat + 1)]
 
 
 def apply_wigner(blocks, a, transpose):

@@ -49,6 +49,7 @@ from . import operators as op
 from . import quadrature as qd
 from .force import bending_force, tension_force
 from .sh import degree_order
+from ._threads import limit_blas_threads
 from .surface import Surface
 
 __all__ = ["solve", "prepare", "Prepared", "system_matrix", "Solution", "ConvergenceWarning",
@@ -204,7 +205,7 @@ DIRECT_RESIDUAL_TOL = 1e-10
 #: low-degree solves, ε ≤ 0.25 at p = 4..10, give 2e-6..7e-5 with ∂t f errors of 1e-3..1e-1:
 #: the defect is a weak, one-sided indicator, so only gross failures warn).
 VOLUME_DEFECT_WARN = 1e-3
-#: spectral tail of ∂t f above which a real solve warns that it is under-resolved: 10%
+#: spectral tail of ∂t f above which a solve warns that it is under-resolved: 10%
 #: (errors of order one; the ε = 0.75 and 1.0 shapes of docs/bim.md at p ≤ 24). Smaller
 #: tails are normal in low-degree exploratory solves and are only reported.
 SPECTRAL_TAIL_WARN = 0.1
@@ -246,6 +247,7 @@ class Prepared:
     ops: object
     sg: object
     grid: object
+    dgrid: object
     out_grid: object
     inv3: np.ndarray
     tor: np.ndarray
@@ -268,15 +270,16 @@ class Prepared:
 
 def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=True):
     """Bytes held by a preparation of degree p: the dense layer functionals (``S_fun``: 6
-    components of G per target, and ``D_fun``: 9 per target unless λ = 1, each on ncoef
-    coefficients; :class:`bim.operators.LayerOperators`) and, for ``method="direct"``, the
-    system matrix and its LU factors. p = 32, real, λ ≠ 1: 285 MB; p = 64: 4.3 GB (grows
-    as p⁴)."""
+    components of G per target on the (p + 2)² density coefficients, and ``D_fun``: 9 per
+    target on the (p + 1)² velocity coefficients, unless λ = 1;
+    :class:`bim.operators.LayerOperators`) and, for ``method="direct"``, the system matrix
+    and its LU factors. p = 32, real, λ ≠ 1: 292 MB; p = 64: 4.4 GB (grows as p⁴)."""
     item = 16 if is_complex else 8
     ncoef = (p + 1) ** 2
     targets = (p + 1) * (2 * p + 2)
-    ncomp = 6 if lam == 1.0 else 6 + 9  # no double layer at λ = 1
-    total = ncomp * targets * ncoef * item
+    total = 6 * targets * (p + 2) ** 2 * item  # densities of degree p + 1
+    if lam != 1.0:  # no double layer at λ = 1
+        total += 9 * targets * ncoef * item
     if method == "direct":
         nsys = ncoef if (lam == 1.0 and lam1_shortcut) else 4 * ncoef
         total += 2 * nsys * nsys * item
@@ -295,6 +298,7 @@ def _check_method(method):
         raise ValueError(f"method must be 'auto', 'direct' or 'gmres', got {method!r}")
 
 
+@limit_blas_threads
 def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
             lam1_shortcut=True, memory_limit=None, symmetry="auto"):
     """Assemble everything of :func:`solve` that depends only on the shape and on λ.
@@ -341,12 +345,14 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
                       f"from 1e-12", ConvergenceWarning, stacklevel=2)
     t0 = time.perf_counter()
     p = surf.degree
-    q = p if quad_degree is None else int(quad_degree)
+    q = p + 1 if quad_degree is None else int(quad_degree)
     qg = max(surf.upsample, 2 * p) if geometry_degree is None else int(geometry_degree)
-    if qg < p:
-        raise ValueError(f"geometry_degree {qg} below the degree {p}")
-    if q < p:
-        raise ValueError(f"quad_degree {q} below the degree {p}")
+    if qg < p + 1:
+        raise ValueError(f"geometry_degree {qg} below p + 1 = {p + 1} (forces of degree "
+                         f"p + 1 are analysed on it)")
+    if q < p + 1:
+        raise ValueError(f"quad_degree {q} below p + 1 = {p + 1} (the rotated grid must "
+                         f"resolve the force densities, whose degree is p + 1)")
     if method == "auto":
         method = "direct" if p <= DIRECT_MAX_DEGREE else "gmres"
     need = memory_estimate(p, lam, surf.is_complex, method, lam1_shortcut)
@@ -358,6 +364,7 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
                          f"operators (limit {memory_limit / 1e9:.2f} GB): lower the degree")
     sg = surf if qg == surf.upsample else Surface(surf.coeffs, p, upsample=qg)
     grid = qd.sphere_grid(p, sg.grid.nlat, sg.grid.nphi)  # nodes of sg.grid
+    dgrid = qd.sphere_grid(p + 1, sg.grid.nlat, sg.grid.nphi)  # force densities, degree p+1
     out_grid = qd.sphere_grid(p, surf.grid.nlat, surf.grid.nphi)
     shortcut = lam1_shortcut and lam == 1.0
     ops = op.assemble_layers(surf.coeffs, p, q, double=not shortcut and lam != 1.0,
@@ -365,7 +372,7 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
     t1 = time.perf_counter()
     inv3, tor, schur = _tension_blocks(lam, p)
     P = Prepared(p, q, qg, lam, method, shortcut, surf.coeffs.copy(), surf.upsample,
-                 surf.is_complex, ops, sg, grid, out_grid, inv3, tor, schur)
+                 surf.is_complex, ops, sg, grid, dgrid, out_grid, inv3, tor, schur)
     if not shortcut:
         NJw = (sg.N * (sg.J * sg.grid.weights)[:, None]).reshape(grid.nlat, grid.nphi, 3, 1)
         P.phi_N = op._vsh_proj(grid, NJw)[..., 0] / sg.area()
@@ -385,7 +392,7 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
 # ------------------------------------------------------------------ operator pieces
 def _single(P, F):
     """VSH coefficients (3, ncoef) of S[F] for a force F (n_g, 3) on the geometry grid."""
-    return P.ops.single_from_coeffs(op.cart_analysis(P.grid, F).reshape(-1))
+    return P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, F).reshape(-1))
 
 
 def _v_bend(P):
@@ -483,7 +490,7 @@ def _single_tension_matrix(P):
     for s in range(0, ncoef, dn.COLUMN_CHUNK):
         eye = np.eye(ncoef)[:, s:s + dn.COLUMN_CHUNK]
         F = dn.tension_force_batch(P.sg, eye)
-        cols.append(dn.single_batch(P.ops, dn.density_batch(P.grid, F)))
+        cols.append(dn.single_batch(P.ops, dn.density_batch(P.dgrid, F)))
     return np.concatenate(cols, axis=1)
 
 
@@ -563,6 +570,7 @@ def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter):
     return x, hist, "gmres"
 
 
+@limit_blas_threads
 def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=None,
           geometry_degree=None, tol=GMRES_TOL, maxiter=300, lam1_shortcut=True,
           prepared=None, method="auto", skip_zero_terms=True, symmetry="auto"):
@@ -582,9 +590,9 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
         None: free tension (Z̄ unknown, all Galerkin inextensibility equations imposed);
         a number: prescribed ``Z̄ = (1/4π)∫ Z d²x``, the degree-0 equation dropped.
     quad_degree : int, optional
-        Degree q >= p of the rotated singular-quadrature grids (default p: measured on
-        ε = 0.2 shapes, a larger q does not change ∂t f beyond the Galerkin truncation
-        error, e.g. 3.5e-13 at p = 32 for both q = 32 and q = 36).
+        Degree q >= p + 1 of the rotated singular-quadrature grids (default p + 1, the
+        degree of the force densities; measured on ε = 0.2 shapes, a larger q does not
+        change ∂t f beyond the Galerkin truncation error).
     geometry_degree : int, optional
         Grid degree on which forces and the inextensibility constraint are evaluated and
         projected (default ``max(surf.upsample, 2p)``).
@@ -707,7 +715,7 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
     top = (p - 1) ** 2 if p >= 4 else ncoef  # degrees p−1 and p
     norm = np.sqrt(np.sum(np.abs(cf) ** 2))
     tail = float(np.sqrt(np.sum(np.abs(cf[top:]) ** 2)) / norm) if norm > 0 else 0.0
-    if tail > SPECTRAL_TAIL_WARN and not cplx:  # complex steps: Re ∂t f may be pure noise
+    if tail > SPECTRAL_TAIL_WARN:  # real and complex solves alike (|c| of complex c)
         warnings.warn(f"under-resolved: the degrees p−1, p = {p} hold a fraction {tail:.1e} > "
                       f"{SPECTRAL_TAIL_WARN:.0e} of ∂t f (expect errors of that order; raise "
                       f"the degree)", ConvergenceWarning, stacklevel=2)

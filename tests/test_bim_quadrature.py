@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import bim
 from bim import operators as op
 from bim import quadrature as qd
 from bim.sh import SHGrid
@@ -126,9 +127,11 @@ def test_sphere_eigenvalues(sphere_ops):
                 else:
                     want_s[2, k], want_d[2, k] = s_phi, d_phi
                 err_d = max(err_d, np.abs(ops.double(c) - want_d).max())
-                if l < p:  # a degree-p VSH density has Cartesian degree p+1
-                    dens = op.vsh_synthesis(ops.grid, c)
-                    err_s = max(err_s, np.abs(ops.single(dens) - want_s).max())
+                # every degree up to p: a degree-p VSH density has Cartesian degree p + 1,
+                # which the density grid resolves
+                dgrid = ops.density_grid
+                dens = op.vsh_synthesis(qd.sphere_grid(p, dgrid.nlat, dgrid.nphi), c)
+                err_s = max(err_s, np.abs(ops.single(dens) - want_s).max())
     assert err_s < SPHERE_EIG_TOL
     assert err_d < SPHERE_EIG_TOL
 
@@ -156,7 +159,9 @@ def test_single_layer_of_normal_vanishes(shape):
         sh = SHGrid(p)
         f = _shape(sh.points, 0.3) if shape == "random" else _ellipsoid(sh.points)
         ops = op.assemble_layers(sh.analysis(f), p, double=False)
-        errs[p] = np.abs(ops.single(ops.NJ / ops.J[:, None])).max()
+        surf = bim.Surface(sh.analysis(f), p, upsample=2 * p)
+        grid = qd.sphere_grid(p, surf.grid.nlat, surf.grid.nphi)
+        errs[p] = np.abs(ops.single(surf.N, grid=grid)).max()
         assert errs[p] < SN_TOL[p], (p, errs[p])
     assert errs[16] < 0.2 * errs[12]
 
@@ -193,7 +198,7 @@ def test_layer_input_rotation_convention():
         want = g.evaluate(a[0], u @ _rz(phi).T)  # a(Rz(φ_k) u)
         np.testing.assert_allclose(g.evaluate(rot[k, 0], u), want, rtol=0, atol=TRANSFORM_TOL)
     # a complex density is applied to its real and imaginary parts (real operator)
-    shape = (3 * (p + 1) ** 2, 2)
+    shape = (3 * (p + 2) ** 2, 2)  # density coefficients: degree p + 1
     dens = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
     got = ops.single_values(dens)
     want = ops.single_values(dens.real) + 1j * ops.single_values(dens.imag)
@@ -206,8 +211,8 @@ def test_layer_products_many_columns_match_single_columns():
     p = 6
     rng = np.random.default_rng(12)
     ops = op.assemble_layers(0.05 * rng.standard_normal((p + 1) ** 2), p)
-    X = rng.standard_normal((3 * (p + 1) ** 2, op.MANY_COLUMNS))
-    for fn in (ops.single_values, ops.double_values):
+    for fn, ncoef in ((ops.single_values, (p + 2) ** 2), (ops.double_values, (p + 1) ** 2)):
+        X = rng.standard_normal((3 * ncoef, op.MANY_COLUMNS))
         many = fn(X)
         few = np.concatenate([fn(X[:, i:i + 1]) for i in range(X.shape[1])], axis=3)
         np.testing.assert_allclose(many, few, rtol=0, atol=TRANSFORM_TOL * np.abs(few).max())

@@ -48,8 +48,9 @@ def test_memory_limit_is_loud():
     P = bim.prepare(surf, 5.0, method="gmres", memory_limit=need)
     # the estimate counts exactly the stored layer functionals (6 + 9 components per target)
     assert P.ops.S_fun.nbytes + P.ops.D_fun.nbytes == need
-    # p = 64 estimate: 1.7 GB (single layer) + 2.6 GB (double layer), real
-    assert bim.solver.memory_estimate(64, 5.0) == (6 + 9) * 65 * 130 * 65**2 * 8
+    # p = 64 estimate: 1.8 GB (single layer, densities of degree p + 1) + 2.6 GB (double
+    # layer), real
+    assert bim.solver.memory_estimate(64, 5.0) == (6 * 66**2 + 9 * 65**2) * 65 * 130 * 8
 
 
 def test_large_viscosity_contrast_warns():
