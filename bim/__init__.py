@@ -6,6 +6,7 @@ Public interface (see /work/shared/spec/API.md): :class:`Surface`, :class:`SHGri
 
 from ._threads import blas_threads, set_blas_threads
 from .flows import SHEAR
+from .errors import EvolutionError, NoSteadyState
 from .force import bending_force, helfrich_force, tension_force
 from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .sh import SHGrid, resample
@@ -21,9 +22,14 @@ from .solver import (
                      solve,
                      system_matrix,
 )
+from .rates import dfdt_coeffs, sphere_rates
 from .surface import Surface
 
 __all__ = [
+    "EvolutionError",
+    "NoSteadyState",
+    "dfdt_coeffs",
+    "sphere_rates",
     "SHEAR",
     "blas_threads",
     "set_blas_threads",

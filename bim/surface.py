@@ -65,6 +65,8 @@ __all__ = ["Surface", "TRUNCATION_TOL"]
 # above the truncation degree (measured on an oversampled grid), relative to the
 # non-constant part of f.
 TRUNCATION_TOL = 1e-3
+#: allowed deviation of |x|² from 1 for the points given to :meth:`Surface.evaluate`
+UNIT_VECTOR_TOL = 1e-12
 
 
 def _dot(a, b):
@@ -345,3 +347,20 @@ class Surface:
     def volume(self):
         """Enclosed volume ``(1/3)∫ R·N dA = (1/3)∫ (1+f)³ d²x``."""
         return np.sum(self.grid.weights * self.u**3) / 3.0
+
+    def evaluate(self, x):
+        """f at arbitrary unit vectors x (n, 3), by its spherical-harmonic expansion.
+
+        Raises
+        ------
+        ValueError
+            x not of shape (n, 3), non-finite, or not unit vectors (to 1e-12).
+        """
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 2 or x.shape[1] != 3:
+            raise ValueError(f"x must have shape (n, 3), got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("x contains non-finite values")
+        if x.size and np.abs(np.einsum("ki,ki->k", x, x) - 1.0).max() > UNIT_VECTOR_TOL:
+            raise ValueError("x must hold unit vectors (|x| = 1)")
+        return self.grid.evaluate(self.coeffs, x)
