@@ -130,9 +130,13 @@ def lambda_c(delta, ca, coeffs=None, omega_in_f4=True) -> dict:
     }
 
 
-def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label):
+def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label, computed=None):
     rows = []
     for d in deltas:
+        if computed is not None:  # every point computed beforehand (tables' lambda_c_map)
+            lc, kind = computed[(float(d), float(ca), bool(omega_in_f4))]
+            rows.append((d, lc, kind))
+            continue
         r = lambda_c_ca(d, ca, coeffs=coeffs, omega_in_f4=omega_in_f4)
         rows.append((d, r.lambda_c, r.kind))
         if bar is not None:
@@ -142,7 +146,7 @@ def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label):
 
 
 def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
-           omega_variants=True, small_deltas=SMALL_DELTAS) -> dict:
+           omega_variants=True, small_deltas=SMALL_DELTAS, lambda_c_map=None) -> dict:
     """The reduced model's Tables 1 and 2 next to LOT and the printed values.
 
     Parameters
@@ -160,12 +164,22 @@ def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
         (``"present_omega_f4_plain"`` or ``"present_omega_f4_paper"``).
     small_deltas : sequence of float
         Excess areas of the small-Δ asymptotic fit (``"small_delta_asymptotic"``; empty: skip).
+    lambda_c_map : callable, optional
+        ``lambda_c_map(points) -> [(lambda_c, kind), ...]`` for a list of
+        ``(delta, ca, omega_in_f4)`` computed with ``coeffs``: every point at once, e.g. in
+        parallel (:mod:`validation.sweep`); by default they are computed here one by one.
     """
     from tqdm import tqdm
 
     o4 = bool(omega_in_f4)
     other = "present_omega_f4_plain" if o4 else "present_omega_f4_paper"
     variants = [(o4, "present")] + ([(not o4, other)] if omega_variants else [])
+    computed = None
+    if lambda_c_map is not None:
+        points = [(float(d), ca, bool(v)) for ca in (0.0, math.inf) for v, _ in variants
+                  for d in tuple(deltas) + tuple(small_deltas)]
+        computed = dict(zip(points, lambda_c_map(points), strict=True))
+        progress = False
     bar = tqdm(total=2 * len(variants) * (len(deltas) + len(small_deltas)), disable=not progress,
                desc="lambda_c")
     paper = paper_tables()
@@ -174,13 +188,13 @@ def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
         entry = {"lot": {"slope": LOT_SLOPE, "offset": LOT_OFFSET, "fit": "closed form"},
                  "paper": paper[key]}
         for o4, name in variants:
-            rows = _limit_rows(ca, coeffs, o4, deltas, bar, key)
+            rows = _limit_rows(ca, coeffs, o4, deltas, bar, key, computed)
             fit = fit_lambda_c([r[0] for r in rows], [r[1] for r in rows], LINEAR_DELTA_MAX)
             fit["kind"] = sorted({r[2] for r in rows})
             fit["points"] = [{"delta": r[0], "lambda_c": r[1], "kind": r[2]} for r in rows]
             fit["omega_in_f4"] = o4
             if small_deltas:
-                small = _limit_rows(ca, coeffs, o4, small_deltas, bar, key)
+                small = _limit_rows(ca, coeffs, o4, small_deltas, bar, key, computed)
                 fit["small_delta_asymptotic"] = fit_small_delta([r[0] for r in small],
                                                                 [r[1] for r in small])
             fit["limit"] = ("kappa_bar -> inf (extrapolated in 1/kappa_bar^2 from "

@@ -1,0 +1,204 @@
+"""The project's sweepable tasks and the studies built from them (see :mod:`validation.sweep`).
+
+Each task is a module-level function of plain-data inputs that returns plain data; its
+``sweep_deps`` names the sources its result depends on (they key the result store):
+
+- :func:`lambda_c_point`: one reduced-model λ_c at (Δ, Ca), for the tables;
+- :func:`phase_column`: one Ca column of the reduced phase diagram;
+- :func:`coefficient_comparison`: every coefficient extracted from the full solver at one λ;
+- :func:`convergence_point`: one λ's ε-convergence study (as
+  :func:`validation.convergence.convergence_study`);
+- :func:`bench_task`: the full solver's work-precision benchmark (one task: timings of tasks that
+  share the cores are not benchmarks).
+
+The studies (:func:`sweep_tables`, :func:`sweep_phase_diagram`, :func:`sweep_coefficients`,
+:func:`sweep_convergence`) return exactly what the serial functions of ``reduced`` and
+``validation`` return (the tests check it bitwise). A future full-equation sweep (``full-tables``)
+adds one task function here, e.g. ``full_lambda_c_point(delta, ca, degree)``, and maps it with
+``Sweeper.map``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .report import REFERENCE_FILE
+
+__all__ = ["lambda_c_point", "phase_column", "coefficient_comparison", "convergence_point",
+           "bench_task", "sweep_tables", "sweep_phase_diagram", "sweep_coefficients",
+           "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS", "COEFFICIENT_SETS"]
+
+#: the coefficient sets a reduced-model task can name: the appendix's, or the one rebuilt from
+#: the integer numerators recovered from the full solver (data/coefficients_reference.json).
+COEFFICIENT_SETS = ("paper", "corrected")
+_REDUCED_DEPS = ("reduced", "validation.tasks")
+_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.report", "validation.rational", str(REFERENCE_FILE))
+_FULL_DEPS = ("bim", "reduced", "validation")
+_corrected_cache = {}
+
+
+def _coeffs(name):
+    """``None`` (the appendix's set) or the corrected ``lam -> CoefficientSet``."""
+    if name == "paper":
+        return None
+    if name == "corrected":
+        if "make" not in _corrected_cache:
+            from .report import corrected_coefficients, load_reference
+
+            _corrected_cache["make"] = corrected_coefficients(load_reference())
+        return _corrected_cache["make"]
+    raise ValueError(f"unknown coefficient set {name!r}; expected one of {COEFFICIENT_SETS}")
+
+
+def lambda_c_point(delta, ca, omega_in_f4=True, coeffs="paper"):
+    """The reduced model's ``(lambda_c, kind)`` at excess area ``delta`` and capillary ``ca``.
+
+    ``ca`` may be ``0.0`` or ``inf`` (the limits); ``coeffs`` names the coefficient set
+    (:data:`COEFFICIENT_SETS`).
+    """
+    from reduced.stability import lambda_c_ca
+
+    r = lambda_c_ca(float(delta), float(ca), coeffs=_coeffs(coeffs),
+                    omega_in_f4=bool(omega_in_f4))
+    return float(r.lambda_c), r.kind
+
+
+lambda_c_point.sweep_deps = lambda inputs: (_CORRECTED_DEPS if inputs.get("coeffs") == "corrected"
+                                            else _REDUCED_DEPS)
+
+
+#: the phase diagram's defaults (those of :func:`reduced.figures.phase_diagram`).
+PHASE_DIAGRAM_DEFAULTS = {"ca_range": (0.1, 100.0), "lam_range": (0.5, 20.0),
+                          "t_transient": 300.0, "t_window": 150.0}
+
+
+def phase_column(delta, ca, lam_values, t_transient=300.0, t_window=150.0):
+    """One Ca column of the reduced phase diagram: ``{"border": ..., "kind": [...]}``.
+
+    The column is :func:`reduced.figures.phase_diagram` at the single capillary number ``ca``
+    (each column is independent of the others there).
+    """
+    from reduced.figures import phase_diagram
+
+    d = phase_diagram(delta, ca_values=[float(ca)], lam_values=[float(v) for v in lam_values],
+                      progress=False, t_transient=t_transient, t_window=t_window)
+    return {"border": d["tt_border"][0], "kind": [row[0] for row in d["kind"]]}
+
+
+phase_column.sweep_deps = _REDUCED_DEPS
+
+
+def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_points=16,
+                           max_order=2, seed=0, flag_tol=1e-6):
+    """Every appendix coefficient extracted from the full solver at ``lam``, against the paper.
+
+    Returns
+    -------
+    dict
+        ``lam``, ``degree``, ``radius``, ``n_points``, ``n_states``, ``max_order``,
+        ``taylor_error``, ``flag_rel_tol``, ``coefficients`` (:func:`validation.extraction.compare`)
+        ``residual`` (``"part/eq/orderN"`` -> relative residual) and ``condition`` (the fit
+        matrices' condition numbers, same keys).
+    """
+    from reduced.coefficients import CoefficientSet
+
+    from .extraction import bim_sampler, compare, extract
+
+    res = extract(bim_sampler(lam, degree), n_states=n_states, n_flows=n_flows, radius=radius,
+                  n_points=n_points, max_order=max_order, seed=seed)
+    return {"lam": lam, "degree": degree, "radius": radius, "n_points": n_points,
+            "n_states": n_states, "max_order": max_order, "taylor_error": res.taylor_error,
+            "flag_rel_tol": flag_tol,
+            "coefficients": compare(res, CoefficientSet.paper(lam), flag_tol),
+            "residual": {f"{p}/{e}/order{o}": r for (p, e, o), r in res.residual.items()},
+            "condition": {f"{p}/{e}/order{o}": c for (p, e, o), c in res.condition.items()}}
+
+
+coefficient_comparison.sweep_deps = _FULL_DEPS
+
+
+def convergence_point(lam, degree=16, n_states=2, seed=0):
+    """One λ's ε-convergence study (:func:`validation.convergence.convergence_study`)."""
+    from .convergence import convergence_study
+
+    return convergence_study(lam=lam, degree=degree, n_states=n_states, seed=seed)
+
+
+convergence_point.sweep_deps = _FULL_DEPS
+
+
+def bench_task(degrees=(8, 12, 16, 24, 32)):
+    """The work-precision benchmark (:func:`validation.bench.run_bench`) as one task."""
+    from .bench import run_bench
+
+    return run_bench(degrees=tuple(int(p) for p in degrees), progress=False)
+
+
+bench_task.sweep_deps = _FULL_DEPS
+
+
+# ---------------------------------------------------------------------- studies
+
+
+def _lambda_c_map(sweeper, coeffs, desc):
+    def run(points):
+        return sweeper.map(lambda_c_point, [{"delta": d, "ca": ca, "omega_in_f4": o4,
+                                             "coeffs": coeffs} for d, ca, o4 in points],
+                           desc=desc)
+
+    return run
+
+
+def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
+    """:func:`reduced.tables.tables` with every λ_c point a task of ``sweeper``.
+
+    With ``corrected`` (and a stored reference) the ``"corrected"`` rows are added as
+    :func:`validation.report.add_corrected_tables` adds them; ``kw`` goes to ``tables``.
+    """
+    from reduced import tables as rt
+
+    from .report import add_corrected_tables
+
+    result = rt.tables(progress=False, omega_in_f4=omega_in_f4,
+                       lambda_c_map=_lambda_c_map(sweeper, "paper", "lambda_c"), **kw)
+    if corrected and REFERENCE_FILE.exists():
+        add_corrected_tables(result, progress=False, omega_in_f4=omega_in_f4,
+                             lambda_c_map=_lambda_c_map(sweeper, "corrected",
+                                                        "lambda_c corrected"))
+    return result
+
+
+def sweep_phase_diagram(sweeper, delta=0.43, n_ca=40, n_lam=40, ca_values=None,
+                        lam_values=None, **kw) -> dict:
+    """:func:`reduced.figures.phase_diagram` with one task per Ca column (same result)."""
+    from reduced.model import check_delta
+
+    opts = dict(PHASE_DIAGRAM_DEFAULTS, **kw)
+    delta = check_delta(delta)
+    if ca_values is None:
+        ca_values = np.geomspace(opts["ca_range"][0], opts["ca_range"][1], int(n_ca))
+    if lam_values is None:
+        lam_values = np.linspace(opts["lam_range"][0], opts["lam_range"][1], int(n_lam))
+    ca = [float(c) for c in ca_values]
+    lam = [float(v) for v in lam_values]
+    if not ca or not lam or min(ca) <= 0:
+        raise ValueError("need at least one Ca > 0 and one lambda")
+    cols = sweeper.map(phase_column, [{"delta": delta, "ca": c, "lam_values": lam,
+                                       "t_transient": opts["t_transient"],
+                                       "t_window": opts["t_window"]} for c in ca],
+                       desc=f"phase diagram delta={delta}")
+    kinds = [[col["kind"][i] for col in cols] for i in range(len(lam))]
+    return {"delta": delta, "ca": ca, "lam": lam, "kind": kinds,
+            "tt_border": [col["border"] for col in cols]}
+
+
+def sweep_coefficients(sweeper, lams, **kw) -> list:
+    """:func:`coefficient_comparison` at every λ of ``lams`` (one task each)."""
+    return sweeper.map(coefficient_comparison, [dict(kw, lam=float(lam)) for lam in lams],
+                       desc="coefficients")
+
+
+def sweep_convergence(sweeper, lams, **kw) -> list:
+    """:func:`convergence_point` at every λ of ``lams`` (one task each)."""
+    return sweeper.map(convergence_point, [dict(kw, lam=float(lam)) for lam in lams],
+                       desc="convergence")
