@@ -4,7 +4,8 @@ Each task is a module-level function of plain-data inputs that returns plain dat
 ``sweep_deps`` names the sources its result depends on (they key the result store):
 
 - :func:`lambda_c_point`: one reduced-model λ_c at (Δ, Ca), for the tables;
-- :func:`phase_column`: one Ca column of the reduced phase diagram;
+- :func:`phase_border`, :func:`phase_point`: the TT border at one Ca, and the motion at one
+  (Ca, λ) point above it, for the reduced phase diagram;
 - :func:`coefficient_comparison`: every coefficient extracted from the full solver at one λ;
 - :func:`convergence_point`: one λ's ε-convergence study (as
   :func:`validation.convergence.convergence_study`);
@@ -20,13 +21,15 @@ adds one task function here, e.g. ``full_lambda_c_point(delta, ca, degree)``, an
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .report import REFERENCE_FILE
 
-__all__ = ["lambda_c_point", "phase_column", "coefficient_comparison", "convergence_point",
-           "bench_task", "sweep_tables", "sweep_phase_diagram", "sweep_coefficients",
-           "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS", "COEFFICIENT_SETS"]
+__all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_comparison",
+           "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
+           "sweep_coefficients", "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS", "COEFFICIENT_SETS"]
 
 #: the coefficient sets a reduced-model task can name: the appendix's, or the one rebuilt from
 #: the integer numerators recovered from the full solver (data/coefficients_reference.json).
@@ -72,20 +75,34 @@ PHASE_DIAGRAM_DEFAULTS = {"ca_range": (0.1, 100.0), "lam_range": (0.5, 20.0),
                           "t_transient": 300.0, "t_window": 150.0}
 
 
-def phase_column(delta, ca, lam_values, t_transient=300.0, t_window=150.0):
-    """One Ca column of the reduced phase diagram: ``{"border": ..., "kind": [...]}``.
+def phase_border(delta, ca):
+    """The TT border of the phase diagram at one Ca: ``{"ca", "lambda_c", "kind"}``.
 
-    The column is :func:`reduced.figures.phase_diagram` at the single capillary number ``ca``
-    (each column is independent of the others there).
+    As in :func:`reduced.figures.phase_diagram`: λ_c by continuation at κ̄ = ε/Ca, or
+    ``lambda_c = None`` and ``kind = "none (...)"`` when there is no TT branch to continue.
     """
-    from reduced.figures import phase_diagram
+    from reduced.stability import lambda_c_at_kappa
 
-    d = phase_diagram(delta, ca_values=[float(ca)], lam_values=[float(v) for v in lam_values],
-                      progress=False, t_transient=t_transient, t_window=t_window)
-    return {"border": d["tt_border"][0], "kind": [row[0] for row in d["kind"]]}
+    try:
+        lc = lambda_c_at_kappa(delta, math.sqrt(delta) / ca)
+        border, kind = lc.lambda_c, lc.kind
+    except RuntimeError as exc:  # no TT branch to continue: classify every point
+        border, kind = -math.inf, f"none ({exc})"
+    return {"ca": float(ca), "lambda_c": border if math.isfinite(border) else None,
+            "kind": kind}
 
 
-phase_column.sweep_deps = _REDUCED_DEPS
+def phase_point(delta, ca, lam, t_transient=300.0, t_window=150.0):
+    """The motion (:func:`reduced.dynamics.classify`) at one (Ca, λ) above the TT border."""
+    from reduced.coefficients import CoefficientSet
+    from reduced.dynamics import classify
+    from reduced.model import ReducedModel
+
+    m = ReducedModel(delta, coeffs=CoefficientSet.paper(float(lam)), ca=float(ca))
+    return classify(m, t_transient=t_transient, t_window=t_window)["kind"]
+
+
+phase_border.sweep_deps = phase_point.sweep_deps = _REDUCED_DEPS
 
 
 def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_points=16,
@@ -170,7 +187,11 @@ def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
 
 def sweep_phase_diagram(sweeper, delta=0.43, n_ca=40, n_lam=40, ca_values=None,
                         lam_values=None, **kw) -> dict:
-    """:func:`reduced.figures.phase_diagram` with one task per Ca column (same result)."""
+    """:func:`reduced.figures.phase_diagram` as two sweeps, with the same result.
+
+    First one task per Ca (the TT border, :func:`phase_border`), then one task per (Ca, λ)
+    point above it (:func:`phase_point`); the points below the border are TT.
+    """
     from reduced.model import check_delta
 
     opts = dict(PHASE_DIAGRAM_DEFAULTS, **kw)
@@ -183,13 +204,18 @@ def sweep_phase_diagram(sweeper, delta=0.43, n_ca=40, n_lam=40, ca_values=None,
     lam = [float(v) for v in lam_values]
     if not ca or not lam or min(ca) <= 0:
         raise ValueError("need at least one Ca > 0 and one lambda")
-    cols = sweeper.map(phase_column, [{"delta": delta, "ca": c, "lam_values": lam,
+    borders = sweeper.map(phase_border, [{"delta": delta, "ca": c} for c in ca],
+                          desc=f"TT border delta={delta}")
+    kinds = [["TT"] * len(ca) for _ in lam]
+    above = [(i, j) for j, b in enumerate(borders) for i, v in enumerate(lam)
+             if b["lambda_c"] is None or not v < b["lambda_c"]]
+    found = sweeper.map(phase_point, [{"delta": delta, "ca": ca[j], "lam": lam[i],
                                        "t_transient": opts["t_transient"],
-                                       "t_window": opts["t_window"]} for c in ca],
-                       desc=f"phase diagram delta={delta}")
-    kinds = [[col["kind"][i] for col in cols] for i in range(len(lam))]
-    return {"delta": delta, "ca": ca, "lam": lam, "kind": kinds,
-            "tt_border": [col["border"] for col in cols]}
+                                       "t_window": opts["t_window"]} for i, j in above],
+                        desc=f"phase diagram delta={delta}")
+    for (i, j), kind in zip(above, found, strict=True):
+        kinds[i][j] = kind
+    return {"delta": delta, "ca": ca, "lam": lam, "kind": kinds, "tt_border": borders}
 
 
 def sweep_coefficients(sweeper, lams, **kw) -> list:
