@@ -13,7 +13,7 @@ class EvolutionError(RuntimeError):
         self.cause = cause
 
 
-class NoSteadyState(RuntimeError):
+class NoSteadyState(RuntimeError):  # noqa: N818 (API.md name)
     """No tank-treading state was found (beyond the fold, or Newton failing).
 
     ``residual`` is the smallest relative residual Newton reached and ``history`` the

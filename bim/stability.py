@@ -1,0 +1,385 @@
+"""Linear stability of tank-treading states and the critical viscosity contrast λ_c.
+
+Linearisation. The Jacobian of the coefficient map c -> F(c) (the SH coefficients of ∂t f,
+:func:`bim.dfdt_coeffs`) at a TT state, column by column by complex steps, in each of the
+four symmetry classes of :func:`bim.steady.symmetry_classes` separately (the state is even
+under the inversion and the reflection z -> −z, so the classes do not couple; tested):
+
+* class 0 (even, even): the TT block. The dynamics conserves V and A, so the Jacobian maps
+  into the tangent space of the manifold and its two normal directions carry no dynamics
+  (MATH.md §11): the spectrum on the manifold is that of ``Tᵀ J T``, T an orthonormal basis
+  of the complement of the gradients of V and A.
+* classes 2 and 3 (odd under inversion) hold the rigid translations ``δf = e·n``
+  (n = x − ∇_S f/(1+f), the kinematic normal): x and y in class 2 (in shear a displacement
+  along y drifts along x: a Jordan pair), z in class 3. They span an invariant subspace of
+  neutral modes; the spectrum reported is that of the quotient ``Wᵀ J W``, W an orthonormal
+  basis of their complement, and the neutral part is reported separately.
+
+The eigenvalues are those of the full linearised dynamics on the manifold, translations
+excluded; the block each came from is kept.
+
+λ_c. The TT branch is followed by continuation in λ at fixed (Δ, κ) on a coarse degree
+(bracketing: geometric steps until the leading eigenvalue changes sign or no state is found),
+then at the requested degree the crossing is located by a safeguarded secant method on
+``g(λ) = Re σ`` for a complex leading pair (Hopf) or ``g = σ|σ|`` for a real one (near a fold
+σ ∝ −√(λ_f − λ), so σ|σ| is linear in λ). A λ with no TT state counts as beyond the fold.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import NoSteadyState
+from .rates import dfdt_coeffs
+from .steady import (
+    COMPLEX_STEP,
+    TankTreading,
+    _is_planar,
+    manifold_gradients,
+    symmetry_classes,
+    tank_treading,
+)
+from .surface import Surface
+
+__all__ = ["Spectrum", "spectrum", "block_jacobians", "translation_modes", "Critical",
+           "critical_lambda", "BLOCK_NAMES", "HOPF_IMAG_TOL", "LAMBDA_RTOL"]
+
+BLOCK_NAMES = {0: "inversion-even, z-even (TT)", 1: "inversion-even, z-odd",
+               2: "inversion-odd, z-even", 3: "inversion-odd, z-odd"}
+#: |Im σ| relative to |σ| above which the critical eigenvalue counts as a complex pair
+HOPF_IMAG_TOL = 1e-6
+#: relative accuracy to which :func:`critical_lambda` locates λ_c
+LAMBDA_RTOL = 1e-4
+#: continuation: largest distance of the corrected state from the (linear) predictor,
+#: relative to the step between states, accepted without halving the step
+BRANCH_JUMP = 0.8
+#: smallest continuation step in log λ
+MIN_LOG_STEP = 0.01
+
+
+def translation_modes(surf):
+    """Coefficients (3, ncoef) of the rigid translations δf = e·n along x, y, z."""
+    return np.stack([surf.grid.analysis(surf.n_raw[:, i]) for i in range(3)])
+
+
+def block_jacobians(coeffs, p, lam, kappa, flow, classes=None, planar=True):
+    """Complex-step Jacobians of F in the symmetry classes: dict class -> (idx, J)."""
+    cls = symmetry_classes(p, planar)
+    want = sorted(set(cls)) if classes is None else classes
+    out = {}
+    base = np.asarray(coeffs, dtype=float).astype(complex)
+    for b in want:
+        idx = np.flatnonzero(cls == b)
+        J = np.empty((idx.size, idx.size))
+        for j, k in enumerate(idx):
+            e = base.copy()
+            e[k] += 1j * COMPLEX_STEP
+            F, _ = dfdt_coeffs(e, p, lam, kappa, flow)
+            J[:, j] = F[idx].imag / COMPLEX_STEP
+        out[b] = (idx, J)
+    return out
+
+
+def _complement(U, n):
+    """Orthonormal basis (n, n − r) of the complement of the columns of U (n, r)."""
+    Q, _ = np.linalg.qr(U, mode="complete")
+    return Q[:, U.shape[1]:]
+
+
+@dataclass
+class Spectrum:
+    """Spectrum of a TT state's linearisation on the manifold (:func:`spectrum`).
+
+    Attributes
+    ----------
+    eigenvalues : complex, translations excluded, largest real part first
+    blocks : class of each eigenvalue (0..3, :data:`BLOCK_NAMES`)
+    neutral : eigenvalues of the translation subspace (≈ 0: a check)
+    leading : the eigenvalue of largest real part; leading_block : its class
+    timings : seconds and complex solves
+    """
+
+    eigenvalues: np.ndarray
+    blocks: np.ndarray
+    neutral: np.ndarray
+    jacobians: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def leading(self):
+        return self.eigenvalues[0]
+
+    @property
+    def leading_block(self):
+        return int(self.blocks[0])
+
+    def by_block(self, b):
+        return self.eigenvalues[self.blocks == b]
+
+
+def spectrum(state, classes=None):
+    """Spectrum of the linearised full dynamics at a :class:`bim.steady.TankTreading` state.
+
+    Parameters
+    ----------
+    state : TankTreading (or a (coeffs, p, lam, kappa, flow) tuple)
+    classes : list of symmetry classes to compute (default all four)
+
+    Returns
+    -------
+    Spectrum
+    """
+    t0 = time.perf_counter()
+    if isinstance(state, TankTreading):
+        c, p, lam, kappa, G = (state.surface.coeffs, state.degree, state.lam, state.kappa,
+                               state.flow)
+    else:
+        c, p, lam, kappa, G = state
+    planar = _is_planar(G)
+    jacs = block_jacobians(c, p, lam, kappa, G, classes, planar)
+    surf = Surface(c, p, upsample=3 * p)
+    gV, gA = manifold_gradients(surf)
+    trans = translation_modes(Surface(c, p))
+    eig, blk, neutral = [], [], []
+    for b, (idx, J) in jacs.items():
+        if b == 0:
+            U = np.stack([gV[idx], gA[idx]], axis=1)
+            W = _complement(U, idx.size)
+            M = W.T @ J @ W
+        else:
+            t = trans[:, idx]
+            keep = np.linalg.norm(t, axis=1) > 1e-8 * np.linalg.norm(trans, axis=1)
+            if np.any(keep):
+                Uq, _ = np.linalg.qr(t[keep].T)
+                neutral.extend(np.linalg.eigvals(Uq.T @ J @ Uq))
+                W = _complement(Uq, idx.size)
+            else:
+                W = np.eye(idx.size)
+            M = W.T @ J @ W
+        ev = np.linalg.eigvals(M)
+        eig.extend(ev)
+        blk.extend([b] * ev.size)
+    eig, blk = np.array(eig), np.array(blk)
+    order = np.argsort(-eig.real, kind="stable")
+    return Spectrum(eigenvalues=eig[order], blocks=blk[order], neutral=np.array(neutral),
+                    jacobians=jacs,
+                    timings=dict(seconds=time.perf_counter() - t0,
+                                 complex_solves=int(sum(J.shape[1] for _, J in
+                                                        jacs.values()))))
+
+
+@dataclass
+class Critical:
+    """Result of :func:`critical_lambda`.
+
+    Attributes
+    ----------
+    lambda_c : the λ at which the TT branch loses stability or ceases to exist
+    kind : "fold" (a real eigenvalue crosses 0, the branch turns) or "hopf" (a complex pair)
+    eigenvalue : the critical eigenvalue at the last stable λ evaluated; block : its class
+    bracket : (λ_lo, λ_hi) last stable λ and first unstable (or state-less) λ
+    error_estimate : half the final bracket (or the last secant step) in λ
+    history : list of (λ, g, degree) evaluated; state : the TT state nearest below λ_c
+    timings : seconds per phase
+    """
+
+    lambda_c: float
+    kind: str
+    eigenvalue: complex
+    block: int
+    bracket: tuple
+    error_estimate: float
+    history: list
+    state: object = None
+    timings: dict = field(default_factory=dict)
+
+
+def _g(sig):
+    """Root function of the crossing: Re σ for a complex pair, σ|σ| for a real σ."""
+    if abs(sig.imag) > HOPF_IMAG_TOL * max(abs(sig), 1e-300):
+        return float(sig.real), "hopf"
+    return float(sig.real * abs(sig.real)), "fold"
+
+
+def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, jac0=None):
+    """(g, kind, σ, block, state, TT-block Jacobian) at λ, or None when no TT state is
+    found. With ``jac0`` (a Jacobian at a nearby state of degree p) the Newton solve is a
+    single level at p started from it."""
+    try:
+        tt = tank_treading(excess_area, lam, kappa, p, flow=flow, guess=guess,
+                           coarse_degree=p if jac0 is not None else coarse_degree,
+                           jac0=jac0)
+    except NoSteadyState:
+        return None
+    sp = spectrum(tt, classes)
+    sig = sp.leading
+    g, kind = _g(sig)
+    J = sp.jacobians[0][1] if 0 in sp.jacobians else None
+    return g, kind, sig, sp.leading_block, tt, J
+
+
+def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=1.0, growth=1.4,
+                    lam_max=1e3, coarse_degree=6, rtol=LAMBDA_RTOL, classes=None,
+                    maxiter=30, progress=None):
+    """The λ at which the TT state at (Δ, κ) loses stability or ceases to exist.
+
+    Parameters
+    ----------
+    excess_area : float, Δ
+    kappa : float, bending rigidity 1/Ca
+    degree : int, SH degree p of the final location
+    flow : optional flow (default simple shear)
+    lam_start : λ where the branch is entered from the leading-order shape (must be stable)
+    growth : ratio of the geometric continuation steps of the bracketing march
+    lam_max : give up above this λ (ValueError)
+    coarse_degree : degree of the bracketing march (min(p, coarse_degree))
+    rtol : relative accuracy in λ (default :data:`LAMBDA_RTOL`)
+    classes : symmetry classes monitored (default all four)
+    progress : callable(message) or None
+
+    Returns
+    -------
+    Critical
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda msg: None)
+    pc = min(degree, coarse_degree)
+    hist = []
+    # 1. bracket on the coarse degree by continuation
+    lam = float(lam_start)
+    r = _evaluate(excess_area, lam, kappa, pc, flow, None, classes, coarse_degree)
+    if r is None or r[0] >= 0:
+        raise ValueError(f"the TT state at lam_start = {lam} is not stable at degree {pc} "
+                         f"(leading eigenvalue {None if r is None else r[2]}): lower "
+                         f"lam_start")
+    lo, hi = (lam, r), None
+    states = [(lam, r[4].surface.coeffs)]
+    hist.append((lam, r[0], pc))
+    step = np.log(growth)
+    while hi is None:
+        lam_new = lo[0] * np.exp(step)
+        if lam_new > lam_max:
+            raise ValueError(f"no loss of stability below lam_max = {lam_max}")
+        guess = _extrapolate(states, lam_new)
+        r = _evaluate(excess_area, lam_new, kappa, pc, flow, guess, classes, coarse_degree,
+                      lo[1][5])
+        say(f"bracket p={pc}: lam={lam_new:.4g} g={'none' if r is None else f'{r[0]:.3e}'}")
+        # step control: the corrector must stay close to the predictor, else the step may
+        # have jumped to another branch (MATH.md §11: several steady states near λ_c)
+        if r is not None and len(states) >= 2:
+            c = r[4].surface.coeffs
+            jump = np.linalg.norm(c - guess) / max(np.linalg.norm(c - states[-1][1]), 1e-300)
+            if jump > BRANCH_JUMP and step > MIN_LOG_STEP:
+                step *= 0.5
+                say(f"  predictor off by {jump:.2f} of the step: halving")
+                continue
+            if jump < 0.5 * BRANCH_JUMP:
+                step = min(step * 1.5, np.log(growth))
+        elif r is None and step > MIN_LOG_STEP:  # no state: refine before calling it a fold
+            step *= 0.5
+            say("  no state: halving the step")
+            continue
+        hist.append((lam_new, None if r is None else r[0], pc))
+        if r is None or r[0] >= 0:
+            hi = (lam_new, r)
+        else:
+            lo = (lam_new, r)
+            states.append((lam_new, r[4].surface.coeffs))
+    t_bracket = time.perf_counter() - t0
+    # 2. locate at each level: coarse first, then p from the coarse estimate
+    levels = [pc] if degree == pc else [pc, degree]
+    result = None
+    for q in levels:
+        result = _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
+                         rtol, maxiter, hist, say)
+        lo, hi, states = result["lo"], result["hi"], result["states"]
+    sig = lo[1][2]
+    return Critical(lambda_c=result["lambda_c"], kind=result["kind"], eigenvalue=sig,
+                    block=lo[1][3], bracket=(lo[0], hi[0]),
+                    error_estimate=result["error"], history=hist, state=lo[1][4],
+                    timings=dict(bracket=t_bracket, total=time.perf_counter() - t0))
+
+
+def _extrapolate(states, lam):
+    """Guess at λ from the branch: linear extrapolation in λ of the last two states."""
+    if len(states) == 1:
+        return states[-1][1]
+    (l1, c1), (l2, c2) = states[-2], states[-1]
+    n = min(c1.size, c2.size)
+    return c2[:n] + (lam - l2) / (l2 - l1) * (c2[:n] - c1[:n])
+
+
+def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree, rtol,
+            maxiter, hist, say):
+    """Safeguarded regula falsi (Illinois) on g at degree q inside the bracket [lo, hi];
+    beyond a fold (no state at hi) the secant through the two largest stable points."""
+    def at(lam, guess=None):
+        jac = lo[1][5] if lo[1][4].degree == q else None
+        guess = _extrapolate(states, lam) if guess is None else guess
+        r = _evaluate(excess_area, lam, kappa, q, flow, guess, classes, coarse_degree, jac)
+        hist.append((lam, None if r is None else r[0], q))
+        say(f"locate p={q}: lam={lam:.6g} g={'none' if r is None else f'{r[0]:.3e}'}")
+        return r
+
+    if lo[1][4].degree != q:  # bracket ends from the coarse degree: re-evaluate
+        r = at(lo[0], lo[1][4].surface.coeffs)
+        if r is None or r[0] >= 0:
+            raise ValueError(f"the bracket's stable end λ = {lo[0]} is not stable at degree "
+                             f"{q}: lower lam_start or raise coarse_degree")
+        lo = (lo[0], r)
+        states = [(lo[0], r[4].surface.coeffs)]
+        if hi[1] is not None:
+            hi = (hi[0], at(hi[0], hi[1][4].surface.coeffs))
+        if hi[1] is not None and hi[1][0] < 0:
+            raise ValueError(f"λ = {hi[0]} is unstable at the coarse degree but stable at "
+                             f"degree {q}: raise coarse_degree")
+    pts = [(lo[0], lo[1][0])]  # stable points (λ, g) at this degree
+    g_lo, g_hi = lo[1][0], (None if hi[1] is None else hi[1][0])
+    side, est, prev = 0, None, None
+    for _ in range(maxiter):
+        width = hi[0] - lo[0]
+        if g_hi is not None:
+            new = lo[0] - g_lo * width / (g_hi - g_lo)
+        elif len(pts) >= 2 and pts[-1][1] != pts[-2][1]:
+            (la, ga), (lb, gb) = pts[-2], pts[-1]
+            new = lb - gb * (lb - la) / (gb - ga)
+        else:
+            new = lo[0] + 0.5 * width
+        if not lo[0] < new < hi[0]:
+            new = lo[0] + 0.5 * width
+        r = at(new)
+        if r is not None and r[0] < 0:
+            lo = (new, r)
+            g_lo = r[0]
+            pts.append((new, r[0]))
+            states.append((new, r[4].surface.coeffs))
+            if side == -1 and g_hi is not None:
+                g_hi *= 0.5
+            side = -1
+        else:
+            hi = (new, r)
+            g_hi = None if r is None else r[0]
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        prev, est = est, _estimate(lo, hi, pts)
+        if hi[0] - lo[0] < 2 * rtol * est:
+            break
+        if prev is not None and abs(est - prev) < 0.25 * rtol * est \
+                and min(abs(new - est), abs(hi[0] - lo[0])) < rtol * est:
+            break
+    err = min(0.5 * (hi[0] - lo[0]), abs(est - prev) if prev is not None else np.inf)
+    return dict(lambda_c=est, kind=lo[1][1], error=float(err), lo=lo, hi=hi, states=states)
+
+
+def _estimate(lo, hi, pts):
+    """λ_c estimate: the linear root of g between the bracket ends, or (beyond a fold) the
+    secant root through the two largest stable points, kept inside the bracket."""
+    if hi[1] is not None:
+        l0, g0, l1, g1 = lo[0], lo[1][0], hi[0], hi[1][0]
+        return l0 - g0 * (l1 - l0) / (g1 - g0)
+    if len(pts) >= 2 and pts[-1][1] != pts[-2][1]:
+        (la, ga), (lb, gb) = pts[-2], pts[-1]
+        return float(min(max(lb - gb * (lb - la) / (gb - ga), lo[0]), hi[0]))
+    return 0.5 * (lo[0] + hi[0])

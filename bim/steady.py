@@ -1,0 +1,445 @@
+"""Steady tank-treading (TT) states of the full equations, by Newton's method.
+
+Problem (MATH.md §11). Find the shape coefficients c (degree p) with ``∂t f = 0`` on the
+manifold ``V = 4π/3``, ``A = 4π + Δ``. The free-tension dynamics conserves V and A, so the
+Jacobian of ∂t f has two (near) null directions, along the family of steady states of other
+(V, A); the equations solved are therefore the residual projected onto the tangent space of
+the manifold plus the two constraints, a square system::
+
+    Tᵀ F(c) = 0,   V(c) = 4π/3,   A(c) = 4π + Δ,
+
+with F the SH coefficients of ∂t f (:func:`bim.dfdt_coeffs`), T an orthonormal basis of the
+complement of the gradients ``g_V = ∫ (1+f)² Y_k`` and ``g_A = ∫ −2H (1+f)² Y_k`` (the first
+variations δV = ∫(1+f)²δf, δA = ∫ −2H x·N dA δf, ``x·N dA = (1+f)² d²x``). The part of F
+along g_V and g_A is the discrete violation of the conservation laws (spectrally small):
+``residual`` reports the whole ∂t f, ``tangent_residual`` what Newton drives to zero.
+
+Symmetry. Linear flows are odd under the inversion x -> −x, and a flow in the (x, y) plane is
+even under the reflection z -> −z; a TT state inherits both. The real SH of degree l and
+order m have parity (−1)^l under inversion and (−1)^(l+m) under the reflection
+(:func:`symmetry_classes`), so the unknowns of the TT state are the class-0 coefficients
+(l and l + m even) only, and the linearisation splits into four independent blocks
+(:mod:`bim.stability`).
+
+Jacobian. Columns by complex steps ``Im F(c + i h e_j)/h`` (h = 1e-20): exact to rounding,
+one complex solve each. The first Newton solves run at a lower degree, where the Jacobian is
+cheap; the degree-p iterations reuse it (a chord method), the higher-degree unknowns being
+preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
+"""
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .diagnostics import inclination
+from .errors import NoSteadyState
+from .flows import SHEAR
+from .rates import dfdt_coeffs, sphere_rates
+from .sh import degree_order, get_grid, resample
+from .solver import FLOW_TRACE_TOL
+from .surface import Surface
+
+__all__ = ["TankTreading", "tank_treading", "symmetry_classes", "leading_order_shape",
+           "to_manifold", "manifold_gradients", "NEWTON_TOL", "COMPLEX_STEP"]
+
+#: relative residual of the projected equations at which Newton stops (with the
+#: constraints met to the same relative accuracy)
+NEWTON_TOL = 1e-10
+#: imaginary step of the complex-step Jacobian columns
+COMPLEX_STEP = 1e-20
+#: degree of the first Newton level (cheap exact Jacobian), when p is larger
+COARSE_DEGREE = 6
+#: grid degree of the area and volume quadratures, as a multiple of p
+AREA_UPSAMPLE = 3
+#: excess area above which the radial graph is not attempted (a 2:1 spheroid has Δ ≈ 0.9)
+MAX_EXCESS_AREA = 3.0
+
+
+def symmetry_classes(p, planar=True):
+    """Symmetry class of every real SH coefficient (ncoef,): ``2·(l mod 2) + ((l+m) mod 2)``
+    (0: even under inversion and under z -> −z, the TT class); with ``planar=False`` only
+    the inversion parity (0 or 2)."""
+    l_of, m_of = degree_order(p)
+    refl = (l_of + m_of) % 2 if planar else 0 * l_of
+    return 2 * (l_of % 2) + refl
+
+
+def _is_planar(G):
+    return bool(np.all(G[2, :] == 0) and np.all(G[:, 2] == 0))
+
+
+def manifold_gradients(surf):
+    """Coefficients (ncoef,) of the first variations of V and A: ``(1+f)²`` and
+    ``−2H(1+f)²``, projected on the surface's grid."""
+    u2 = surf.u * surf.u
+    return surf.grid.analysis(u2), surf.grid.analysis(-2.0 * surf.H * u2)
+
+
+def _shape(c, p):
+    return Surface(c, p, upsample=AREA_UPSAMPLE * p)
+
+
+def to_manifold(coeffs, p, excess_area, maxiter=30, tol=1e-14):
+    """Rescale the non-constant part of f and shift its mean so that ``V = 4π/3`` and
+    ``A = 4π + Δ`` (2-D Newton). Returns the new coefficients.
+
+    Raises
+    ------
+    ValueError
+        The shape cannot be brought onto the manifold (no non-constant part, or no
+        convergence: the excess area is beyond what this shape can hold).
+    """
+    c = np.array(coeffs, dtype=float)
+    shape = c.copy()
+    shape[0] = 0.0
+    if not np.any(shape):
+        raise ValueError("a sphere has no excess area: give a non-spherical shape")
+    V0, A0 = 4.0 * np.pi / 3.0, 4.0 * np.pi + excess_area
+    a, b = 1.0, c[0]
+    for _ in range(maxiter):
+        x = a * shape
+        x[0] = b
+        try:
+            s = _shape(x, p)
+        except ValueError as err:
+            raise ValueError(f"cannot reach excess area {excess_area}: {err}") from None
+        gV, gA = manifold_gradients(s)
+        r = np.array([s.volume() - V0, s.area() - A0])
+        if np.all(np.abs(r) < tol * np.array([V0, A0])):
+            return x
+        # d/da = ⟨g, shape⟩, d/db = g_0 (the Y00 coefficient)
+        M = np.array([[gV @ shape, gV[0]], [gA @ shape, gA[0]]])
+        da, db = np.linalg.solve(M, -r)
+        a, b = a + da, b + db
+    raise ValueError(f"cannot bring the shape onto excess area {excess_area} "
+                     f"(volume/area residual {r})")
+
+
+def leading_order_shape(excess_area, lam, p, flow=None):
+    """The leading-order TT shape: f2 in the shear plane, ``f2 ∝ (x·e)² − (x·e⊥)²`` with the
+    long axis e at the small-deformation angle ``ψ = π/4 − √Δ (23λ+32)/(16√(30π))``
+    (MATH.md §11; for another planar flow, the extensional axis of its strain), brought
+    onto the manifold by :func:`to_manifold`. Returns the coefficients (ncoef,)."""
+    G = SHEAR if flow is None else np.asarray(flow, dtype=float)
+    S = 0.5 * (G + G.T)
+    w, V = np.linalg.eigh(S[:2, :2])
+    e_ext = V[:, np.argmax(w)]
+    psi = float(np.arctan2(e_ext[1], e_ext[0]))
+    if flow is None or np.array_equal(G, SHEAR):
+        psi = np.pi / 4 - np.sqrt(excess_area) * (23 * lam + 32) / (16 * np.sqrt(30 * np.pi))
+    e = np.array([np.cos(psi), np.sin(psi), 0.0])
+    en = np.array([-np.sin(psi), np.cos(psi), 0.0])
+    grid = get_grid(max(p, 2))
+    x = grid.points
+    f2 = (x @ e) ** 2 - (x @ en) ** 2
+    f2 = f2 / np.sqrt(2.0 * np.sum(grid.weights * f2**2))  # 2∫f2² = 1
+    c = resample(grid.analysis(np.sqrt(excess_area) * f2), p)
+    return to_manifold(c, p, excess_area)
+
+
+@dataclass
+class TankTreading:
+    """A steady TT state of the full equations (:func:`tank_treading`).
+
+    Attributes
+    ----------
+    surface : bim.Surface, the steady shape (V = 4π/3, A = 4π + Δ)
+    inclination : radians, long axis from x towards y in the shear plane
+        (:func:`bim.diagnostics.inclination`)
+    tension_mean : Z̄ of the steady state
+    residual : rms(∂t f) / rms(|v|), the relative size of ∂t f at the returned shape
+    tangent_residual : the same for the projected residual Newton solves (see module)
+    history : relative projected residual per Newton iteration, all levels in order
+    levels : degrees of the Newton levels; iterations : Newton iterations in all
+    excess_area, lam, kappa, degree, flow : the problem
+    timings : seconds per phase (solves, jacobian, total) and the counts of real and
+        complex solves
+    eigenvalues : the spectrum of the linearisation on the manifold (computed on first
+        access, :func:`bim.stability.spectrum`)
+    """
+
+    surface: Surface
+    inclination: float
+    tension_mean: float
+    residual: float
+    tangent_residual: float
+    history: list
+    levels: list
+    iterations: int
+    excess_area: float
+    lam: float
+    kappa: float
+    degree: int
+    flow: np.ndarray
+    timings: dict = field(default_factory=dict)
+    _spectrum: object = None
+
+    @property
+    def coeffs(self):
+        return self.surface.coeffs
+
+    @property
+    def eigenvalues(self):
+        """Spectrum on the manifold, translations excluded, largest real part first."""
+        return self.spectrum().eigenvalues
+
+    def spectrum(self):
+        """:class:`bim.stability.Spectrum` of the state (cached)."""
+        if self._spectrum is None:
+            from .stability import spectrum
+
+            self._spectrum = spectrum(self)
+        return self._spectrum
+
+
+def _check(excess_area, lam, kappa, degree, flow):
+    for name, v in (("excess_area", excess_area), ("lam", lam), ("kappa", kappa)):
+        if np.ndim(v) != 0 or np.iscomplexobj(v) or not np.isfinite(v):
+            raise ValueError(f"{name} must be a finite real number, got {v!r}")
+    if not excess_area > 0:
+        raise ValueError(f"excess_area must be > 0, got {excess_area!r}")
+    if excess_area > MAX_EXCESS_AREA:
+        raise ValueError(f"excess_area = {excess_area} > {MAX_EXCESS_AREA}: beyond what a "
+                         f"resolved radial graph of the leading-order shape can hold")
+    if lam < 0:
+        raise ValueError(f"lam must be >= 0, got {lam!r}")
+    if kappa < 0:
+        raise ValueError(f"kappa must be >= 0, got {kappa!r}")
+    if isinstance(degree, bool) or int(degree) != degree or degree < 2:
+        raise ValueError(f"degree must be an integer >= 2, got {degree!r}")
+    G = SHEAR if flow is None else np.asarray(flow)
+    if G.shape != (3, 3) or not np.all(np.isfinite(G)):
+        raise ValueError("flow must be a finite 3x3 velocity gradient")
+    if abs(np.trace(G)) > FLOW_TRACE_TOL * np.sqrt(np.sum(G**2)):
+        raise ValueError("flow must be traceless")
+    if not np.any(G):
+        raise ValueError("flow must not vanish: at rest the steady shapes are not isolated")
+    return float(excess_area), float(lam), float(kappa), int(degree), np.array(G, float)
+
+
+class _Problem:
+    """F, the projected residual and its Jacobian at one degree (counts the solves)."""
+
+    def __init__(self, p, lam, kappa, G, excess_area):
+        self.p, self.lam, self.kappa, self.G = p, lam, kappa, G
+        self.V0, self.A0 = 4.0 * np.pi / 3.0, 4.0 * np.pi + excess_area
+        self.cls = symmetry_classes(p, _is_planar(G))
+        self.idx = np.flatnonzero(self.cls == 0)
+        self.n_real = self.n_complex = 0
+        self.t_solve = self.t_jac = 0.0
+
+    def evaluate(self, c):
+        """Residual vector, its parts and the geometry at c."""
+        t = time.perf_counter()
+        F, sol = dfdt_coeffs(c, self.p, self.lam, self.kappa, self.G)
+        self.n_real += 1
+        self.t_solve += time.perf_counter() - t
+        s = _shape(c, self.p)
+        gV, gA = manifold_gradients(s)
+        vscale = np.sqrt(np.sum(sol.weights * np.sum(sol.velocity**2, axis=1)) / (4 * np.pi))
+        Q, _ = np.linalg.qr(np.stack([gV[self.idx], gA[self.idx]], axis=1), mode="complete")
+        T = Q[:, 2:]  # tangent basis of the TT block
+        res = np.concatenate([T.T @ F[self.idx] / vscale,
+                              [(s.volume() - self.V0) / self.V0,
+                               (s.area() - self.A0) / self.A0]])
+        return dict(res=res, F=F, sol=sol, T=T, gV=gV, gA=gA, vscale=vscale,
+                    full=float(np.linalg.norm(F) / vscale * np.sqrt(1.0 / (4 * np.pi))))
+
+    def jacobian(self, c):
+        """TT-block Jacobian of F (nb, nb) by complex steps."""
+        t = time.perf_counter()
+        nb = self.idx.size
+        J = np.empty((nb, nb))
+        for j, k in enumerate(self.idx):
+            e = c.astype(complex)
+            e[k] += 1j * COMPLEX_STEP
+            F, _ = dfdt_coeffs(e, self.p, self.lam, self.kappa, self.G)
+            J[:, j] = F[self.idx].imag / COMPLEX_STEP
+        self.n_complex += nb
+        self.t_jac += time.perf_counter() - t
+        return J
+
+    def system(self, ev, J):
+        """Jacobian of the residual vector from the TT-block Jacobian of F."""
+        return np.vstack([ev["T"].T @ J / ev["vscale"], ev["gV"][self.idx] / self.V0,
+                          ev["gA"][self.idx] / self.A0])
+
+
+def _approx_jacobian(prob, J_coarse, idx_coarse_p, zbar):
+    """Chord Jacobian at degree p: the coarse exact block, the unit-sphere rates elsewhere."""
+    p = prob.p
+    rates = sphere_rates(p, prob.lam, prob.kappa, zbar)[prob.idx]
+    J = np.diag(rates)
+    if J_coarse is not None:
+        pos = np.searchsorted(prob.idx, idx_coarse_p)
+        J[np.ix_(pos, pos)] = J_coarse
+    return J
+
+
+def _newton(prob, c, tol, maxiter, J=None, exact=True, history=None, max_backtrack=6):
+    """Damped Newton (exact Jacobian each iteration) or, with ``exact=False``, Broyden's
+    method from the system matrix of the block Jacobian J (rank-one updates of the matrix
+    of the residual map, no further Jacobian evaluations)."""
+    history = [] if history is None else history
+    ev = prob.evaluate(c)
+    norm = np.linalg.norm(ev["res"])
+    history.append(float(norm))
+    it = 0
+    B = None
+    while norm > tol and it < maxiter:
+        if exact or J is None:
+            J = prob.jacobian(c)
+            B = prob.system(ev, J)
+        elif B is None:
+            B = prob.system(ev, J)
+        dx = np.linalg.solve(B, -ev["res"])
+        step = 1.0
+        for _ in range(max_backtrack):
+            trial = c.copy()
+            trial[prob.idx] += step * dx
+            try:
+                ev_t = prob.evaluate(trial)
+            except ValueError:  # not a radial graph any more
+                step *= 0.5
+                continue
+            norm_t = np.linalg.norm(ev_t["res"])
+            if norm_t < norm or not exact:
+                break
+            step *= 0.5
+        else:
+            break
+        if not exact:  # good Broyden: B s = Δr along the step taken
+            s_vec = step * dx
+            B = B + np.outer(ev_t["res"] - ev["res"] - B @ s_vec, s_vec) / (s_vec @ s_vec)
+        c, ev, norm = trial, ev_t, norm_t
+        history.append(float(norm))
+        it += 1
+    return c, ev, J, it
+
+
+def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NEWTON_TOL,
+                  maxiter=30, coarse_degree=COARSE_DEGREE, method="broyden",
+                  chord_maxiter=25, jac0=None):
+    """Steady tank-treading state of the full equations at (Δ, λ, κ), degree p.
+
+    Parameters
+    ----------
+    excess_area : float, Δ = A − 4π > 0 (V = 4π/3)
+    lam : float, viscosity contrast >= 0
+    kappa : float, bending rigidity 1/Ca >= 0
+    degree : int, SH degree p >= 2
+    flow : (3, 3) array, optional; default simple shear u = (y, 0, 0)
+    guess : array or Surface, optional
+        Initial shape (coefficients of any degree, or a state of a nearby parameter, e.g. on
+        a branch); default :func:`leading_order_shape`. Its class-0 part is used.
+    tol : float, relative residual of the projected equations at which Newton stops
+    maxiter : int, Newton iterations per level
+    coarse_degree : int, degree of the first level (exact Newton, cheap Jacobian); the
+        degree-p level then iterates with that Jacobian (a chord method, the new unknowns
+        preconditioned by the unit-sphere rates), and falls back to exact Newton if the
+        chord has not converged after ``chord_maxiter`` iterations. ``coarse_degree >= p``:
+        a single level at p.
+    method : {"broyden", "newton"}
+        "newton": exact complex-step Jacobian at every iteration of the first level
+        (quadratic convergence); "broyden": one exact Jacobian at the initial shape, then
+        Broyden updates (a fraction of the complex solves; exact Newton if it stalls).
+    jac0 : (nb, nb) array, optional
+        Class-0 block Jacobian of ∂t f at a nearby state of the same degree (e.g.
+        ``spectrum(previous).jacobians[0][1]`` on a branch): Broyden starts from it instead
+        of a fresh one (single-level solves only).
+
+    Returns
+    -------
+    TankTreading
+
+    Raises
+    ------
+    ValueError
+        Invalid input.
+    NoSteadyState
+        Newton did not converge (beyond the fold, or a poor guess), saying how close it came.
+    """
+    excess_area, lam, kappa, p, G = _check(excess_area, lam, kappa, degree, flow)
+    if method not in ("broyden", "newton"):
+        raise ValueError(f"method must be 'broyden' or 'newton', got {method!r}")
+    t0 = time.perf_counter()
+    if guess is None:
+        c = leading_order_shape(excess_area, lam, p, None if flow is None else G)
+    else:
+        gc = guess.coeffs if isinstance(guess, Surface) else np.asarray(guess, dtype=float)
+        gp = int(round(np.sqrt(gc.size))) - 1
+        c = np.zeros((p + 1) ** 2)
+        n = (min(p, gp) + 1) ** 2
+        c[:n] = np.real(gc[:n])
+    levels = [p] if p <= coarse_degree else [coarse_degree, p]
+    history, its = [], 0
+    J_coarse = idx_coarse = None
+    stats = dict(real_solves=0, complex_solves=0, solve=0.0, jacobian=0.0)
+    ev = prob = None
+    with warnings.catch_warnings():
+        for q in levels:
+            prob = _Problem(q, lam, kappa, G, excess_area)
+            cq = np.zeros((q + 1) ** 2)
+            n = (min(q, int(round(np.sqrt(c.size))) - 1) + 1) ** 2
+            cq[:n] = c[:n]
+            cq[prob.cls != 0] = 0.0
+            try:
+                cq = to_manifold(cq, q, excess_area)
+            except ValueError as err:
+                raise NoSteadyState(f"the initial shape cannot be put on the manifold: {err}",
+                                    history=history) from None
+            try:
+                if q == p and q != levels[0]:
+                    ev0 = prob.evaluate(cq)
+                    J0 = _approx_jacobian(prob, J_coarse, idx_coarse, ev0["sol"].tension_mean)
+                    cq, ev, _, k1 = _newton(prob, cq, tol, chord_maxiter, J=J0, exact=False,
+                                            history=history)
+                    k2 = 0
+                    if np.linalg.norm(ev["res"]) > tol:  # the chord stalled: exact Newton
+                        cq, ev, _, k2 = _newton(prob, cq, tol, maxiter, exact=True,
+                                                history=history)
+                    its += k1 + k2
+                else:  # one exact Jacobian at the guess, then Broyden (or exact Newton)
+                    exact = method == "newton"
+                    if exact:
+                        J0 = None
+                    elif jac0 is not None and np.shape(jac0) == (prob.idx.size,) * 2:
+                        J0 = np.asarray(jac0, dtype=float)
+                    else:
+                        J0 = prob.jacobian(cq)
+                    cq, ev, J_coarse, k = _newton(prob, cq, tol, maxiter if exact else
+                                                  chord_maxiter, J=J0, exact=exact,
+                                                  history=history)
+                    if not exact and np.linalg.norm(ev["res"]) > tol:
+                        cq, ev, J_coarse, k2 = _newton(prob, cq, tol, maxiter, exact=True,
+                                                       history=history)
+                        k += k2
+                    its += k
+            except ValueError as err:
+                raise NoSteadyState(f"Newton left the radial graph at degree {q}: {err}",
+                                    residual=min(history) if history else None,
+                                    history=history) from None
+            idx_coarse = prob.idx
+            c = cq
+            stats["real_solves"] += prob.n_real
+            stats["complex_solves"] += prob.n_complex
+            stats["solve"] += prob.t_solve
+            stats["jacobian"] += prob.t_jac
+            final = float(np.linalg.norm(ev["res"]))
+            if not final <= tol:
+                raise NoSteadyState(
+                    f"Newton did not converge at degree {q} (Δ = {excess_area}, λ = {lam}, "
+                    f"κ = {kappa}): smallest relative residual {min(history):.2e} > "
+                    f"tol = {tol:.0e} after {len(history)} evaluations; beyond the fold, or "
+                    f"give a guess from a nearby state", residual=min(history),
+                    history=history)
+    surf = Surface(c, p)
+    stats["total"] = time.perf_counter() - t0
+    return TankTreading(surface=surf, inclination=inclination(surf),
+                        tension_mean=float(ev["sol"].tension_mean), residual=ev["full"],
+                        tangent_residual=float(np.linalg.norm(ev["res"][:-2])),
+                        history=history, levels=levels, iterations=its,
+                        excess_area=excess_area, lam=lam, kappa=kappa, degree=p, flow=G,
+                        timings=stats)
