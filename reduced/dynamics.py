@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .basis import N2, N4, eval_y2, eval_y4
+from .basis import N2, N4, eval_y2, eval_y4, f2_matrix
 from .model import ReducedModel
 
 __all__ = [
@@ -32,6 +32,7 @@ __all__ = [
     "inplane_axis_angle",
     "classify",
     "initial_state",
+    "tt_angle",
 ]
 
 #: |c4| (max norm) beyond which f4 is declared to blow up (f4 is O(1) wherever the theory holds;
@@ -169,6 +170,22 @@ def inplane_axis_angle(model: ReducedModel, c) -> np.ndarray:
     return _PHI[np.argmax(f, axis=0)]
 
 
+def tt_angle(c) -> float:
+    """Inclination of the long axis of f2 (largest eigenvalue of A) from the flow direction.
+
+    The angle of its projection on the shear plane, in (−π/2, π/2] radians, positive towards
+    the extensional axis (x = y) of simple shear.
+    """
+    A = f2_matrix(np.asarray(c, dtype=float)[:N2])
+    axis = np.linalg.eigh(A)[1][:, -1]
+    ang = math.atan2(axis[1], axis[0])
+    if ang > math.pi / 2:
+        ang -= math.pi
+    elif ang <= -math.pi / 2:
+        ang += math.pi
+    return float(ang)
+
+
 def classify(model: ReducedModel, c0=None, t_transient: float = 400.0, t_window: float = 200.0,
              n_window: int = 2000, method: str = "LSODA", max_rhs_calls: int = 300_000) -> dict:
     """Classify the long-time motion as ``"TT"``, ``"VB"`` or ``"TB"`` (or report a blow-up).
@@ -195,8 +212,6 @@ def classify(model: ReducedModel, c0=None, t_transient: float = 400.0, t_window:
     out["angle_range"] = (float(psi.min()), float(psi.max()))
     out["z0_range"] = (float(z0.min()), float(z0.max()))
     if float(np.abs(tr.c - tr.c[-1]).max()) < STEADY_TOL:
-        from .stability import tt_angle
-
         out["kind"] = "TT"
         out["angle"] = tt_angle(tr.c[-1])
         return out

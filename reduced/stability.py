@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import null_space
 
-from .basis import N2, N4, f2_matrix
+from .basis import N2, N4
+from .dynamics import integrate, tt_angle
 from .lot import big_lambda, lot_lambda_c
 from .model import ReducedModel
 
@@ -104,22 +105,6 @@ def tt_spectrum(model: ReducedModel, c) -> tuple[np.ndarray, np.ndarray]:
     ev, vec = np.linalg.eig(Q.T @ J @ Q)
     order = np.argsort(-ev.real)
     return ev[order], Q @ vec[:, order]
-
-
-def tt_angle(c) -> float:
-    """Inclination of the long axis of f2 (largest eigenvalue of A) from the flow direction.
-
-    The angle of its projection on the shear plane, in (−π/2, π/2] radians, positive towards
-    the extensional axis (x = y) of simple shear.
-    """
-    A = f2_matrix(np.asarray(c, dtype=float)[:N2])
-    axis = np.linalg.eigh(A)[1][:, -1]
-    ang = math.atan2(axis[1], axis[0])
-    if ang > math.pi / 2:
-        ang -= math.pi
-    elif ang <= -math.pi / 2:
-        ang += math.pi
-    return float(ang)
 
 
 #: state components odd under z -> −z (out of the shear plane): Y2 yz, xz; Y4 m = −3, −1, 1, 3.
@@ -221,8 +206,6 @@ def tt_state(delta, lam, kappa_bar, coeffs=None, omega_in_f4=True, flow=None, gu
     if accept(fp):
         return fp
     # relax towards the attractor by time integration, then polish by Newton
-    from .dynamics import integrate
-
     m = _model(delta, lam, kappa_bar, coeffs, omega_in_f4, flow)
     tr = integrate(m, lot_guess(lam, delta), RELAX_TIME, t_eval=[RELAX_TIME], rtol=1e-8,
                    atol=1e-10, max_rhs_calls=200_000)
