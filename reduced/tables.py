@@ -29,11 +29,11 @@ FIT_WINDOWS = ((0.01, 0.1), (0.05, 0.5), (0.1, 0.5), (0.2, 0.5))
 #: the straight-line fit uses Δ <= LINEAR_DELTA_MAX ("almost indistinguishable from straight lines
 #: for Δ < 0.5" in the paper); the asymptotic fit uses all TABLE_DELTAS.
 LINEAR_DELTA_MAX = 0.5
-_PAPER_FILE = Path(__file__).resolve().parents[1] / "data" / "paper_tables.json"
+_PAPER_FILE = Path(__file__).resolve().parent / "data" / "paper_tables.json"
 
 
 def paper_tables() -> dict:
-    """The printed Tables 1 and 2 (data/paper_tables.json)."""
+    """The printed Tables 1 and 2 (reduced/data/paper_tables.json, package data)."""
     with open(_PAPER_FILE) as fh:
         return json.load(fh)
 
