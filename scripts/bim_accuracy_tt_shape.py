@@ -28,8 +28,7 @@ def main():
     fp = tt_state(DELTA, LAM, eps / CA)
     state = ShapeState(fp.c[:5], fp.c[5:])
     f = shape_function(state, eps)
-    G = np.zeros((3, 3))
-    G[0, 1] = 1.0
+    G = bim.SHEAR
     sols = {}
     for p in (16, 24, 32, 40):
         surf = bim.Surface.from_function(f, p)

@@ -9,7 +9,7 @@ import pytest
 import bim
 from bim.solver import _full_ops, _schur_ops
 
-SHEAR = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+SHEAR = bim.SHEAR
 STRAIN = np.array([[0.3, 0.1, 0.0], [0.1, -0.5, 0.2], [0.0, 0.2, 0.2]])
 
 # prepared vs fresh solve (same algorithm, assembly reused): measured 0 (bitwise equal)
@@ -111,6 +111,8 @@ def test_sphere_free_tension_is_singular_and_falls_back():
     assert np.all(np.isfinite(sol.dfdt))
 
 
+# the p = 6 shape is under-resolved (spectral tail 0.23): only the mismatch checks are tested
+@pytest.mark.filterwarnings("ignore:under-resolved:bim.ConvergenceWarning")
 def test_prepared_mismatch_raises():
     s1 = bim.Surface.from_function(shape(0.2, 6), 6)
     s2 = bim.Surface.from_function(shape(0.2, 7), 6)

@@ -262,6 +262,8 @@ def test_not_a_surface():
         bim.solve(np.zeros(10))
 
 
+# the p = 4 surface is under-resolved (spectral tail 0.14): only the input check is tested
+@pytest.mark.filterwarnings("ignore:under-resolved:bim.ConvergenceWarning")
 def test_traceless_tolerance_is_relative(small_surface):
     G = 1e8 * SHEAR
     G[0, 0] = 1e-6  # |tr G| = 1e-14 |G|: accepted

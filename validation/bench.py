@@ -17,8 +17,9 @@ import warnings
 import numpy as np
 
 import bim
+from bim import SHEAR
 
-SHEAR = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+from .projection import volume_shift
 
 
 def bench_shape(eps, seed=2024):
@@ -46,8 +47,8 @@ def reduced_shape(eps, seed):
 
     f2 = xᵀAx (A random symmetric traceless) and f4 a random degree-4 harmonic, each with
     ``2∫f_k² d²x = 1``; the constant f0 makes the volume 4π/3 exactly
-    (``∫(1+f)³ d²x = 4π``, solved by Newton's method on a degree-12 grid, exact for the
-    cubic).
+    (``∫(1+f)³ d²x = 4π``, by :func:`validation.projection.volume_shift` with the integrals
+    on a degree-12 grid, exact for the cubic).
     """
     g = bench_shape(1.0, seed)  # f2 + f4 at eps = 1: split the two parts by scaling
     grid = bim.SHGrid(12)
@@ -55,12 +56,7 @@ def reduced_shape(eps, seed):
     a = 0.5 * (g(x) - bench_shape(-1.0, seed)(x))  # odd in eps: f2
     b = g(x) - a  # f4
     h = eps * a + eps**2 * b
-    c = 0.0
-    for _ in range(50):  # Newton on ∫(1 + c + h)³ = 4π
-        r = np.sum(grid.weights * (1 + c + h) ** 3) - 4 * np.pi
-        c -= r / np.sum(grid.weights * 3 * (1 + c + h) ** 2)
-        if abs(r) < 1e-15:
-            break
+    c = volume_shift(np.sum(grid.weights * h**2), np.sum(grid.weights * h**3))
     f2f4 = bench_shape(eps, seed)
 
     def f(x):

@@ -79,9 +79,22 @@ def exact_f0(state: ShapeState, eps) -> complex | float:
     The shift ``ε² f0 = u − 1`` (same type as ``eps``).
     """
     g = eps * eval_f2(state.c2, _PTS12) + eps * eps * eval_f4(state.c4, _PTS12)
-    i2 = _W12 @ (g * g)
-    i3 = _W12 @ (g * g * g)
-    u = 1.0 + 0.0 * eps
+    return volume_shift(_W12 @ (g * g), _W12 @ (g * g * g), eps)
+
+
+def volume_shift(i2, i3, eps=0.0):
+    """The constant c with ``∫(1 + c + g)³ d²x = 4π`` for a ``g`` without degree-0 part.
+
+    ``i2 = ∫g² d²x`` and ``i3 = ∫g³ d²x``; then ``∫(u + g)³ = 4π u³ + 3u i2 + i3`` with
+    ``u = 1 + c``, solved by Newton from u = 1 (complex values allowed; ``eps`` only sets the
+    type). This is the one volume Newton of the project (the benchmark's shapes use it too).
+
+    Raises
+    ------
+    ValueError
+        If Newton does not converge (the shape is too far from the sphere).
+    """
+    u = 1.0 + 0.0 * eps + 0.0 * i2
     four_pi = 4.0 * math.pi
     for _ in range(60):
         res = four_pi * u**3 + 3.0 * u * i2 + i3 - four_pi
