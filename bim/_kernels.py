@@ -11,12 +11,12 @@ gives the analytic continuation of the real operators.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 
 @njit(cache=True, inline="always")
 def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
-    """Weights of source point q for every target (the body of :func:`layer_weights_t`)."""
+    """Weights of source point q for every target (the body of :func:`layer_weights_t_serial`)."""
     nb = rho.shape[1]
     c1 = 1.0 / (8.0 * np.pi)
     c2 = 3.0 / (4.0 * np.pi)
@@ -50,12 +50,13 @@ def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, o
             n2 = u * (u * y2 - gt * t2 - gp * p2)
             rn = r0 * n0 + r1 * n1 + r2 * n2
             k = c2 * W[q] * rn * ir3 * ir * ir
-            for s in range(3):
-                rs = k * (r0 * frame[q, s, 0] + r1 * frame[q, s, 1] + r2 * frame[q, s, 2])
-                base = 6 * nb + 3 * s * nb + b
-                out[ilon, ilat, base] = rs * o0
-                out[ilon, ilat, base + nb] = rs * o1
-                out[ilon, ilat, base + 2 * nb] = rs * o2
+            base = 6 * nb + b
+            out[ilon, ilat, base] = k * o0 * o0
+            out[ilon, ilat, base + nb] = k * o1 * o1
+            out[ilon, ilat, base + 2 * nb] = k * o2 * o2
+            out[ilon, ilat, base + 3 * nb] = k * o0 * o1
+            out[ilon, ilat, base + 4 * nb] = k * o0 * o2
+            out[ilon, ilat, base + 5 * nb] = k * o1 * o2
             KS[q, 0, b] = k * r0 * r0
             KS[q, 1, b] = k * r1 * r1
             KS[q, 2, b] = k * r2 * r2
@@ -64,9 +65,12 @@ def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, o
             KS[q, 5, b] = k * r1 * r2
 
 
-@njit(parallel=True, cache=True)
-def layer_weights_t(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
+@njit(cache=True, nogil=True)
+def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
     """Kernel weights laid out for the adjoint transforms (longitude-major, targets last).
+
+    Runs on one thread without the GIL: the assembly calls it once per target latitude from
+    each of its worker threads (:func:`bim.operators.assembly_threads`).
 
     Parameters
     ----------
@@ -78,21 +82,13 @@ def layer_weights_t(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out,
     Q : (nb, 3, 3) rotation of each target's frame to the original frame.
     frame : (nq, 3, 3) rows ŷ, ê_θ, ê_φ of the rotated grid's points (rotated frame).
     nphi_q : number of longitudes of the rotated grid; want_double : bool.
-    out : (nphi_q, nlat_q, 6nb [+ 9nb]) output. Columns ``c*nb + b``: single-layer weights
+    out : (nphi_q, nlat_q, 6nb [+ 6nb]) output. Columns ``c*nb + b``: single-layer weights
         ``G_ic(Q r̂) J W`` in the ORIGINAL frame, components c = (xx, yy, zz, xy, xz, yz).
-        Columns ``6nb + s*3nb + i*nb + b`` (double layer): ``(Q K̂N)_{i·}·ê_s J W``, the
-        weights on the rotated-frame field w along ê_s = ŷ, ê_θ, ê_φ; since
-        ``K̂N_ac = k r̂_a r̂_c`` this is ``k (Q r̂)_i (r̂·ê_s)``.
+        Columns ``6nb + c*nb + b`` (double layer): ``(K N)_c J W = k (Q r̂)_a (Q r̂)_b``, the
+        symmetric double-layer kernel on the Cartesian components of v in the original
+        frame, same six components.
     KS : (nq, 6, nb) output: per-source terms ``k r̂_a r̂_c`` (rotated frame) whose sum over
         q is ``Σ K̂ N J W`` (the caller sums: no shared accumulation).
     """
-    for q in prange(rho.shape[0]):
-        _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)
-
-
-@njit(cache=True)
-def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
-    """:func:`layer_weights_t` on one thread (small grids: no thread start-up and no
-    contention with other processes on a shared machine)."""
     for q in range(rho.shape[0]):
         _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)

@@ -28,24 +28,30 @@ Galerkin-projected onto vector spherical harmonics (VSH, see :mod:`bim.quadratur
   a degree-p truncation of the density would keep only one combination of its radial and
   Ψ parts, and the degree-p shape modes would not move (issue 7). The rotated grid
   therefore has degree q ≥ p + 1;
-* ``D_fun`` (nphi, nlat, 3, 3·ncoef): the integral part ``∫ K (v(x') ...) N dA'`` at the
-  targets from the VSH coefficients of v rotated by Rz(φ_k), and ``local`` (nlat, nphi, 3,
-  3), the pointwise matrix ``−Σ_q K N J W − ½ I`` that multiplies v(x) (applied on the fly);
+* ``D_fun`` (nphi, nlat, 6, ncoef_d): the integral part ``∫ K (v(x') ...) N dA'`` at the
+  targets, the six distinct components of the symmetric ``(K N)_ic = k r_i r_c`` on the
+  Cartesian coefficients of v (degree p + 1, exact for a degree-p VSH field) rotated by
+  Rz(φ_k), the same layout as ``S_fun``; and ``local`` (nlat, nphi, 3, 3), the pointwise
+  matrix ``−Σ_q K N J W − ½ I`` that multiplies v(x) (applied on the fly);
 * the Galerkin projection onto VSH over the targets is applied after each product.
 
 The Rz(φ_k) rotation of the *input* (cheap: nphi rotated copies of one coefficient vector
 per product) replaces the rotation of every stored functional (an O(p⁵) step of the
-assembly), and storing the 6 distinct components of the symmetric G instead of 9 cuts the
-single layer's memory and its memory traffic per product by a third.
+assembly), and storing the 6 distinct components of the symmetric kernels instead of 9 cuts
+the memory and the memory traffic per product by a third. Both layers share one kernel
+pass, one adjoint transform (scalar: 12 columns per target) and one Wigner rotation per
+target latitude; the latitudes are split over :data:`THREADS` worker threads.
 """
 
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import quadrature as qd
-from ._kernels import layer_weights_t, layer_weights_t_serial
+from ._kernels import layer_weights_t_serial
 from .sh import degree_order
 
 __all__ = ["LayerOperators", "assemble_layers", "is_centro_symmetric", "CENTRO_SYMMETRY_TOL",
@@ -155,10 +161,55 @@ def _rz(phi):
     return out
 
 
-#: source-target pairs per latitude above which the kernel runs in parallel; below, thread
-#: start-up dominates (p = 16 on the shared 2-core machine: 5 ms parallel vs 0.4 ms serial
-#: per call; p = 32: 2.57 s vs 2.65 s per solve, serial, at load 4). Serial up to p ≈ 50.
-PARALLEL_MIN_PAIRS = 10**6
+#: worker threads of the assembly (target latitudes are independent; each worker holds its
+#: own kernel buffers) and of the GMRES products (longitude blocks); ``None``: all cores.
+#: Set with :func:`set_threads`. The BLAS pools stay at one thread (bim._threads): the
+#: threads here each call single-threaded BLAS.
+THREADS = None
+
+#: smallest degree at which the assembly uses several threads (below, thread start-up
+#: costs more than it saves; measured side by side, docs/bim.md "Speed")
+PARALLEL_MIN_DEGREE = 8
+
+
+def set_threads(n):
+    """Set :data:`THREADS` (``None``: one per core)."""
+    global THREADS
+    if n is not None and int(n) < 1:
+        raise ValueError(f"threads must be >= 1 or None, got {n}")
+    THREADS = None if n is None else int(n)
+
+
+def _cores():
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+#: bytes of the kernel-weight buffer of one assembly thread: the target longitudes of a
+#: latitude are processed in blocks that fit it (p = 64: 32 of 130 per block)
+ASSEMBLY_CHUNK_BYTES = 32e6
+
+#: smallest degree at which the GMRES layer products split their longitudes over threads
+PRODUCT_MIN_DEGREE = 24
+
+
+def product_threads(p, tasks):
+    """Worker threads of one layer product of degree p over ``tasks`` longitudes."""
+    n = _cores() if THREADS is None else THREADS
+    if p < PRODUCT_MIN_DEGREE:
+        return 1
+    return max(1, min(n, tasks))
+
+
+def assembly_threads(p, tasks):
+    """Worker threads for ``tasks`` independent pieces of the degree-p assembly."""
+    n = _cores() if THREADS is None else THREADS
+    if p < PARALLEL_MIN_DEGREE:
+        return 1
+    return max(1, min(n, tasks))
+
 
 _SYM9 = np.array([0, 3, 4, 3, 1, 5, 4, 5, 2])  # G6 index of G_ic, flattened (i, c)
 
@@ -177,11 +228,17 @@ class LayerOperators:
 
     ``S_fun`` (nphi, nlat, 6, (p + 2)²: G_xx, G_yy, G_zz, G_xy, G_xz, G_yz) gives the single
     layer at the n target grid points from the Cartesian SH coefficients of the density
-    (degree ≤ p + 1), ``D_fun`` (nphi, nlat, 3, 3·ncoef)
-    the integral part of the double layer from the VSH coefficients of v, both acting on
+    (degree ≤ p + 1), ``D_fun`` (nphi, nlat, 6, (p + 2)², same components)
+    the integral part of the double layer from the Cartesian coefficients of v, both acting on
     the coefficients rotated by ``Rz(φ_k)`` for the target longitude k (:meth:`_rotated`).
     The Galerkin (VSH) projection over the targets is applied to the product, which is
     cheaper than storing the projected matrices.
+
+    ``sym`` (centro-symmetric shape, :func:`assemble_layers`): only the northern
+    ``(nlat + 1) // 2`` target latitudes are stored (the second axis of S_fun and D_fun);
+    the products apply them also to the sign-flipped input of the inverted targets, which
+    halves the memory and the memory traffic per product (:meth:`full_functionals`
+    expands them).
     """
 
     p: int
@@ -195,6 +252,7 @@ class LayerOperators:
     rot_c: np.ndarray
     rot_s: np.ndarray
     timings: dict = field(default_factory=dict)
+    sym: bool = False
 
     @property
     def density_degree(self):
@@ -219,78 +277,147 @@ class LayerOperators:
                + s[:, None, :, None] * a[None][:, :, partner])
         return out.reshape(self.grid.nphi, nc * ncoef, B)
 
-    def _product(self, mat, a):
-        """Batched per-longitude product ``mat[k] @ _rotated(a)[k]``; a (nc, ncoef, B) real
-        or complex (a real matrix is applied to real and imaginary parts separately)."""
-        if np.iscomplexobj(a) and not np.iscomplexobj(mat):
-            B = a.shape[2]
-            out = self._product(mat, np.concatenate([a.real, a.imag], axis=2))
-            return out[..., :B] + 1j * out[..., B:]
-        nphi = self.grid.nphi
-        return np.matmul(mat.reshape(nphi, -1, mat.shape[-1]), self._rotated(a))
+    # ---------------------------------------------------------------- inversion symmetry
+    @property
+    def n_stored(self):
+        """Target latitudes stored: all, or the northern ``(nlat + 1) // 2`` (:attr:`sym`)."""
+        return self.S_fun.shape[1]
 
-    def _product_many(self, mat, nc, a):
-        """``mat[k] @ _rotated(a)[k]`` for many columns, a (nc·ncoef, Bc): the stored
-        functionals of each longitude are rotated instead of the nphi-times larger input
-        (``Σ_n G[n] a_k[n] = Σ_n (c_n G[n] + s_partner(n) G[partner(n)]) a[n]``)."""
-        partner, _ = qd.partner_index(self.p)
+    def _partner_lon(self):
+        """k' = k + nphi/2 (mod nphi): the longitude of the inverted target."""
         nphi = self.grid.nphi
-        ncoef = (self.p + 1) ** 2
-        fun = mat.reshape(nphi, -1, nc, ncoef)
-        out = np.empty((nphi, fun.shape[1], a.shape[1]), dtype=np.result_type(mat, a))
-        for k in range(nphi):
-            g = fun[k]
-            gk = self.rot_c[k, :ncoef] * g + self.rot_s[k, partner] * g[..., partner]
-            np.matmul(gk.reshape(fun.shape[1], nc * ncoef), a, out=out[k])
+        return (np.arange(nphi) + nphi // 2) % nphi
+
+    def _full_lon(self, fun, k, signs):
+        """Functionals of every target latitude at longitude k (nlat, ...) from the stored
+        ones: the southern latitude nlat−1−j is the northern j at longitude k + nphi/2 with
+        the coefficient signs applied."""
+        if not self.sym:
+            return fun[k]
+        nlat = self.grid.nlat
+        half = nlat // 2
+        out = np.empty((nlat,) + fun.shape[2:], dtype=fun.dtype)
+        out[:self.n_stored] = fun[k]
+        out[nlat - 1:nlat - 1 - half:-1] = fun[self._partner_lon()[k], :half] * signs
         return out
 
-    def single_values(self, dens):
-        """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef_d, B)
-        (Cartesian, component-major, degree ≤ p + 1: ncoef_d = (p + 2)²)."""
+    def full_functionals(self):
+        """``(S_fun, D_fun)`` with every target latitude (expanded from the stored northern
+        half for a centro-symmetric shape; the stored arrays themselves otherwise)."""
+        if not self.sym:
+            return self.S_fun, self.D_fun
+        par = _inversion_signs(self.p + 1)[0]
+        S, D = [None if F is None else
+                np.stack([self._full_lon(F, k, par) for k in range(self.grid.nphi)])
+                for F in (self.S_fun, self.D_fun)]
+        return S, D
+
+    def _scatter(self, u, B):
+        """Grid values (nlat, nphi, 3, B) from per-longitude products u (nphi, nst, 3, R·B):
+        columns [:B] at the stored latitudes, and (symmetric storage) columns [B:2B] at the
+        inverted targets (nlat−1−j, k + nphi/2) of the first nlat // 2 stored latitudes."""
+        nlat, nphi = self.grid.nlat, self.grid.nphi
+        out = np.empty((nlat, nphi, 3, B), dtype=u.dtype)
+        out[:self.n_stored] = np.swapaxes(u[..., :B], 0, 1)
+        if self.sym:
+            half = nlat // 2
+            south = np.arange(nlat - 1, nlat - 1 - half, -1)
+            out[south[:, None], self._partner_lon()[None, :]] = np.swapaxes(
+                u[:, :half, :, B:], 0, 1)
+        return out
+
+    def _with_inverted(self, rot, signs, axis):
+        """Stack the input of the inverted targets, ``signs ⊙ rot[k + nphi/2]``, to the input
+        rot (nphi, ...) of the stored ones along ``axis`` (symmetric storage only)."""
+        if not self.sym:
+            return rot
+        shape = [1] * rot.ndim
+        shape[2 if axis == 1 else 1] = -1
+        return np.concatenate([rot, rot[self._partner_lon()] * signs.reshape(shape)],
+                              axis=axis)
+
+    def _matmul_lon(self, A, X):
+        """``A[k] @ X[k]`` over the longitudes k, split in blocks over :data:`THREADS`."""
+        out = np.empty((A.shape[0], A.shape[1], X.shape[2]), dtype=np.result_type(A, X))
+        nthreads = product_threads(self.p, A.shape[0])
+        if nthreads == 1:
+            np.matmul(A, X, out=out)
+            return out
+        cuts = np.linspace(0, A.shape[0], nthreads + 1).astype(int)
+
+        def part(i):
+            s = slice(cuts[i], cuts[i + 1])
+            np.matmul(A[s], X[s], out=out[s])
+
+        with ThreadPoolExecutor(nthreads) as ex:
+            list(ex.map(part, range(nthreads)))
+        return out
+
+    # ---------------------------------------------------------------- products
+    def _sym6_values(self, fun, dens):
+        """Grid values (nlat, nphi, 3, B) of ``Σ_c F_ic a_c`` for stored symmetric kernels
+        ``fun`` (S_fun or D_fun) and Cartesian coefficient columns (3·ncoef_d, B)."""
         dens = np.asarray(dens)
-        if np.iscomplexobj(dens) and not np.iscomplexobj(self.S_fun):
+        if np.iscomplexobj(dens) and not np.iscomplexobj(fun):
             B = dens.shape[1]
-            out = self.single_values(np.concatenate([dens.real, dens.imag], axis=1))
+            out = self._sym6_values(fun, np.concatenate([dens.real, dens.imag], axis=1))
             return out[..., :B] + 1j * out[..., B:]
-        nphi, nlat = self.grid.nphi, self.grid.nlat
+        nphi, nlat, nst = self.grid.nphi, self.grid.nlat, self.n_stored
         ncoef = (self.p + 2) ** 2
         if dens.shape[0] != 3 * ncoef:
             raise ValueError(f"density coefficients must have {3 * ncoef} rows (degree "
                              f"p + 1 = {self.p + 1}), got {dens.shape[0]}")
         B = dens.shape[1]
         partner, _ = qd.partner_index(self.p + 1)
+        par = _inversion_signs(self.p + 1)[0]
         if B >= MANY_COLUMNS:  # dense matrices: rotate the functionals, not the input
-            vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(self.S_fun, dens))
+            vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(fun, dens))
             for k in range(nphi):
-                g = self.S_fun[k]
+                g = self._full_lon(fun, k, par)
                 g = self.rot_c[k] * g + self.rot_s[k, partner] * g[..., partner]
-                # all 9 G_ic (rows (j, i), columns (c, n)): the flops of the full matrix
+                # all 9 F_ic (rows (j, i), columns (c, n)): the flops of the full matrix
                 g9 = g[:, _SYM9].reshape(nlat * 3, 3 * ncoef)
                 vals[:, k] = (g9 @ dens).reshape(nlat, 3, B)
             return vals
         aT = np.transpose(dens.reshape(3, ncoef, B), (2, 0, 1)).reshape(3 * B, ncoef)
         rot = self.rot_c[:, None, :] * aT[None] + self.rot_s[:, None, :] * aT[:, partner][None]
-        # (nphi, 3B, nlat·6): the product as aᵀ Gᵀ, measured 15-25% faster than G a for
+        rot = self._with_inverted(rot, par, axis=1)  # (nphi, R·3B, ncoef), R = 1 or 2
+        R = rot.shape[1] // (3 * B)
+        # (nphi, R·3B, nst·6): the product as aᵀ Fᵀ, measured 15-25% faster than F a for
         # the three columns per target
-        u = np.matmul(rot, np.swapaxes(self.S_fun.reshape(nphi, nlat * 6, ncoef), 1, 2))
-        u = u.reshape(nphi, B, 3, nlat, 6)  # G_s · a_c per (k, b, c, j, s)
+        u = self._matmul_lon(rot, np.swapaxes(fun.reshape(nphi, nst * 6, ncoef), 1, 2))
+        u = u.reshape(nphi, R * B, 3, nst, 6)  # F_s · a_c per (k, rb, c, j, s)
         vals = (u[:, :, 0][..., _SYM33[:, 0]] + u[:, :, 1][..., _SYM33[:, 1]]
-                + u[:, :, 2][..., _SYM33[:, 2]])  # (k, b, j, i): Σ_c G_ic a_c
-        return np.transpose(vals, (2, 0, 3, 1))
+                + u[:, :, 2][..., _SYM33[:, 2]])  # (k, rb, j, i): Σ_c F_ic a_c
+        return self._scatter(np.transpose(vals, (0, 2, 3, 1)), B)
+
+    def single_values(self, dens):
+        """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef_d, B)
+        (Cartesian, component-major, degree ≤ p + 1: ncoef_d = (p + 2)²)."""
+        return self._sym6_values(self.S_fun, dens)
+
+    def velocity_cartesian(self, V):
+        """Cartesian coefficients (3·(p + 2)², B) (component-major, degree ≤ p + 1, exact)
+        of the vector fields with VSH coefficient columns V (3·ncoef, B)."""
+        V = np.asarray(V)
+        B = V.shape[1]
+        p = self.p
+        vals = _vsh_synth(qd.sphere_grid(p, p + 2, 2 * p + 4), V.reshape(3, -1, B))
+        dg = qd.sphere_grid(p + 1)
+        g = vals.reshape(dg.nlat, dg.nphi, 3 * B) * dg.weights[:, :, None]
+        c = _proj(dg, dg.PT, g)  # (ncoef_d, 3B)
+        return np.transpose(c.reshape(-1, 3, B), (1, 0, 2)).reshape(-1, B)
 
     def double_values(self, V):
         """Grid values (nlat, nphi, 3, B) of ``D[v]`` (local part included) from VSH
-        coefficient columns V (3·ncoef, B)."""
+        coefficient columns V (3·ncoef, B): the stored kernels act on the Cartesian
+        coefficients of v (degree p + 1, :meth:`velocity_cartesian`)."""
         if self.D_fun is None:
             raise ValueError("double layer was not assembled")
         V = np.asarray(V)
         B = V.shape[1]
         ncoef = (self.p + 1) ** 2
-        if B >= MANY_COLUMNS and not (np.iscomplexobj(V) and not np.iscomplexobj(self.D_fun)):
-            u = self._product_many(self.D_fun, 3, V)
-        else:
-            u = self._product(self.D_fun, V.reshape(3, ncoef, B))  # (nphi, nlat·3, B)
-        vals = np.swapaxes(u.reshape(self.grid.nphi, self.grid.nlat, 3, B), 0, 1)
+        vals = self._sym6_values(self.D_fun, self.velocity_cartesian(V))
         v = _vsh_synth(self.grid, V.reshape(3, ncoef, B))
         return vals + np.einsum("ijab,ijbk->ijak", self.local, v)
 
@@ -348,11 +475,10 @@ def is_centro_symmetric(f_coeffs, p):
 
 
 def _inversion_signs(p):
-    """Parities ``(−1)^(l+|m|)`` of the real SH under ``θ -> π−θ`` and the VSH signs of the
-    southern functionals (see :func:`assemble_layers`): (ncoef,), (3, ncoef)."""
+    """Parities ``(−1)^(l+|m|)`` (ncoef,) of the real SH under ``θ -> π−θ``: the coefficient
+    signs of the southern functionals (see :func:`assemble_layers`)."""
     l_of, m_of = degree_order(p)
-    par = np.where((l_of + np.abs(m_of)) % 2 == 0, 1.0, -1.0)
-    return par, np.stack([-par, -par, par])
+    return (np.where((l_of + np.abs(m_of)) % 2 == 0, 1.0, -1.0),)
 
 
 def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
@@ -377,10 +503,11 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     with the same weights (node by node: the rotated grid is invariant under
     ``φ -> π−φ`` for its even nphi, and the weights depend on latitude only).
     For even f, ``R(−x) = −R(x)``, J even, NJ odd, and
-    G(−r) = G(r), K(−r) = −K(r) give ``S_fun[k', j'][g] = S_fun[k, j][g∘Z]`` and
-    ``D_fun[k', j'][w] = D_fun[k, j][−Z w(Z·)]``; on coefficients ``g∘Z`` multiplies
-    (l, m) by ``(−1)^(l+|m|)``, and ``w -> Z w(Z·)`` multiplies the radial and Ψ
-    coefficients by it and Φ by its negative (Z is improper). ``local`` is even.
+    G(−r) = G(r), K(−r) = −K(r) give ``S_fun[k', j'][g] = S_fun[k, j][g∘Z]`` and, on the
+    Cartesian components of v, the same ``D_fun[k', j'][w] = D_fun[k, j][w∘Z]`` (K odd, N
+    odd); on coefficients ``g∘Z`` multiplies (l, m) by ``(−1)^(l+|m|)``. ``local`` is
+    even. The southern latitudes are not stored (``LayerOperators.sym``): the products
+    apply the northern functionals to the sign-flipped input as well.
 
     Returns
     -------
@@ -408,58 +535,77 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     wig = qd.grid_wigner(pd, p)
     partner, m_of = qd.partner_index(p)
     rho_b, _, NJ_b, _, J_b = radial_geometry(base, a_f[:, None])
-    Sfun = np.empty((nphi, nlat, 6, ncoef_d), dtype=dtype)
-    Dfun = np.empty((nphi, nlat, 3, 3 * ncoef), dtype=dtype) if double else None
-    D5 = Dfun.reshape(nphi, nlat, 3, 3, ncoef) if double else None  # a view: (k, j, i, s, ·)
-    local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
-    tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
     frame = np.ascontiguousarray(np.stack([rg.points, rg.e_theta, rg.e_phi], axis=2)
                                  .reshape(nq, 3, 3))
-    WT = np.empty((rg.nphi, rg.nlat, (15 if double else 6) * nphi), dtype=dtype)
-    KS = np.empty((nq, 6, nphi) if double else (1, 6, 1), dtype=dtype)
     Wd = Wq.astype(dtype)
     alpha = base.phi
     Qz = _rz(alpha)
-    kernel = layer_weights_t if nq * nphi >= PARALLEL_MIN_PAIRS else layer_weights_t_serial
     a_z = qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)), alpha[None, :])
     use_sym = symmetry == "auto" and nphi % 2 == 0 and is_centro_symmetric(a_f, p)
-    for j in range((nlat + 1) // 2 if use_sym else nlat):
-        t1 = time.perf_counter()
-        blocks = wig[j]
-        Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
-        c = qd.apply_wigner(blocks[:p + 1], a_z, transpose=True)  # shape rotated to targets
-        rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, nphi)
-        g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, nphi)
-        g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)  # ∂φ/sinθ
-        rho_t = np.ascontiguousarray(rho_b[j, :, 0])
-        t2 = time.perf_counter()
-        kernel(rho_t, rho, g_t, g_p, Wd, Q.astype(dtype), frame, rg.nphi, double, WT, KS)
-        t3 = time.perf_counter()
-        # adjoint transforms on the rotated grid (one shared Fourier step for S and D)
-        h, hv = _proj_layers_t(rg, WT, 6 * nphi, 3 * nphi if double else 0)
-        # single layer: functional on the original-frame density coefficients
-        h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef_d, 6, nphi)
-        Sfun[:, j] = np.transpose(h, (2, 1, 0))  # Rz(φ_k) is applied to the input instead
-        if double:  # v has degree p: the functionals of degree p + 1 are dropped
-            hv = qd.apply_wigner(blocks[:p + 1], hv[:ncoef].reshape(ncoef, 9 * nphi),
-                                 transpose=False).reshape(ncoef, 3, 3, nphi)  # (·, vsh, i, k)
-            D5[:, j] = np.transpose(hv, (3, 2, 1, 0))  # one strided copy, no temporary
-            Ks = np.moveaxis(KS.sum(axis=0)[_SYM9], 0, 1).reshape(nphi, 3, 3)
-            local[j] = -np.einsum("kia,kab,kcb->kic", Q, Ks, Q) - 0.5 * np.eye(3)
-        t4 = time.perf_counter()
-        tim["geometry"] += t2 - t1
-        tim["kernel"] += t3 - t2
-        tim["adjoint"] += t4 - t3
-    if use_sym:  # southern latitudes by inversion (see Notes)
-        par = _inversion_signs(pd)[0]
-        vsign = _inversion_signs(p)[1]
+    nst = (nlat + 1) // 2 if use_sym else nlat  # stored latitudes (LayerOperators.sym)
+    lats = list(range(nst))
+    Sfun = np.empty((nphi, nst, 6, ncoef_d), dtype=dtype)
+    Dfun = np.empty((nphi, nst, 6, ncoef_d), dtype=dtype) if double else None
+    local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
+
+    ncols = 12 if double else 6  # kernel columns per target: S (and D) components
+    chunk = max(1, min(nphi, int(ASSEMBLY_CHUNK_BYTES // (nq * ncols * np.dtype(dtype).itemsize))))
+
+    def work(js):
+        """Assemble the target latitudes js (one worker: its own kernel buffers)."""
+        tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
+        WT = np.empty((rg.nphi, rg.nlat, ncols * chunk), dtype=dtype)
+        KS = np.empty((nq, 6, chunk) if double else (1, 6, 1), dtype=dtype)
+        for j in js:
+            t1 = time.perf_counter()
+            blocks = wig[j]
+            Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
+            c = qd.apply_wigner(blocks[:p + 1], a_z, transpose=True)  # shape at the targets
+            rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, nphi)
+            g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, nphi)
+            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)
+            t2 = time.perf_counter()
+            for k0 in range(0, nphi, chunk):  # blocks of target longitudes (bounded buffers)
+                ks = slice(k0, min(nphi, k0 + chunk))
+                nb = ks.stop - ks.start
+                wt = WT[..., :ncols * nb] if nb < chunk else WT
+                ksb = KS[..., :nb] if double else KS
+                t3 = time.perf_counter()
+                layer_weights_t_serial(
+                    np.ascontiguousarray(rho_b[j, ks, 0]), np.ascontiguousarray(rho[:, ks]),
+                    np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wd,
+                    Q[ks].astype(dtype), frame, rg.nphi, double, wt, ksb)
+                t4 = time.perf_counter()
+                # adjoint transform on the rotated grid (one for all columns), then the
+                # rotation back to the original frame: functionals on the density (and
+                # velocity) Cartesian coefficients, degree p + 1
+                h = _proj_layers_t(rg, wt, ncols * nb, 0)[0]
+                h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef_d, ncols, nb)
+                Sfun[ks, j] = np.transpose(h[:, :6], (2, 1, 0))  # Rz(φ_k): on the input
+                if double:
+                    Dfun[ks, j] = np.transpose(h[:, 6:], (2, 1, 0))
+                    Ks = np.moveaxis(ksb.sum(axis=0)[_SYM9], 0, 1).reshape(nb, 3, 3)
+                    local[j, ks] = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks])
+                                    - 0.5 * np.eye(3))
+                t5 = time.perf_counter()
+                tim["kernel"] += t4 - t3
+                tim["adjoint"] += t5 - t4
+            tim["geometry"] += t2 - t1
+        return tim
+
+    nthreads = assembly_threads(p, len(lats))
+    if nthreads == 1:
+        parts = [work(lats)]
+    else:  # interleaved latitudes: equal work per thread; numpy and the kernel drop the GIL
+        with ThreadPoolExecutor(nthreads) as ex:
+            parts = list(ex.map(work, [lats[i::nthreads] for i in range(nthreads)]))
+    tim = {key: sum(t[key] for t in parts) for key in parts[0]}  # thread-seconds
+    tim["threads"] = nthreads
+    if use_sym and double:  # the local part of the southern targets (see Notes)
         half = nlat // 2
-        south = np.arange(nlat - 1, nlat - 1 - half, -1)  # j' = nlat−1−j for j < half
-        kk = (np.arange(nphi) + nphi // 2) % nphi  # k' for k
-        Sfun[kk[:, None], south[None, :]] = Sfun[:, :half] * par
-        if double:
-            D5[kk[:, None], south[None, :]] = D5[:, :half] * vsign
-            local[south[:, None], kk[None, :]] = local[:half]
+        south = np.arange(nlat - 1, nlat - 1 - half, -1)
+        kk = (np.arange(nphi) + nphi // 2) % nphi
+        local[south[:, None], kk[None, :]] = local[:half]
     tim["symmetry"] = bool(use_sym)
     tim["total"] = time.perf_counter() - t0
     # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z), to the
@@ -468,7 +614,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     rot_c = np.ascontiguousarray(np.cos(m_d[None, :] * alpha[:, None]))
     rot_s = np.ascontiguousarray(np.sin(m_d[None, :] * alpha[:, None]))
     return LayerOperators(p, q, base, Sfun, Dfun, local, NJ_b[..., 0].reshape(-1, 3),
-                          J_b[..., 0].reshape(-1), rot_c, rot_s, tim)
+                          J_b[..., 0].reshape(-1), rot_c, rot_s, tim, sym=bool(use_sym))
 
 
 def sphere_blocks(l):

@@ -103,11 +103,40 @@ def sphere_grid(p, nlat=None, nphi=None):
     def tr(a):
         return np.ascontiguousarray(np.transpose(a, (0, 2, 1)))
 
-    return SphereGrid(p, nlat, nphi, cost, sint, np.arccos(cost), wlat, phi, points, e_theta,
-                      e_phi, weights, P, dP, Ps, tr(P), tr(dP), tr(Ps))
+    return SphereGrid(*_frozen(p, nlat, nphi, cost, sint, np.arccos(cost), wlat, phi, points,
+                               e_theta, e_phi, weights, P, dP, Ps, tr(P), tr(dP), tr(Ps)))
+
+
+def _frozen(*items):
+    """The arguments, with every ndarray made read-only (the cached tables are shared)."""
+    for a in items:
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    return items
+
+
+def _freeze(fn):
+    """lru_cache'd ``fn`` whose returned arrays (also inside tuples and lists) are read-only."""
+
+    def walk(x):
+        if isinstance(x, np.ndarray):
+            x.setflags(write=False)
+        elif isinstance(x, (tuple, list)):
+            for y in x:
+                walk(y)
+        return x
+
+    def wrapper(*args):
+        return walk(fn(*args))
+
+    wrapper.__wrapped__ = fn
+    wrapper.__doc__ = fn.__doc__
+    wrapper.__name__ = fn.__name__
+    return wrapper
 
 
 @lru_cache(maxsize=16)
+@_freeze
 def _index(p):
     """Padded (m, l) layout: cos/sin coefficient indices, validity masks and √2 scale."""
     mm, ll = np.meshgrid(np.arange(p + 1), np.arange(p + 1), indexing="ij")
@@ -120,6 +149,7 @@ def _index(p):
 
 
 @lru_cache(maxsize=16)
+@_freeze
 def partner_index(p):
     """Index of ``(l, −m)`` for every coefficient index ``(l, m)``, and the orders m."""
     l_of, m_of = degree_order(p)
@@ -127,6 +157,7 @@ def partner_index(p):
 
 
 @lru_cache(maxsize=32)
+@_freeze
 def _dft(p, nphi):
     """Real DFT matrices: forward (2(p+1), nphi) rows ``s_m cos mφ_k`` then ``s_m sin mφ_k``
     (``s_0 = 1``, ``s_m = √2``), and its transpose for the synthesis.
@@ -142,6 +173,7 @@ def _dft(p, nphi):
 
 
 @lru_cache(maxsize=16)
+@_freeze
 def _gather(p):
     """Flattened (m, l) positions of the coefficient indices: cos part and sin part."""
     kcos, ksin, vcos, vsin, _ = _index(p)
@@ -380,6 +412,7 @@ def wigner_y(p, angles):
 
 
 @lru_cache(maxsize=8)
+@_freeze
 def grid_wigner(p, lat_degree=None):
     """:func:`wigner_y` to degree p at the latitudes of ``sphere_grid(lat_degree)`` (default
     p), as per-latitude lists (the layer assembly rotates densities of degree p + 1 to the
@@ -407,6 +440,7 @@ def apply_wigner(blocks, a, transpose):
 
 
 @lru_cache(maxsize=16)
+@_freeze
 def rotated_grid(q, p):
     """Degree-q rotated quadrature grid (tables to degree p) and its singular weights.
 

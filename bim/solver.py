@@ -47,9 +47,9 @@ import scipy.linalg
 from . import dense as dn
 from . import operators as op
 from . import quadrature as qd
+from ._threads import limit_blas_threads
 from .force import bending_force, tension_force
 from .sh import degree_order
-from ._threads import limit_blas_threads
 from .surface import Surface
 
 __all__ = ["solve", "prepare", "Prepared", "system_matrix", "Solution", "ConvergenceWarning",
@@ -268,22 +268,54 @@ class Prepared:
                 and float(lam) == self.lam and np.array_equal(surf.coeffs, self.coeffs))
 
 
-def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=True):
-    """Bytes held by a preparation of degree p: the dense layer functionals (``S_fun``: 6
-    components of G per target on the (p + 2)² density coefficients, and ``D_fun``: 9 per
-    target on the (p + 1)² velocity coefficients, unless λ = 1;
-    :class:`bim.operators.LayerOperators`) and, for ``method="direct"``, the system matrix
-    and its LU factors. p = 32, real, λ ≠ 1: 292 MB; p = 64: 4.4 GB (grows as p⁴)."""
+def _stored_bytes(p, lam, is_complex, symmetric):
+    """Bytes of the stored layer functionals (:class:`bim.operators.LayerOperators`): 6
+    symmetric kernel components per target on the (p + 2)² Cartesian coefficients (degree
+    p + 1), for the single layer and (λ ≠ 1) the double layer; a centro-symmetric shape
+    stores only the northern (nlat + 1) // 2 target latitudes."""
+    item = 16 if is_complex else 8
+    nlat, nphi = p + 1, 2 * p + 2
+    rows = (nlat + 1) // 2 if symmetric else nlat
+    per_layer = 6 * rows * nphi * (p + 2) ** 2 * item
+    return per_layer * (1 if lam == 1.0 else 2)
+
+
+#: bytes of the interpreter, numpy, scipy, numba and the compiled kernels before a solve
+#: (measured resident size of a fresh process after ``import bim``: 0.17-0.19 GB)
+BASELINE_BYTES = 190e6
+
+
+def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=True,
+                    symmetric=False):
+    """Peak bytes of a degree-p preparation and solve (the memory guard of :func:`prepare`).
+
+    The stored layer functionals (single layer and, λ ≠ 1, double layer: 6 symmetric
+    kernel components per target on (p + 2)² Cartesian coefficients; half the target
+    latitudes for a centro-symmetric shape, ``symmetric=True``), the assembly's per-thread
+    buffers (:data:`bim.operators.ASSEMBLY_CHUNK_BYTES`, about 3 of them live per thread),
+    the geometry and transform tables, and for ``method="direct"`` the system matrix and
+    its LU factors, plus :data:`BASELINE_BYTES`. Measured peak resident size against this
+    estimate: docs/bim.md "Speed" (p = 64 bench shape). The stored part grows as p⁴:
+    p = 64, real, λ ≠ 1: 3.6 GB (1.8 GB symmetric)."""
     item = 16 if is_complex else 8
     ncoef = (p + 1) ** 2
-    targets = (p + 1) * (2 * p + 2)
-    total = 6 * targets * (p + 2) ** 2 * item  # densities of degree p + 1
-    if lam != 1.0:  # no double layer at λ = 1
-        total += 9 * targets * ncoef * item
+    total = _stored_bytes(p, lam, is_complex, symmetric)
+    threads = op.assembly_threads(p, p + 1)
+    q = p + 1
+    nq = (q + 1) * (2 * q + 2)
+    chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES, 3 * 12 * nq * (2 * p + 2) * item)
+    total += threads * chunk
+    # geometry grid (2p) surface and fields, rotated-grid and Wigner tables: ~ 200 p³ doubles
+    total += 200 * (p + 2) ** 3 * 8
     if method == "direct":
         nsys = ncoef if (lam == 1.0 and lam1_shortcut) else 4 * ncoef
         total += 2 * nsys * nsys * item
-    return int(total)
+    return int(total + BASELINE_BYTES)
+
+
+def _stores_half(surf, symmetry):
+    """Whether the assembly will store only half the targets (inversion symmetry)."""
+    return symmetry == "auto" and op.is_centro_symmetric(surf.coeffs, surf.degree)
 
 
 def _physical_memory():
@@ -355,7 +387,8 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
                          f"resolve the force densities, whose degree is p + 1)")
     if method == "auto":
         method = "direct" if p <= DIRECT_MAX_DEGREE else "gmres"
-    need = memory_estimate(p, lam, surf.is_complex, method, lam1_shortcut)
+    need = memory_estimate(p, lam, surf.is_complex, method, lam1_shortcut,
+                           symmetric=_stores_half(surf, symmetry))
     if memory_limit is None:
         phys = _physical_memory()
         memory_limit = None if phys is None else 0.8 * phys
@@ -623,85 +656,141 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
     lam, G = _check_inputs(surf, lam, kappa, flow, tension_mean)
     _check_method(method)
     t0 = time.perf_counter()
+    P = _preparation(surf, lam, prepared, quad_degree, geometry_degree, method, lam1_shortcut,
+                     symmetry)
+    t1 = time.perf_counter()
+    free = tension_mean is None
+    if free and P.near_sphere:
+        warnings.warn(_near_sphere_message(P), ConvergenceWarning, stacklevel=2)
+    cplx = surf.is_complex or np.iscomplexobj(kappa) or np.iscomplexobj(tension_mean)
+    dtype = complex if cplx else float
+    v_rhs, z_fixed = _right_hand_side(P, G, kappa, tension_mean, dtype, bool(skip_zero_terms))
+    t2 = time.perf_counter()
+    step = _solve_schur if P.shortcut else _solve_saddle
+    v, z, hist, used, res = step(P, free, v_rhs, z_fixed, dtype, tol, maxiter)
+    t3 = time.perf_counter()
+    for msg in _solver_messages(used, hist, tol, res):
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+    vel, dfdt, vol_defect, tail, Z = _outputs(P, surf, v, z)
+    for msg in _resolution_messages(P.degree, tail, vol_defect):
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+    t4 = time.perf_counter()
+    timings = dict(assembly=t1 - t0, rhs=t2 - t1, gmres=t3 - t2, solve=t3 - t2,
+                   output=t4 - t3, total=t4 - t0, assembly_detail=P.ops.timings,
+                   method=used)
+    return Solution(points=surf.grid.points.copy(), weights=surf.grid.weights.copy(),
+                    dfdt=dfdt, velocity=vel, tension=Z, tension_coeffs=z, velocity_vsh=v,
+                    tension_mean=z[0] * _Y00, residual=float(res),
+                    iterations=0 if used == "direct" else len(hist),
+                    residual_history=hist, degree=P.degree, quad_degree=P.quad_degree, lam=lam,
+                    timings=timings, volume_defect=vol_defect, spectral_tail=tail)
+
+
+# ------------------------------------------------------------------ steps of solve
+def _preparation(surf, lam, prepared, quad_degree, geometry_degree, method, lam1_shortcut,
+                 symmetry):
+    """The :class:`Prepared` of a solve: a new one, or ``prepared`` checked against the
+    surface, λ and the options given (ValueError on a mismatch)."""
     if prepared is None:
         if method == "auto":
             method = "direct" if surf.degree <= DIRECT_MAX_DEGREE_SINGLE else "gmres"
-        P = prepare(surf, lam, quad_degree, geometry_degree, method, lam1_shortcut,
-                    symmetry=symmetry)
-    else:
-        P = prepared
-        if not isinstance(P, Prepared):
-            raise ValueError(f"prepared must come from bim.prepare, got {type(P).__name__}")
-        if not P.matches(surf, lam):
-            raise ValueError("prepared was built for another surface or viscosity contrast "
-                             f"(prepared: p = {P.degree}, lam = {P.lam}; "
-                             f"given: p = {surf.degree}, lam = {lam})")
-        for name, given, have in (("quad_degree", quad_degree, P.quad_degree),
-                                  ("geometry_degree", geometry_degree, P.geometry_degree)):
-            if given is not None and int(given) != have:
-                raise ValueError(f"{name} = {given} conflicts with the preparation's {have}")
-        if method != "auto" and method != P.method:
-            raise ValueError(f"method = {method!r} conflicts with the preparation's "
-                             f"{P.method!r}")
-    t1 = time.perf_counter()
-    p = P.degree
-    ncoef = (p + 1) ** 2
-    free = tension_mean is None
-    if free and P.near_sphere:
-        warnings.warn(f"free tension on a near-sphere (rms(H+1) = {P.zbar_scale:.1e} < "
-                      f"{NEAR_SPHERE_WARN:.0e}): Z̄ ~ 1/deformation acts through H + 1, which "
-                      f"is known only to ~{1e-16 / P.zbar_scale:.0e} relative; prescribe "
-                      f"tension_mean instead", ConvergenceWarning, stacklevel=2)
-    cplx = surf.is_complex or np.iscomplexobj(kappa) or np.iscomplexobj(tension_mean)
-    dtype = complex if cplx else float
-    # right-hand side: linear in (G, κ, Z̄); vanishing pieces are skipped
+        return prepare(surf, lam, quad_degree, geometry_degree, method, lam1_shortcut,
+                       symmetry=symmetry)
+    P = prepared
+    if not isinstance(P, Prepared):
+        raise ValueError(f"prepared must come from bim.prepare, got {type(P).__name__}")
+    if not P.matches(surf, lam):
+        raise ValueError("prepared was built for another surface or viscosity contrast "
+                         f"(prepared: p = {P.degree}, lam = {P.lam}; "
+                         f"given: p = {surf.degree}, lam = {lam})")
+    for name, given, have in (("quad_degree", quad_degree, P.quad_degree),
+                              ("geometry_degree", geometry_degree, P.geometry_degree)):
+        if given is not None and int(given) != have:
+            raise ValueError(f"{name} = {given} conflicts with the preparation's {have}")
+    if method != "auto" and method != P.method:
+        raise ValueError(f"method = {method!r} conflicts with the preparation's "
+                         f"{P.method!r}")
+    return P
+
+
+def _near_sphere_message(P):
+    return (f"free tension on a near-sphere (rms(H+1) = {P.zbar_scale:.1e} < "
+            f"{NEAR_SPHERE_WARN:.0e}): Z̄ ~ 1/deformation acts through H + 1, which "
+            f"is known only to ~{1e-16 / P.zbar_scale:.0e} relative; prescribe "
+            f"tension_mean instead")
+
+
+def _right_hand_side(P, G, kappa, tension_mean, dtype, skip):
+    """Velocity load (3, ncoef) of the known forces and flow, and the prescribed tension
+    coefficients (ncoef,): linear in (G, κ, Z̄); with ``skip`` the vanishing pieces are
+    not computed."""
+    ncoef = (P.degree + 1) ** 2
     v_rhs = np.zeros((3, ncoef), dtype=dtype)
-    skip = bool(skip_zero_terms)
     if not skip or np.any(G != 0):
         v_rhs = v_rhs + op.vsh_analysis(P.grid, P.sg.R @ G.T)
     if not skip or kappa != 0:
         v_rhs = v_rhs + kappa * _v_bend(P)
     z_fixed = np.zeros(ncoef, dtype=dtype)
-    if not free:
+    if tension_mean is not None:
         z_fixed[0] = tension_mean / _Y00
         if not skip or tension_mean != 0:
             v_rhs = v_rhs + tension_mean * P.v_zbar
-    t2 = time.perf_counter()
+    return v_rhs, z_fixed
 
-    if P.shortcut:
-        rows = _rows(P, free)
-        apply_A, apply_M = _schur_ops(P, free)
-        b = -_constraint(P, v_rhs)[rows]
-        b = b.astype(np.result_type(b, dtype))
-        zsol, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
-        z = z_fixed.copy()
-        z[rows] += zsol
-        dz = np.zeros(ncoef, dtype=zsol.dtype)
-        dz[rows] = zsol
-        v = v_rhs + _single(P, _tforce(P, dz))
-        nb = np.linalg.norm(b)
-        res = np.linalg.norm(apply_A(zsol) - b) / nb if nb > 0 else 0.0
-    else:
-        apply_A, apply_M = _full_ops(P, free)
-        bv = 2.0 * v_rhs
-        bv[1:, 0] = 0.0
-        b = np.concatenate([bv.reshape(-1), np.zeros(ncoef)]).astype(
-            np.result_type(bv, dtype))
-        x, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
-        res = np.linalg.norm(apply_A(x) - b) / np.linalg.norm(b) if np.any(b) else 0.0
-        v = x[:3 * ncoef].reshape(3, ncoef).copy()
-        v[1:, 0] = 0.0
-        z = z_fixed + x[3 * ncoef:]
-        if not free:
-            z[0] = z_fixed[0]
-    t3 = time.perf_counter()
+
+def _solve_schur(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
+    """λ = 1 shortcut: the tension from the Schur complement, then v. Returns (v, z,
+    residual history, solver used, final relative residual)."""
+    ncoef = (P.degree + 1) ** 2
+    rows = _rows(P, free)
+    apply_A, apply_M = _schur_ops(P, free)
+    b = -_constraint(P, v_rhs)[rows]
+    b = b.astype(np.result_type(b, dtype))
+    zsol, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
+    z = z_fixed.copy()
+    z[rows] += zsol
+    dz = np.zeros(ncoef, dtype=zsol.dtype)
+    dz[rows] = zsol
+    v = v_rhs + _single(P, _tforce(P, dz))
+    nb = np.linalg.norm(b)
+    res = np.linalg.norm(apply_A(zsol) - b) / nb if nb > 0 else 0.0
+    return v, z, hist, used, res
+
+
+def _solve_saddle(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
+    """The full saddle-point system on [v, z]; returns as :func:`_solve_schur`."""
+    ncoef = (P.degree + 1) ** 2
+    apply_A, apply_M = _full_ops(P, free)
+    bv = 2.0 * v_rhs
+    bv[1:, 0] = 0.0
+    b = np.concatenate([bv.reshape(-1), np.zeros(ncoef)]).astype(np.result_type(bv, dtype))
+    x, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
+    res = np.linalg.norm(apply_A(x) - b) / np.linalg.norm(b) if np.any(b) else 0.0
+    v = x[:3 * ncoef].reshape(3, ncoef).copy()
+    v[1:, 0] = 0.0
+    z = z_fixed + x[3 * ncoef:]
+    if not free:
+        z[0] = z_fixed[0]
+    return v, z, hist, used, res
+
+
+def _solver_messages(used, hist, tol, res):
+    """Warnings of the linear solve: GMRES short of its tolerance, a large LU residual."""
+    out = []
     if used == "gmres" and hist and hist[-1] >= tol:
-        warnings.warn(f"GMRES stopped after {len(hist)} iterations at relative residual "
-                      f"{hist[-1]:.2e} > tol = {tol:.1e}", ConvergenceWarning, stacklevel=2)
+        out.append(f"GMRES stopped after {len(hist)} iterations at relative residual "
+                   f"{hist[-1]:.2e} > tol = {tol:.1e}")
     if used == "direct" and not res < DIRECT_RESIDUAL_TOL:
-        warnings.warn(f"dense LU solve left relative residual {res:.2e} > "
-                      f"{DIRECT_RESIDUAL_TOL:.0e} (ill-conditioned system)", ConvergenceWarning,
-                      stacklevel=2)
+        out.append(f"dense LU solve left relative residual {res:.2e} > "
+                   f"{DIRECT_RESIDUAL_TOL:.0e} (ill-conditioned system)")
+    return out
+
+
+def _outputs(P, surf, v, z):
+    """Velocity, ∂t f, volume defect and spectral tail, tension on the output grid
+    (ValueError when ∂t f is not finite)."""
+    p = P.degree
+    ncoef = (p + 1) ** 2
     vel = op.vsh_synthesis(P.out_grid, v)
     dfdt = np.sum(vel * surf.n_raw, axis=1)
     # a-posteriori check (MATH.md §7): the exact solution conserves the volume
@@ -713,25 +802,27 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
                          "parameters)")
     cf = surf.grid.analysis(dfdt)
     top = (p - 1) ** 2 if p >= 4 else ncoef  # degrees p−1 and p
-    norm = np.sqrt(np.sum(np.abs(cf) ** 2))
-    tail = float(np.sqrt(np.sum(np.abs(cf[top:]) ** 2)) / norm) if norm > 0 else 0.0
-    if tail > SPECTRAL_TAIL_WARN:  # real and complex solves alike (|c| of complex c)
-        warnings.warn(f"under-resolved: the degrees p−1, p = {p} hold a fraction {tail:.1e} > "
-                      f"{SPECTRAL_TAIL_WARN:.0e} of ∂t f (expect errors of that order; raise "
-                      f"the degree)", ConvergenceWarning, stacklevel=2)
+
+    def tail_of(c):
+        norm = np.sqrt(np.sum(c**2))
+        return float(np.sqrt(np.sum(c[top:] ** 2)) / norm) if norm > 0 else 0.0
+
+    # complex solves: the smaller tail of the real and imaginary parts, since one part may be
+    # pure rounding noise (a complex step i·h: Re ∂t f ~ 1e-16 spread over every degree)
+    parts = [c for c in ((cf.real, cf.imag) if np.iscomplexobj(cf) else (cf,)) if np.any(c)]
+    tail = min((tail_of(c) for c in parts), default=0.0)
+    return vel, dfdt, vol_defect, tail, surf.grid.synthesis(z)
+
+
+def _resolution_messages(p, tail, vol_defect):
+    """Warnings of an under-resolved solve: spectral tail, volume defect."""
+    out = []
+    if tail > SPECTRAL_TAIL_WARN:  # real and complex solves alike
+        out.append(f"under-resolved: the degrees p−1, p = {p} hold a fraction {tail:.1e} > "
+                   f"{SPECTRAL_TAIL_WARN:.0e} of ∂t f (expect errors of that order; raise "
+                   f"the degree)")
     if vol_defect > VOLUME_DEFECT_WARN:
-        warnings.warn(f"volume is not conserved: |∫(1+f)²∂t f| / ∫|(1+f)²∂t f| = "
-                      f"{vol_defect:.1e} > {VOLUME_DEFECT_WARN:.0e}: the shape is under-"
-                      f"resolved at p = {p} (raise the degree)", ConvergenceWarning,
-                      stacklevel=2)
-    Z = surf.grid.synthesis(z)
-    t4 = time.perf_counter()
-    timings = dict(assembly=t1 - t0, rhs=t2 - t1, gmres=t3 - t2, solve=t3 - t2,
-                   output=t4 - t3, total=t4 - t0, assembly_detail=P.ops.timings,
-                   method=used)
-    return Solution(points=surf.grid.points.copy(), weights=surf.grid.weights.copy(),
-                    dfdt=dfdt, velocity=vel, tension=Z, tension_coeffs=z, velocity_vsh=v,
-                    tension_mean=z[0] * _Y00, residual=float(res),
-                    iterations=0 if used == "direct" else len(hist),
-                    residual_history=hist, degree=p, quad_degree=P.quad_degree, lam=lam,
-                    timings=timings, volume_defect=vol_defect, spectral_tail=tail)
+        out.append(f"volume is not conserved: |∫(1+f)²∂t f| / ∫|(1+f)²∂t f| = "
+                   f"{vol_defect:.1e} > {VOLUME_DEFECT_WARN:.0e}: the shape is under-"
+                   f"resolved at p = {p} (raise the degree)")
+    return out

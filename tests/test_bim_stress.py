@@ -42,15 +42,19 @@ def test_underresolved_large_deformation_warns():
 
 def test_memory_limit_is_loud():
     surf = bim.Surface.from_function(reduced_shape(0.2, 2024), 8)
-    need = bim.solver.memory_estimate(8, 5.0, method="gmres")
+    # the reduced model's shapes are centro-symmetric: half the targets are stored
+    need = bim.solver.memory_estimate(8, 5.0, method="gmres", symmetric=True)
     with pytest.raises(ValueError, match="GB"):
         bim.prepare(surf, 5.0, method="gmres", memory_limit=need - 1)
     P = bim.prepare(surf, 5.0, method="gmres", memory_limit=need)
-    # the estimate counts exactly the stored layer functionals (6 + 9 components per target)
-    assert P.ops.S_fun.nbytes + P.ops.D_fun.nbytes == need
-    # p = 64 estimate: 1.8 GB (single layer, densities of degree p + 1) + 2.6 GB (double
-    # layer), real
-    assert bim.solver.memory_estimate(64, 5.0) == (6 * 66**2 + 9 * 65**2) * 65 * 130 * 8
+    # the estimate counts exactly the stored layer functionals (6 + 6 components per target,
+    # on the degree p + 1 Cartesian coefficients) plus the working memory
+    stored = bim.solver._stored_bytes(8, 5.0, False, P.ops.sym)
+    assert P.ops.S_fun.nbytes + P.ops.D_fun.nbytes == stored
+    assert stored < need < stored + 0.3e9
+    # p = 64: 1.8 GB per layer, real; half of it for a centro-symmetric shape
+    assert bim.solver._stored_bytes(64, 5.0, False, False) == 2 * 6 * 66**2 * 65 * 130 * 8
+    assert bim.solver._stored_bytes(64, 5.0, False, True) == 2 * 6 * 66**2 * 33 * 130 * 8
 
 
 def test_large_viscosity_contrast_warns():

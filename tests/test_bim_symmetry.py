@@ -47,8 +47,10 @@ def test_functionals_symmetric_equal_full(p, cplx):
     A = op.assemble_layers(a, p, symmetry="auto")
     B = op.assemble_layers(a, p, symmetry="none")
     assert A.timings["symmetry"] and not B.timings["symmetry"]
-    assert rel(A.S_fun, B.S_fun) < FUNCTIONAL_SYM_TOL
-    assert rel(A.D_fun, B.D_fun) < FUNCTIONAL_SYM_TOL
+    assert A.sym and A.n_stored == (p + 2) // 2 and A.S_fun.shape[1] == A.n_stored
+    SA, DA = A.full_functionals()
+    assert rel(SA, B.S_fun) < FUNCTIONAL_SYM_TOL
+    assert rel(DA, B.D_fun) < FUNCTIONAL_SYM_TOL
     assert np.abs(A.local - B.local).max() < LOCAL_SYM_TOL
 
 
