@@ -29,6 +29,16 @@ import time
 
 import numpy as np
 
+from validation.store import clear_code_version_cache, code_version
+
+CODE = ("bim", "reduced", "validation")
+
+
+def _unchanged(v0):
+    """Whether the sources are those of ``v0`` (equality is only meaningful then)."""
+    clear_code_version_cache()
+    return code_version(CODE) == v0
+
 
 def _timed(fn):
     t0 = time.perf_counter()
@@ -74,6 +84,7 @@ def speedup_rows(quick):
              lambda sw: sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)),
         ]
         for name, study in studies:
+            v0 = code_version(CODE)
             ser = Sweeper(store=os.path.join(tmp, "serial"), serial=True, progress=False)
             _warm()
             r_ser, t_ser = _timed(lambda: study(ser))  # noqa: B023
@@ -89,9 +100,12 @@ def speedup_rows(quick):
                          "speedup_with_start": t_ser / (t_par + t_start),
                          "task_seconds_serial": ser.stats["seconds_tasks"],
                          "task_seconds_parallel": par.stats["seconds_tasks"],
-                         "equal": r_ser == r_par})
+                         "equal": r_ser == r_par, "load_average": os.getloadavg(),
+                         "code_unchanged": _unchanged(v0)})
             print(f"{name}: serial {t_ser:.1f} s, 2 workers {t_par:.1f} s (+{t_start:.1f} s "
-                  f"cluster start) -> {t_ser / t_par:.2f}x; equal: {r_ser == r_par}",
+                  f"cluster start) -> {t_ser / t_par:.2f}x; equal: {r_ser == r_par} "
+                  f"(sources unchanged: {rows[-1]['code_unchanged']}; load average "
+                  f"{os.getloadavg()[0]:.1f})",
                   file=sys.stderr, flush=True)
     return rows
 
