@@ -5,10 +5,12 @@ Public interface (see /work/shared/spec/API.md): :class:`Surface`, :class:`SHGri
 """
 
 from ._threads import blas_threads, set_blas_threads
-from .flows import SHEAR
 from .errors import EvolutionError, NoSteadyState
+from .evolve import Trajectory, evolve
+from .flows import SHEAR
 from .force import bending_force, helfrich_force, tension_force
 from .operators import LayerOperators, assemble_layers, sphere_blocks
+from .rates import dfdt_coeffs, sphere_rates
 from .sh import SHGrid, resample
 from .solver import (
                      DIRECT_MAX_DEGREE,
@@ -22,14 +24,23 @@ from .solver import (
                      solve,
                      system_matrix,
 )
-from .rates import dfdt_coeffs, sphere_rates
+from .stability import Critical, Spectrum, critical_lambda, spectrum
+from .steady import TankTreading, tank_treading
 from .surface import Surface
 
 __all__ = [
+    "tank_treading",
+    "TankTreading",
+    "critical_lambda",
+    "Critical",
+    "spectrum",
+    "Spectrum",
     "EvolutionError",
     "NoSteadyState",
     "dfdt_coeffs",
     "sphere_rates",
+    "evolve",
+    "Trajectory",
     "SHEAR",
     "blas_threads",
     "set_blas_threads",

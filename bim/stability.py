@@ -43,6 +43,7 @@ from .steady import (
 from .surface import Surface
 
 __all__ = ["Spectrum", "spectrum", "block_jacobians", "translation_modes", "Critical",
+           "critical_lambda_limit", "KAPPA_BAR_CA0", "KAPPA_BAR_CAINF",
            "critical_lambda", "BLOCK_NAMES", "HOPF_IMAG_TOL", "LAMBDA_RTOL"]
 
 BLOCK_NAMES = {0: "inversion-even, z-even (TT)", 1: "inversion-even, z-odd",
@@ -56,6 +57,9 @@ LAMBDA_RTOL = 1e-4
 BRANCH_JUMP = 0.8
 #: smallest continuation step in log λ
 MIN_LOG_STEP = 0.01
+#: relative half-width of the bracket placed around the coarse degree's λ_c at the final
+#: degree
+FINE_BRACKET = 0.01
 
 
 def translation_modes(surf):
@@ -322,18 +326,27 @@ def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
         say(f"locate p={q}: lam={lam:.6g} g={'none' if r is None else f'{r[0]:.3e}'}")
         return r
 
-    if lo[1][4].degree != q:  # bracket ends from the coarse degree: re-evaluate
-        r = at(lo[0], lo[1][4].surface.coeffs)
-        if r is None or r[0] >= 0:
-            raise ValueError(f"the bracket's stable end λ = {lo[0]} is not stable at degree "
-                             f"{q}: lower lam_start or raise coarse_degree")
-        lo = (lo[0], r)
-        states = [(lo[0], r[4].surface.coeffs)]
-        if hi[1] is not None:
-            hi = (hi[0], at(hi[0], hi[1][4].surface.coeffs))
-        if hi[1] is not None and hi[1][0] < 0:
-            raise ValueError(f"λ = {hi[0]} is unstable at the coarse degree but stable at "
-                             f"degree {q}: raise coarse_degree")
+    if lo[1][4].degree != q:  # from the coarse degree: a new bracket around its estimate
+        est0 = _estimate(lo, hi, [(lo[0], lo[1][0])])
+        coarse = list(states)
+        lam_a = est0 * (1.0 - FINE_BRACKET)
+        r = at(lam_a, _extrapolate(coarse, lam_a))
+        while r is None or r[0] >= 0:
+            lam_a *= 1.0 - FINE_BRACKET
+            if lam_a < coarse[0][0]:
+                raise ValueError(f"no stable TT state below the coarse λ_c ≈ {est0:.6g} at "
+                                 f"degree {q}: lower lam_start or raise coarse_degree")
+            r = at(lam_a, _extrapolate(coarse, lam_a))
+        lo = (lam_a, r)
+        states = [(lam_a, r[4].surface.coeffs)]
+        lam_b = est0 * (1.0 + FINE_BRACKET)
+        rb = at(lam_b, _extrapolate(coarse, lam_b))
+        while rb is not None and rb[0] < 0:
+            lo = (lam_b, rb)
+            states.append((lam_b, rb[4].surface.coeffs))
+            lam_b *= 1.0 + FINE_BRACKET
+            rb = at(lam_b, _extrapolate(states, lam_b))
+        hi = (lam_b, rb)
     pts = [(lo[0], lo[1][0])]  # stable points (λ, g) at this degree
     g_lo, g_hi = lo[1][0], (None if hi[1] is None else hi[1][0])
     side, est, prev = 0, None, None
@@ -383,3 +396,58 @@ def _estimate(lo, hi, pts):
         (la, ga), (lb, gb) = pts[-2], pts[-1]
         return float(min(max(lb - gb * (lb - la) / (gb - ga), lo[0]), hi[0]))
     return 0.5 * (lo[0] + hi[0])
+
+
+#: bending rigidities ``κ̄ = √Δ κ`` of the limit Ca → 0 (κ → ∞): λ_c − λ_c(∞) ∝ 1/κ̄², the
+#: reduced model's sequence (reduced.stability.KAPPA_BAR_CA0), with a third point for the
+#: error estimate
+KAPPA_BAR_CA0 = (1.0e2, 1.0e3, 1.0e4)
+#: the same for Ca → ∞ (κ → 0⁺): λ_c − λ_c(0⁺) ∝ κ̄², quadratic through the last three
+KAPPA_BAR_CAINF = (4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4)
+
+
+def critical_lambda_limit(excess_area, degree, limit, kappa_bars=None, **kwargs):
+    """λ_c in the limits Ca → 0 (``limit="ca0"``, κ → ∞) or Ca → ∞ (``"cainf"``, κ → 0⁺),
+    taken as the reduced model takes them (MATH.md §11), by extrapolation in κ.
+
+    Ca → 0: λ_c(κ̄) = λ_∞ + A/κ̄² through the two largest κ̄ of ``kappa_bars`` (default
+    :data:`KAPPA_BAR_CA0`); the error estimate is the change of the extrapolated value when
+    the smallest κ̄ replaces the largest. Ca → ∞: the quadratic in κ̄ through the three
+    smallest κ̄ (default :data:`KAPPA_BAR_CAINF`), error from the quadratic through the three
+    largest. κ̄ = √Δ κ. Other keyword arguments go to :func:`critical_lambda`.
+
+    Returns
+    -------
+    Critical with ``lambda_c`` the extrapolated value, ``error_estimate`` the
+    extrapolation error (plus the largest location error), ``history`` the (κ̄, λ_c) pairs.
+    """
+    if limit not in ("ca0", "cainf"):
+        raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
+    eps = float(np.sqrt(excess_area))
+    kb = np.array(kappa_bars if kappa_bars is not None else
+                  (KAPPA_BAR_CA0 if limit == "ca0" else KAPPA_BAR_CAINF), dtype=float)
+    if kb.size < 3:
+        raise ValueError("the extrapolation needs at least three kappa_bars (one for its error)")
+    runs = [critical_lambda(excess_area, k / eps, degree, **kwargs) for k in kb]
+    lc = np.array([r.lambda_c for r in runs])
+    loc_err = max(r.error_estimate for r in runs)
+    if limit == "ca0":
+        order = np.argsort(kb)
+
+        def extrap(i, j):
+            k1, k2, l1, l2 = kb[i], kb[j], lc[i], lc[j]
+            return (l2 * k2**2 - l1 * k1**2) / (k2**2 - k1**2)
+
+        best = extrap(order[-2], order[-1])
+        other = extrap(order[-3], order[-2])
+    else:
+        order = np.argsort(kb)
+        best = float(np.polyval(np.polyfit(kb[order[:3]], lc[order[:3]], 2), 0.0))
+        other = float(np.polyval(np.polyfit(kb[order[-3:]], lc[order[-3:]], 2), 0.0))
+    last = runs[int(order[-1] if limit == "ca0" else order[0])]
+    return Critical(lambda_c=float(best), kind=last.kind, eigenvalue=last.eigenvalue,
+                    block=last.block, bracket=last.bracket,
+                    error_estimate=float(abs(best - other) + loc_err),
+                    history=[(float(k), float(v)) for k, v in zip(kb, lc, strict=True)],
+                    state=last.state,
+                    timings=dict(total=sum(r.timings["total"] for r in runs)))

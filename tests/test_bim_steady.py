@@ -1,0 +1,140 @@
+"""Tank-treading states of the full equations (bim.tank_treading) and their linearisation
+(bim.spectrum): Newton's convergence, the manifold, the symmetry blocks, the small-Δ limit
+of the inclination, and loud failures."""
+
+import numpy as np
+import pytest
+
+import bim
+from bim.stability import block_jacobians, translation_modes
+from bim.steady import symmetry_classes
+
+DELTA, LAM, KAPPA = 0.05, 3.0, 1.0
+
+# Newton with the exact Jacobian: the convergence order from the last three residuals above
+# the rounding floor NEWTON_FLOOR (measured 2.09: 8.9e-3, 8.2e-5, 4.6e-9, then 4.7e-14 at
+# the floor, p = 6)
+NEWTON_ORDER_MIN = 1.8
+NEWTON_FLOOR = 1e-12
+# volume and area on the manifold: relative, Newton's tolerance (1e-10) reached: measured
+# ≤ 1e-14
+MANIFOLD_TOL = 1e-12
+# couplings between symmetry classes in the unsplit Jacobian at a TT state, relative to the
+# largest entry: measured ≤ 3e-15 (p = 4)
+CLASS_COUPLING_TOL = 1e-12
+# the translation subspace: its eigenvalues relative to the largest rate: measured 3e-4
+# (the Jordan pair splits into ±√(discretisation error)) and the z-translation 1e-7
+NEUTRAL_TOL = 1e-2
+
+
+P = 5
+
+
+@pytest.fixture(scope="module")
+def tt6():
+    return bim.tank_treading(DELTA, LAM, KAPPA, P, method="newton")
+
+
+def test_newton_converges_quadratically(tt6):
+    h = tt6.history
+    assert h[-1] < bim.steady.NEWTON_TOL
+    above = [r for r in h if r > NEWTON_FLOOR]
+    order = np.log(above[-1] / above[-2]) / np.log(above[-2] / above[-3])
+    assert order > NEWTON_ORDER_MIN, h
+
+
+def test_state_on_manifold_and_symmetric(tt6):
+    s = bim.Surface(tt6.surface.coeffs, P, upsample=3 * P)
+    assert abs(s.volume() - 4 * np.pi / 3) < MANIFOLD_TOL * 4 * np.pi / 3
+    assert abs(s.area() - (4 * np.pi + DELTA)) < MANIFOLD_TOL * 4 * np.pi
+    cls = symmetry_classes(P)
+    assert np.all(tt6.surface.coeffs[cls != 0] == 0)
+    assert 0 < tt6.inclination < np.pi / 4
+
+
+def test_broyden_equals_newton(tt6):
+    """The default (one Jacobian, Broyden updates, multilevel in p) lands on the same state,
+    with fewer complex solves."""
+    tb = bim.tank_treading(DELTA, LAM, KAPPA, P)
+    assert np.abs(tb.surface.coeffs - tt6.surface.coeffs).max() < 1e-9
+    assert tb.timings["complex_solves"] < tt6.timings["complex_solves"]
+
+
+def test_blocks_recombine_to_unsplit_linearisation():
+    """The four class blocks are the unsplit complex-step Jacobian (p = 4), and the classes
+    do not couple."""
+    p = 4
+    tt = bim.tank_treading(DELTA, LAM, KAPPA, p, method="newton")
+    c = tt.surface.coeffs
+    full = block_jacobians(c, p, LAM, KAPPA, bim.SHEAR, classes=[0, 1, 2, 3], planar=False)
+    # planar=False: classes are inversion parity only, {0, 2}; compute the whole matrix
+    n = (p + 1) ** 2
+    J = np.zeros((n, n))
+    for idx, Jb in full.values():
+        J[np.ix_(idx, idx)] = Jb
+    blocks = block_jacobians(c, p, LAM, KAPPA, bim.SHEAR)
+    cls = symmetry_classes(p)
+    scale = np.abs(J).max()
+    for b, (idx, Jb) in blocks.items():
+        assert np.abs(J[np.ix_(idx, idx)] - Jb).max() < CLASS_COUPLING_TOL * scale
+        other = np.flatnonzero(cls != b)
+        assert np.abs(J[np.ix_(other, idx)]).max() < CLASS_COUPLING_TOL * scale
+
+
+def test_spectrum_stable_tt_and_neutral_translations(tt6):
+    sp = tt6.spectrum()
+    n = (P + 1) ** 2
+    # the manifold's two normal directions and the three translations are removed
+    assert sp.eigenvalues.size == n - 2 - 3
+    assert sp.neutral.size == 3
+    scale = np.abs(sp.eigenvalues).max()
+    assert np.abs(sp.neutral).max() < NEUTRAL_TOL * np.abs(sp.eigenvalues).min()
+    assert sp.leading.real < 0  # λ = 3, Ca = 1: a stable TT state
+    assert np.all(np.diff(sp.eigenvalues.real) <= 0)
+    assert scale > 0
+    # translations: δf = e·n lies in the inversion-odd classes
+    t = translation_modes(tt6.surface)
+    cls = symmetry_classes(P)
+    assert np.abs(t[:2][:, cls != 2]).max() < 1e-14
+    assert np.abs(t[2][cls != 3]).max() < 1e-14
+
+
+def test_inclination_small_excess_area_limit():
+    """(π/4 − ψ)/√Δ → (23λ + 32)/(16√(30π)) (MATH.md §11). The deviation is O(Δ), not
+    O(√Δ): ψ has only odd powers of ε = √Δ (f2 -> −f2 with ε -> −ε); measured ratio 4.04
+    when Δ is quadrupled (p = 4, λ = 3, Ca = 1)."""
+    limit = (23 * LAM + 32) / (16 * np.sqrt(30 * np.pi))
+    dev = []
+    deltas = (0.002, 0.008)
+    for d in deltas:
+        tt = bim.tank_treading(d, LAM, KAPPA, 4)
+        dev.append((np.pi / 4 - tt.inclination) / np.sqrt(d) - limit)
+    ratio = dev[1] / dev[0]
+    assert abs(ratio - 4.0) < 0.4, dev
+    assert abs(dev[0]) < 0.05 * limit
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(excess_area=-0.1), "excess_area"),
+    (dict(excess_area=np.nan), "excess_area"),
+    (dict(excess_area=5.0), "radial graph"),
+    (dict(lam=-1.0), "lam"),
+    (dict(kappa=np.inf), "kappa"),
+    (dict(degree=1), "degree"),
+    (dict(flow=np.eye(3)), "traceless"),
+    (dict(flow=np.zeros((3, 3))), "vanish"),
+])
+def test_invalid_input(kwargs, match):
+    args = dict(excess_area=DELTA, lam=LAM, kappa=KAPPA, degree=4)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        bim.tank_treading(**args)
+
+
+def test_no_state_beyond_the_fold():
+    """Ca → 0 (stiff membrane, κ = 100): the TT branch ends at a fold near λ ≈ 19 at
+    Δ = 0.05; at λ = 60 Newton must fail loudly, saying how close it came."""
+    with pytest.raises(bim.NoSteadyState, match="residual") as err:
+        bim.tank_treading(DELTA, 60.0, 100.0, 4, maxiter=8, chord_maxiter=8)
+    assert err.value.residual > bim.steady.NEWTON_TOL
+    assert len(err.value.history) > 1
