@@ -1,9 +1,8 @@
-"""Make data/coefficients_reference.json: every coefficient extracted from the full solver.
+"""Make validation/data/coefficients_reference.json: every coefficient from the full solver.
 
 Runs the Cauchy-integral extraction (validation.extraction) at several viscosity contrasts,
 then recovers the integer numerators over the printed denominators (validation.rational).
-Usage: ``python scripts/make_reference_coefficients.py [--degree 10]`` (about 1 minute per λ on
-2 cores).
+Usage: ``python scripts/make_reference_coefficients.py [--degree 10]`` (about 1 minute, 2 cores).
 """
 
 import argparse
@@ -13,18 +12,20 @@ import platform
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
 
 from validation.extraction import bim_sampler, extract  # noqa: E402
-from validation.rational import recover_numerators  # noqa: E402
+from validation.rational import INTEGER_TOL, recover_numerators  # noqa: E402
 
-LAMS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0]
+LAMS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--degree", type=int, default=10)
-    ap.add_argument("--out", default=os.path.join("data", "coefficients_reference.json"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "validation", "data",
+                                                 "coefficients_reference.json"))
     args = ap.parse_args()
     t0 = time.perf_counter()
     per_lam = []
@@ -44,8 +45,10 @@ def main():
     with open(args.out, "w") as fh:
         json.dump(data, fh, indent=1)
     ok = sum(v["matches_printed"] for v in rec.values())
-    print(f"wrote {args.out}: {ok}/{len(rec)} numerators recovered exactly and equal to the "
-          "printed ones", file=sys.stderr)
+    worst = max(v["max_dev_from_integer"] for v in rec.values())
+    print(f"wrote {args.out}: {ok}/{len(rec)} numerators within INTEGER_TOL = {INTEGER_TOL} of "
+          f"integers and equal to the printed ones (worst distance {worst:.1e})",
+          file=sys.stderr)
 
 
 if __name__ == "__main__":

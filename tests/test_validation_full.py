@@ -80,16 +80,19 @@ def test_opposite_rotation_sign_is_refuted_by_full_solver():
 
     res = extract(flipped, n_states=1, n_flows=2, max_order=1, seed=3)
     cmp = compare(res, CoefficientSet.paper(lam), ORDER01_REL_TOL)
-    assert [n for n, v in cmp.items() if v["flagged"]] == ["b2"]
+    # the b2 fit no longer describes the data: neither confirmed nor refuted, but undetermined
+    assert [n for n, v in cmp.items() if v["verdict"] != "confirmed"] == ["b2"]
+    assert cmp["b2"]["verdict"] == "undetermined"
     assert res.residual[("flow", "F2", 1)] > 0.5
 
 
 @pytest.mark.slow
 def test_integer_numerators_recovered_from_full_solver():
-    """Fresh extractions at 7 lambda give every printed integer numerator exactly."""
+    """Fresh extractions at the headline's 8 lambda give every printed integer numerator."""
     from validation.rational import INTEGER_TOL, recover_numerators
+    from validation.report import HEADLINE_LAMS
 
-    lams = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0]
+    lams = list(HEADLINE_LAMS)
     values = [extract(bim_sampler(lam, 8), n_states=2, n_flows=2, seed=5).values for lam in lams]
     rec = recover_numerators(lams, values)
     assert len(rec) == 26

@@ -17,7 +17,13 @@ from reduced.flows import simple_shear
 from .extraction import random_flow
 from .projection import ShapeState, full_projections, reduced_projections
 
-__all__ = ["convergence_study", "fit_order", "plot_convergence"]
+__all__ = ["convergence_study", "fit_order", "plot_convergence", "EPS_MAX"]
+
+#: largest ε of the default study: the solver's spectral-tail check stays quiet up to 0.3 at
+#: p = 12 and 16 (measured), while at ε = 0.5 the degrees p−1, p hold 23% (p = 12) and 10%
+#: (p = 16) of ∂t f, so those points would be under-resolved. The exponents are fitted on
+#: ε <= fit_max_eps = 0.1 (the asymptotic range); the larger ε are computed and plotted.
+EPS_MAX = 0.3
 
 
 def fit_order(eps, err, noise_floor=0.0) -> float:
@@ -40,7 +46,7 @@ def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar
     lam : float
         Viscosity contrast.
     eps_values : array_like, optional
-        ε values (default: 12 points log-spaced from 1e-3 to 0.5).
+        ε values (default: 12 points log-spaced from 1e-3 to :data:`EPS_MAX`).
     n_states : int
         Random (seeded) states; the error at each ε is the max over states.
     degree : int
@@ -65,7 +71,8 @@ def convergence_study(lam=1.0, eps_values=None, n_states=2, degree=16, kappa_bar
     theory's ``err_F2_truncated``, ``err_F4_truncated``, ``order_F2_truncated``,
     ``order_F4_truncated``.
     """
-    eps_values = np.geomspace(1e-3, 0.5, 12) if eps_values is None else np.asarray(eps_values)
+    eps_values = (np.geomspace(1e-3, EPS_MAX, 12) if eps_values is None
+                  else np.asarray(eps_values))
     if np.any(eps_values <= 0):
         raise ValueError("eps values must be positive")
     G = simple_shear() if flow is None else np.asarray(flow, dtype=float)

@@ -46,7 +46,29 @@ __all__ = [
     "extract",
     "ExtractionResult",
     "random_flow",
+    "FIT_CONDITION_MAX",
+    "FIT_RESIDUAL_TOL",
+    "MIN_EXTRACTION_DEGREE",
+    "ExtractionError",
 ]
+
+#: largest condition number of a fit matrix accepted by :func:`extract`. The solver's data carry
+#: relative noise of about 1e-13 and a fit amplifies it by up to the condition number, so 1e4
+#: keeps the coefficients to ~1e-9, below the verdict thresholds used (1e-8 and above). Measured:
+#: 49 for every block with 2 random states and 2 flows (the same for 1 state and 1 flow).
+FIT_CONDITION_MAX = 1e4
+#: fit residual (relative to the part's data scale) above which the data do not follow the
+#: paper's ansatz, so the block's coefficients are neither confirmed nor refuted ("undetermined").
+#: Measured: 2e-13..5e-13 at p = 5..12 for every λ tried; 0.26..0.28 at p = 4 (under-resolved).
+FIT_RESIDUAL_TOL = 1e-9
+#: lowest solver degree at which the orders 0..2 of F2, F4 come out exact (measured: p = 4 gives
+#: errors of order one and fit residuals of 0.27, p = 5..12 agree with the appendix to 4e-12).
+#: Below it :func:`bim_sampler` refuses to run.
+MIN_EXTRACTION_DEGREE = 5
+
+
+class ExtractionError(ValueError):
+    """The extraction cannot decide: an ill-conditioned fit (too few or degenerate states)."""
 
 PARTS = ("kappa", "z0", "flow")
 
@@ -87,7 +109,16 @@ def bim_sampler(lam, degree, solve_kw=None, reuse=True):
 
     With ``reuse`` the operators of each shape (state, ε) are assembled once and shared by the
     parts and flows (the cache holds the shapes of the current state only).
+
+    Raises
+    ------
+    ValueError
+        For ``degree < MIN_EXTRACTION_DEGREE`` (the orders 0..2 are not resolved there).
     """
+    if int(degree) != degree or degree < MIN_EXTRACTION_DEGREE:
+        raise ValueError(f"solver degree p = {degree} is too small for the coefficient "
+                         f"extraction: the orders 0..2 of F2, F4 need p >= "
+                         f"{MIN_EXTRACTION_DEGREE} (at p = 4 the errors are of order one)")
     cache = {} if reuse else None
     current = {"state": None}
 
@@ -154,13 +185,21 @@ class ExtractionResult:
     taylor_error : float
         Largest Cauchy error estimate over all samples (absolute).
     condition : dict
-        (part, equation, order) -> condition number of the fit matrix.
+        (part, equation, order) -> condition number of the fit matrix (each at most
+        :data:`FIT_CONDITION_MAX`, checked by :func:`extract`).
+    blocks : dict
+        coefficient name -> the (part, equation, order) fits that determined it.
     """
 
     values: dict = field(default_factory=dict)
     residual: dict = field(default_factory=dict)
     taylor_error: float = 0.0
     condition: dict = field(default_factory=dict)
+    blocks: dict = field(default_factory=dict)
+
+    def fit_residual(self, name) -> float:
+        """Largest residual of the fits that determined coefficient ``name``."""
+        return max(self.residual[k] for k in self.blocks[name])
 
     def coefficient_set(self, lam, source="full solver") -> CoefficientSet:
         """The extracted values as a :class:`reduced.coefficients.CoefficientSet` (all needed)."""
@@ -168,7 +207,7 @@ class ExtractionResult:
 
 
 def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2, seed=0,
-            progress=None):
+            progress=None, states=None):
     """Fit the paper's coefficients from Taylor coefficients of a sampler's F2, F4.
 
     Parameters
@@ -183,21 +222,36 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
         Highest order fitted (orders 0 and 1 only: ``max_order=1``).
     progress : callable, optional
         Called as ``progress(done, total)`` after each sample.
+    states : sequence of ShapeState, optional
+        The states to use instead of ``n_states`` random ones (the flows stay random).
 
     Returns
     -------
     ExtractionResult
+
+    Raises
+    ------
+    ExtractionError
+        When a fit matrix has a condition number above :data:`FIT_CONDITION_MAX` (too few or
+        degenerate states: the coefficients would carry amplified noise).
     """
     if max_order not in (0, 1, 2):
         raise ValueError("max_order must be 0, 1 or 2")
+    if states is None and (int(n_states) != n_states or n_states < 1):
+        raise ValueError(f"n_states must be a positive integer, got {n_states}")
+    if int(n_flows) != n_flows or n_flows < 1:
+        raise ValueError(f"n_flows must be a positive integer, got {n_flows}")
     rng = np.random.default_rng(seed)
+    given = None if states is None else list(states)
+    if given is not None:
+        n_states = len(given)
     n_orders = max_order + 1
     rows = {}  # (part, eq, order) -> list of (A rows, y)
     total = n_states * (2 + n_flows)
     done = 0
     taylor_err = 0.0
-    for _ in range(n_states):
-        state = ShapeState.random(rng)
+    for i in range(n_states):
+        state = ShapeState.random(rng) if given is None else given[i]
         for part in PARTS:
             flows = [random_flow(rng) for _ in range(n_flows)] if part == "flow" else [None]
             for G in flows:
@@ -232,9 +286,17 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
         if not names:
             res.residual[(part, eq, order)] = float(np.linalg.norm(y)) / sc
             continue
+        cond = float(np.linalg.cond(A))
+        if not cond <= FIT_CONDITION_MAX:
+            raise ExtractionError(
+                f"ill-conditioned fit of {', '.join(names)} ({part} part, {eq}, order {order}):"
+                f" condition number {cond:.1e} > FIT_CONDITION_MAX = {FIT_CONDITION_MAX:.0e};"
+                f" use more (or less degenerate) states or flows")
         x, *_ = np.linalg.lstsq(A, y, rcond=None)
         res.residual[(part, eq, order)] = float(np.linalg.norm(A @ x - y)) / sc
-        res.condition[(part, eq, order)] = float(np.linalg.cond(A))
+        res.condition[(part, eq, order)] = cond
+        for n in names:
+            res.blocks.setdefault(n, []).append((part, eq, order))
         for n, v in zip(names, x, strict=True):
             if part == "flow":
                 res.values[n] = float(v)
@@ -245,30 +307,47 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
     return res
 
 
-def compare(result: ExtractionResult, reference: CoefficientSet, rel_tol: float):
-    """Per-coefficient comparison with a reference set.
+def compare(result: ExtractionResult, reference: CoefficientSet, rel_tol: float,
+            residual_tol: float = FIT_RESIDUAL_TOL):
+    """Per-coefficient comparison with a reference set, with a verdict.
+
+    The verdict is "undetermined" when a fit that determined the coefficient has a residual
+    above ``residual_tol`` (the data do not follow the ansatz: the solver degree is too low, or
+    a term is missing), else "REFUTED" when the relative difference exceeds ``rel_tol``, else
+    "confirmed".
 
     Returns
     -------
-    dict name -> {"extracted", "paper", "rel_diff", "flagged", and for affine ones "z0_part",
-    "kappa_part"} ; ``rel_diff`` is relative to the largest of the reference's parts (so a part
-    that vanishes in the reference is compared on the scale of the coefficient).
+    dict name -> {"extracted", "paper", "rel_diff", "verdict", "flagged" (verdict is
+    "REFUTED"), "fit_residual", and for affine ones "z0_part", "kappa_part"}; ``rel_diff`` is
+    relative to the largest of the reference's parts (so a part that vanishes in the reference
+    is compared on the scale of the coefficient).
     """
     ref = reference.to_dict()["coefficients"]
     out = {}
+
+    def verdict(d, resid):
+        if not resid <= residual_tol:
+            return "undetermined"
+        return "REFUTED" if d > rel_tol else "confirmed"
+
     for name, val in result.values.items():
+        resid = result.fit_residual(name) if name in result.blocks else 0.0
         if name in AFFINE_NAMES:
             rz, rk = ref[name]["z0_part"], ref[name]["kappa_part"]
             scale = max(abs(rz), abs(rk))
             d = max(abs(val[0] - rz), abs(val[1] - rk)) / scale
+            v = verdict(d, resid)
             out[name] = {"extracted": {"z0_part": val[0], "kappa_part": val[1]},
                          "paper": {"z0_part": rz, "kappa_part": rk},
                          "z0_part": val[0], "kappa_part": val[1],
-                         "rel_diff": d, "flagged": bool(d > rel_tol)}
+                         "rel_diff": d, "verdict": v, "flagged": v == "REFUTED",
+                         "fit_residual": resid}
         elif name in PLAIN_NAMES:
             r = ref[name]
             # a reference that vanishes (b2 at λ = 2) is compared absolutely
             d = abs(val - r) / abs(r) if r != 0 else abs(val)
-            out[name] = {"extracted": val, "paper": r, "rel_diff": d, "flagged": bool(d > rel_tol),
-                         "absolute": r == 0}
+            v = verdict(d, resid)
+            out[name] = {"extracted": val, "paper": r, "rel_diff": d, "verdict": v,
+                         "flagged": v == "REFUTED", "absolute": r == 0, "fit_residual": resid}
     return out

@@ -6,8 +6,14 @@ Each coefficient (or each Z0 / κ̄ part of one) is printed in the appendix as
 prefactor`` is fitted by a polynomial of the printed degree (least squares, more λ than unknowns,
 so the residual is a check) and each fitted coefficient is compared with the nearest integer. A
 numerator is *recovered* when every coefficient is within ``INTEGER_TOL`` of an integer; it is then
-compared with the printed one. Where the extraction is not precise enough (high-degree numerators
-over large denominators), the deviation is reported instead of a guess.
+compared with the printed one.
+
+What a recovery shows: the denominators, prefactors and degrees are the paper's, and the printed
+integers are re-derived from the printed formulas by the same fit, so a recovered numerator equal
+to the printed one restates the agreement of the coefficient values on the scale of those
+denominators; it does not derive the denominators independently. Where the extraction is not
+precise enough (high-degree numerators over large denominators), the deviation is reported
+instead of a guess.
 
 Only the denominators, prefactors and numerator degrees are transcribed here; the printed
 numerators are obtained by the same fit applied to the appendix's values (exact to rounding).
@@ -23,8 +29,13 @@ from reduced.coefficients import AFFINE_NAMES, paper_parts
 
 __all__ = ["DENOMINATORS", "INTEGER_TOL", "numerator_values", "recover_numerators"]
 
-#: distance to the nearest integer below which a fitted numerator coefficient counts as exact.
-INTEGER_TOL = 0.05
+#: distance to the nearest integer below which a fitted numerator coefficient counts as that
+#: integer. The distance is the extraction's relative error (~1e-12) times the size of the
+#: numerator's coefficients (up to 1e10 for the quartics b3, b4, b5, d5). Measured worst
+#: distances, all for b4: 2.7e-3 (p = 8, the 8 λ of the headline job, 0..4), 6.7e-3 (p = 10, the
+#: same λ, the stored reference), 1.8e-2 (p = 8, 7 λ from 0 to 2 only). The next integer is 1
+#: away, so a distance below 0.02 is decisive.
+INTEGER_TOL = 0.02
 
 _A, _B, _C = (23, 32), (19, 20), (2, 5)  # factors (aλ + b)
 

@@ -1,10 +1,15 @@
 """The headline job: the full solver judges the paper, coefficient by coefficient.
 
 :func:`run_headline` extracts every coefficient of the appendix from the full solver at a handful
-of viscosity contrasts, measures the ε-convergence of F2/F4, recomputes the reduced model's Tables
-1 and 2 with the coefficient set recovered from the full solver ("corrected") next to the
-appendix-as-printed ("present") and the printed values, and writes the errata report
-(``errata.md``, ``errata.json``) with its plots under the output folder.
+of viscosity contrasts, recovers the integer numerators over the printed denominators from those
+extractions, measures the ε-convergence of F2/F4, computes the reduced model's Tables 1 and 2, and
+writes the errata report (``errata.md``, ``errata.json``) with its plots under the output folder.
+
+Every sentence of the report that states a result is built from this run's numbers, next to the
+threshold that decides it (:data:`FLAG_REL_TOL`, :data:`validation.extraction.FIT_RESIDUAL_TOL`,
+:data:`validation.rational.INTEGER_TOL`, :data:`CONVERGENCE_ORDER_MIN`, ...). The one stored
+input, the higher-resolution extraction ``validation/data/coefficients_reference.json``, is
+labelled as stored, with the command that remakes it, and compared with this run.
 """
 
 from __future__ import annotations
@@ -14,57 +19,70 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
+
 from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, CoefficientSet
 
 from .output import progress_bar, to_jsonable
-from .rational import DENOMINATORS, _denominator
+from .rational import DENOMINATORS, INTEGER_TOL, _denominator, recover_numerators
 
-__all__ = ["REFERENCE_FILE", "load_reference", "corrected_coefficients", "add_corrected_tables",
-           "errata_markdown",
-           "coefficient_rows", "run_headline", "MISPRINTS"]
+__all__ = ["REFERENCE_FILE", "REFERENCE_COMMAND", "HEADLINE_LAMS", "FLAG_REL_TOL",
+           "CONVERGENCE_ORDER_MIN", "TRUNCATED_ORDER_RANGE", "TABLE_AGREE_REL",
+           "load_reference", "corrected_coefficients", "add_corrected_tables",
+           "errata_markdown", "coefficient_rows", "run_headline", "misprint_checks"]
 
-REFERENCE_FILE = Path(__file__).resolve().parents[1] / "data" / "coefficients_reference.json"
-
-#: Misprints of the paper confirmed by the project, with the evidence (test or computation).
-MISPRINTS = [
-    ("Eq. (ie), double-layer prefactor", "(1-lambda) should be 2(1-lambda)",
-     "with 2(1-lambda) rigid translations and rotations solve the equation for every lambda "
-     "(tests/test_bim_solver.py) and the solver reproduces all 18 appendix coefficients to ~1e-12 "
-     "at lambda != 1; with (1-lambda) a rigid translation is not a solution unless lambda = 1"),
-    ("Definition of Omega (before eq. (dotf2))",
-     "Omega is MINUS half the curl: x cross Omega = W x",
-     "with this sign a pure rotation rotates the shape rigidly with the fluid and the TT long axis "
-     "lies between the flow and the extensional axis (tests/test_reduced_*.py); F2_num holds "
-     "eps P2[(grad f2 x x).Omega], and with the opposite sign the full solver's order-1 F2 no "
-     "longer fits b2 E2 f2 (residual 100%, tests/test_validation_full.py)"),
-    ("Appendix 'd4'", "is the d5 of F4",
-     "the full solver's coefficient of f2 dE2.df2 in F4 equals the printed 'd4' formula "
-     "(this report's d5 rows; integer numerators recovered exactly)"),
-    ("Identities after eq. (ke)",
-     "Y_{2,6,l}.x printed twice; the second is Y_{3,6,l}.x = 6 Y_{6,l}",
-     "Y_{3,k,l}.x = x.grad Y_{k,l} = k Y_{k,l} for a homogeneous harmonic of degree k (Euler), "
-     "and Y_{2,k,l}.x = (2k+1)Y - kY = (k+1) Y = 7 Y_{6,l}"),
-]
+REFERENCE_FILE = Path(__file__).resolve().parent / "data" / "coefficients_reference.json"
+#: the command that remakes :data:`REFERENCE_FILE` (about 1 minute on 2 cores).
+REFERENCE_COMMAND = "python scripts/make_reference_coefficients.py"
+#: viscosity contrasts of the headline extraction: 8 values, enough to fit every numerator
+#: (quartics need 6) with 3 degrees of freedom left as a check.
+HEADLINE_LAMS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)
+#: relative difference from the appendix above which a coefficient is refuted. The extraction
+#: reaches 2e-12..4e-12 at p = 8 (measured, every λ of HEADLINE_LAMS), so 1e-8 leaves 3 orders
+#: of magnitude for noise and still refutes any misprint of a digit.
+FLAG_REL_TOL = 1e-8
+#: the theory claims F_num − P[F] = O(ε³): a fitted exponent at or above this confirms it
+#: (measured 2.995..3.003).
+CONVERGENCE_ORDER_MIN = 2.9
+#: the theory truncated at O(ε) must give exponent 2 (measured 1.995..2.016): inside this range
+#: the study demonstrably sees a missing order.
+TRUNCATED_ORDER_RANGE = (1.9, 2.1)
+#: relative difference below which a computed table entry counts as the printed one (the
+#: printed slopes and offsets have 3 significant digits).
+TABLE_AGREE_REL = 0.01
+#: (p, q) of the PV-identity check PV∫K·N dA' = −½I run by the report on a non-spherical shape
+#: (the check of tests/test_bim_quadrature.py::test_pv_identity_nonspherical).
+PV_CHECK_DEGREES = (12, 24)
+#: |PV∫K·N + ½I| below which the identity counts as met at PV_CHECK_DEGREES (the test's
+#: tolerance there; measured 8.5e-9).
+PV_CHECK_TOL = 2e-8
 
 
 def load_reference(path=REFERENCE_FILE) -> dict:
-    """The stored high-resolution extraction (made by scripts/make_reference_coefficients.py)."""
+    """The stored high-resolution extraction (made by :data:`REFERENCE_COMMAND`)."""
     with open(path) as fh:
         return json.load(fh)
+
+
+def _numerators(source: dict) -> dict:
+    return source["numerators"] if "numerators" in source else source
 
 
 def corrected_coefficients(reference: dict):
     """``lam -> CoefficientSet`` built from the integer numerators recovered from the full solver.
 
+    ``reference`` is a reference file's content (:func:`load_reference`) or the numerator dict
+    of :func:`validation.rational.recover_numerators` itself.
+
     Raises
     ------
     ValueError
-        If some numerator was not recovered exactly (then no exact corrected set exists).
+        If some numerator was not recovered (then no exact corrected set exists).
     """
-    nums = reference["numerators"]
+    nums = _numerators(reference)
     missing = [k for k, v in nums.items() if not v["recovered"]]
     if missing:
-        raise ValueError(f"numerators not recovered exactly: {missing}")
+        raise ValueError(f"numerators not recovered within INTEGER_TOL: {missing}")
     poly = {k: [round(c) for c in v["fitted"]] for k, v in nums.items()}
 
     def value(key, lam):
@@ -85,13 +103,22 @@ def corrected_coefficients(reference: dict):
     return make
 
 
+def _stored_label():
+    return (f"stored: validation/data/{REFERENCE_FILE.name} (remake: `{REFERENCE_COMMAND}`)")
+
+
 def add_corrected_tables(result: dict, reference: dict | None = None, progress=True,
-                         omega_in_f4=True) -> dict:
+                         omega_in_f4=True, source: str | None = None,
+                         lambda_c_map=None) -> dict:
     """Add the ``"corrected"`` rows to a :func:`reduced.tables.tables` result, in place.
 
-    They are the same fits with the coefficient set rebuilt from the integer numerators
-    recovered from the full solver (``reference``, default the stored one; nothing is added when
-    no reference exists).
+    They are the same fits with the coefficient set rebuilt from the recovered integer
+    numerators (``reference``: a reference file's content or a numerator dict; default the
+    stored file, labelled as stored). When every numerator equals the printed one the rebuilt
+    set *is* the appendix's, so the rows are the ``"present"`` ones by construction: they are
+    copied, not recomputed, and marked ``"identical_to_present": true``. Nothing is added when
+    no numerators exist or some were not recovered. ``lambda_c_map`` goes to
+    :func:`reduced.tables.tables` when the rows must be recomputed.
     """
     from reduced.tables import tables
 
@@ -99,12 +126,25 @@ def add_corrected_tables(result: dict, reference: dict | None = None, progress=T
         if not REFERENCE_FILE.exists():
             return result
         reference = load_reference()
-    corr = tables(coeffs=corrected_coefficients(reference), progress=progress,
-                  omega_in_f4=omega_in_f4, omega_variants=False)
+        source = source or _stored_label()
+    nums = _numerators(reference)
+    if not all(v["recovered"] for v in nums.values()):
+        return result
+    n_equal = sum(v["matches_printed"] for v in nums.values())
+    source = source or "integer numerators recovered from the full solver"
+    if n_equal == len(nums):
+        for key in ("lambda_c0", "lambda_cinf"):
+            result[key]["corrected"] = dict(result[key]["present"], source=source,
+                                            identical_to_present=True,
+                                            numerators_equal_printed=f"{n_equal}/{len(nums)}")
+        return result
+    kw = {} if lambda_c_map is None else {"lambda_c_map": lambda_c_map}
+    corr = tables(coeffs=corrected_coefficients(nums), progress=progress,
+                  omega_in_f4=omega_in_f4, omega_variants=False, **kw)
     for key in ("lambda_c0", "lambda_cinf"):
-        result[key]["corrected"] = corr[key]["present"]
-        result[key]["corrected"]["source"] = ("integer numerators recovered from the full solver, "
-                                              "data/coefficients_reference.json")
+        result[key]["corrected"] = dict(corr[key]["present"], source=source,
+                                        identical_to_present=False,
+                                        numerators_equal_printed=f"{n_equal}/{len(nums)}")
     return result
 
 
@@ -113,106 +153,362 @@ def _fmt(v):
 
 
 def coefficient_rows(name, v, lam=None) -> list:
-    """Markdown table rows (paper, extracted, rel. diff, verdict) of one compared coefficient.
+    """Markdown table rows (paper, extracted, rel. diff, fit residual, verdict) of a coefficient.
 
     ``v`` is one entry of :func:`validation.extraction.compare`; affine coefficients give one row
     per part. With ``lam`` a λ column is included.
     """
-    verdict = "REFUTED" if v["flagged"] else "confirmed"
+    verdict = v.get("verdict", "REFUTED" if v["flagged"] else "confirmed")
+    res = v.get("fit_residual")
+    rcol = "-" if res is None else f"{res:.1e}"
     col = "" if lam is None else f" {lam:g} |"
     if isinstance(v["extracted"], dict):
         return [f"| {name} | {part} |{col} {_fmt(v['paper'][part])} | "
-                f"{_fmt(v['extracted'][part])} | {v['rel_diff']:.1e} | {verdict} |"
+                f"{_fmt(v['extracted'][part])} | {v['rel_diff']:.1e} | {rcol} | {verdict} |"
                 for part in ("z0_part", "kappa_part")]
     return [f"| {name} | |{col} {_fmt(v['paper'])} | {_fmt(v['extracted'])} | "
-            f"{v['rel_diff']:.1e} | {verdict} |"]
+            f"{v['rel_diff']:.1e} | {rcol} | {verdict} |"]
 
 
-def errata_markdown(comparisons: dict, settings: dict, reference: dict | None,
-                    convergence: list, tables_result: dict | None) -> str:
-    """The errata report as Markdown."""
-    L = ["# Errata report: the paper's appendix judged by the full boundary-integral solver", ""]
-    L += [f"Coefficients extracted at degree p = {settings['degree']} by Cauchy integrals on "
-          f"|eps| = {settings['radius']} ({settings['n_points']} points), "
-          f"{settings['n_states']} random states; verdict threshold: relative difference "
-          f"{settings['flag_tol']:g}.", ""]
-    lams = sorted(comparisons)
-    L += ["## Every coefficient at several viscosity contrasts", "",
-          "| coefficient | part | lambda | paper | extracted | rel. diff | verdict |",
-          "|---|---|---|---|---|---|---|"]
-    for name in ALL_NAMES:
-        for lam in lams:
-            L += coefficient_rows(name, comparisons[lam]["coefficients"][name], lam)
-    n_ref = sum(v["flagged"] for c in comparisons.values() for v in c["coefficients"].values())
-    worst = max(v["rel_diff"] for c in comparisons.values() for v in c["coefficients"].values())
-    L += ["", f"**{len(ALL_NAMES)} coefficients x {len(lams)} lambda: {n_ref} refuted; largest "
-          f"relative difference {worst:.1e}.** The fit residuals of the paper's ansatz are at "
-          "solver noise at every order, so no structure is missing from F2 or F4.", ""]
-    if reference is not None:
-        nums = reference["numerators"]
-        ok = sum(v["matches_printed"] for v in nums.values())
-        L += ["## Exact integer numerators recovered from the full solver", "",
-              "From the stored extraction at lambda = "
-              f"{[e['lam'] for e in reference['extractions']]}"
-              f" (p = {reference['settings']['degree']}, made by `{reference['script']}`): "
-              f"**{ok} of {len(nums)} numerators recovered as integers and equal to the printed "
-              "ones.**", "",
-              "| numerator | printed | max distance of fit to an integer | recovered = printed |",
-              "|---|---|---|---|"]
-        for k, v in nums.items():
-            L.append(f"| {k} | {v['printed']} | {v['max_dev_from_integer']:.1e} | "
-                     f"{'yes' if v['matches_printed'] else 'NO'} |")
-        L.append("")
-    if convergence:
-        L += ["## eps-convergence of the reduced model to the full equations", "",
-              "| lambda | p | order F2 | order F4 | truncated F2 | truncated F4 |",
-              "|---|---|---|---|---|---|"]
-        for c in convergence:
-            L.append(f"| {c['lam']:g} | {c['degree']} | {c['order_F2']:.3f} | {c['order_F4']:.3f} "
-                     f"| {c['order_F2_truncated']:.3f} | {c['order_F4_truncated']:.3f} |")
-        L += ["", "The theory claims 3 for both; the truncated theory (eps^2 terms dropped) must "
-              "give 2.", ""]
-    L += ["## Misprints confirmed in the paper's text", "", "| where | correction | evidence |",
-          "|---|---|---|"]
-    L += [f"| {w} | {c} | {e} |" for w, c, e in MISPRINTS]
-    L.append("")
-    if tables_result is not None:
-        L += ["## Tables 1 and 2 with the coefficient set from the full solver", ""]
-        for key, title in (("lambda_c0", "lambda_c0 (Ca -> 0)"), ("lambda_cinf", "lambda_cinf")):
-            e = tables_result[key]
-            pp = e["paper"]["Present"]
-            L += [f"### {title}", "", "| row | slope | offset | fit |", "|---|---|---|---|",
-                  f"| printed 'Present' | {pp['slope']} | {pp['offset']} | printed |"]
-            for name in ("present", "corrected"):
-                if name in e:
-                    f = e[name]
-                    L.append(f"| {name}, linear {f['delta_range'][0]:g}-{f['delta_range'][1]:g} | "
-                             f"{f['slope']:.4f} | {f['offset']:.4f} | linear |")
-                    if "small_delta_asymptotic" in f:
-                        a = f["small_delta_asymptotic"]
-                        L.append(f"| {name}, small-Delta asymptotic | {a['slope']:.4f} | "
-                                 f"{a['offset']:.4f} | s/eps + o + c1 eps + c2 eps^2 |")
-            L.append("")
-        L += ["The corrected set is the appendix's (every numerator recovered exactly), so the "
-              "corrected tables equal the appendix-as-printed ones: the printed slopes are "
-              "reproduced, the printed offsets are not. The offsets' disagreement therefore lies "
-              "in how the paper computed or fitted lambda_c, not in its coefficients. The rebuilt "
-              "set equals the printed one to 1e-14 at every lambda (tests/"
-              "test_validation_extraction.py), so the Delta = 0.43 phase diagram recomputed with "
-              "it is the appendix-as-printed one (fig1_phase_diagram.png).", ""]
-    return "\n".join(L)
+def _pv_identity_error(p, q):
+    """max |PV∫K·N dA' + ½I| on the non-spherical shape of the quadrature test."""
+    import bim
+
+    g = bim.SHGrid(p)
+    x = g.points
+    f = (0.3 * (x[:, 0] ** 2 - x[:, 2] ** 2) + 0.09 * x[:, 0] * x[:, 1] * x[:, 2]
+         + 0.06 * x[:, 1] ** 4 + 0.03 * x[:, 1])
+    ops = bim.assemble_layers(g.analysis(f), p, q=q)
+    return float(np.abs(ops.local).max())
 
 
-def run_headline(out, lams=(0.5, 1.0, 4.0), degree=8, radius=0.1, n_points=16, n_states=2,
-                 flag_tol=1e-8, convergence_lams=(1.0, 4.0), with_tables=True, progress=True):
-    """Run the headline job and write ``errata.md`` / ``errata.json`` and plots under ``out``.
+def _omega_sign_check(lam, degree, seed=3):
+    """Order-1 flow-F2 fit residuals with the corrected Ω (x × Ω = W x) and the printed sign."""
+    from reduced.flows import decompose
+    from reduced.projections import rotation_generators
+
+    from .extraction import bim_sampler, extract
+
+    base = bim_sampler(lam, degree)
+
+    def flipped(state, eps, part, flow):
+        F2, F4 = base(state, eps, part, flow)
+        if part == "flow":  # F2_num holds eps*P2[(grad f2 x x).Omega]: flip Omega there
+            R2, R4 = rotation_generators(decompose(flow)[1])
+            F2 = F2 - 2 * eps * (R2 @ state.c2)
+            F4 = F4 - 2 * eps**2 * (R4 @ state.c4)
+        return F2, F4
+
+    out = {}
+    for label, sampler in (("corrected", base), ("printed", flipped)):
+        r = extract(sampler, n_states=1, n_flows=2, max_order=1, seed=seed)
+        out[label] = r.residual[("flow", "F2", 1)]
+    return out
+
+
+def misprint_checks(comparisons: dict, degree: int, omega_check_lam=0.5) -> dict:
+    """The numbers behind each confirmed misprint, computed in this run.
 
     Returns
     -------
-    dict with ``comparisons`` (per λ), ``convergence``, ``tables`` and ``seconds``.
+    dict with ``pv_error`` (|PV∫K·N + ½I| at :data:`PV_CHECK_DEGREES`), ``worst_rel_diff_lam_ne1``
+    (largest coefficient difference from the appendix at λ ≠ 1), ``omega_residual``
+    ({"corrected", "printed"}: order-1 flow-F2 fit residuals), ``d5_worst_rel_diff``.
+    """
+    non1 = [v["rel_diff"] for lam, c in comparisons.items() if lam != 1.0
+            for v in c["coefficients"].values()]
+    d5 = [c["coefficients"]["d5"]["rel_diff"] for c in comparisons.values()
+          if "d5" in c["coefficients"]]
+    return {"pv_error": _pv_identity_error(*PV_CHECK_DEGREES),
+            "pv_degrees": list(PV_CHECK_DEGREES),
+            "worst_rel_diff_lam_ne1": max(non1) if non1 else None,
+            "omega_residual": _omega_sign_check(omega_check_lam, degree),
+            "omega_check_lam": omega_check_lam,
+            "d5_worst_rel_diff": max(d5) if d5 else None}
+
+
+def _misprint_rows(checks, flag_tol, residual_tol):
+    pv, pq = checks["pv_error"], checks["pv_degrees"]
+    pv_ok = pv < PV_CHECK_TOL
+    w1 = checks["worst_rel_diff_lam_ne1"]
+    om = checks["omega_residual"]
+    d5 = checks["d5_worst_rel_diff"]
+    rows = []
+    ev = (f"|PV∫K·N dA' + ½I| = {pv:.1e} on a non-spherical shape at (p, q) = ({pq[0]}, {pq[1]}) "
+          f"({'<' if pv_ok else '>='} PV_CHECK_TOL = {PV_CHECK_TOL:.0e}; the check of "
+          "tests/test_bim_quadrature.py::test_pv_identity_nonspherical, run here). With it a "
+          "rigid translation (F = 0, v = U) solves (1+λ)U = 2U + 2(1−λ)(−½)U for every λ, while "
+          "the printed (1−λ) would leave (1−λ)U/2 ≠ 0 for λ ≠ 1")
+    if w1 is not None:
+        ev += (f"; the solver built with 2(1−λ) gives every coefficient at λ ≠ 1 within "
+               f"{w1:.1e} of the appendix (threshold {flag_tol:.0e})")
+    rows.append(("Eq. (ie), double-layer prefactor", "(1-lambda) should be 2(1-lambda)",
+                 ev + ". Rigid rotations: tests/test_bim_solver.py::"
+                      "test_rigid_rotation_of_deformed_vesicle."))
+    ok_c, ok_p = om["corrected"] <= residual_tol, om["printed"] <= residual_tol
+    rows.append(("Definition of Omega (before eq. (dotf2))",
+                 "Omega is MINUS half the curl: x cross Omega = W x",
+                 f"order-1 F2 flow fit (b2 E2 f2) at lambda = {checks['omega_check_lam']:g}: "
+                 f"residual {om['corrected']:.1e} with x × Ω = W x "
+                 f"({'fits' if ok_c else 'does not fit'}), {om['printed']:.1e} with the printed "
+                 f"sign ({'fits' if ok_p else 'does not fit'}; threshold FIT_RESIDUAL_TOL = "
+                 f"{residual_tol:.0e}); also tests/test_validation_full.py::"
+                 "test_opposite_rotation_sign_is_refuted_by_full_solver"))
+    if d5 is not None:
+        rows.append(("Appendix 'd4'", "is the d5 of F4",
+                     f"the full solver's coefficient of P4[f2 ∂E2·∂f2] in F4 matches the printed "
+                     f"'d4' formula within {d5:.1e} at every lambda of this run "
+                     f"({'<=' if d5 <= flag_tol else '>'} {flag_tol:.0e}; the d5 rows above)"))
+    rows.append(("Identities after eq. (ke)",
+                 "Y_{2,6,l}.x printed twice; the second is Y_{3,6,l}.x = 6 Y_{6,l}",
+                 "derivation, not computed: Y_{3,k,l}.x = x.grad Y_{k,l} = k Y_{k,l} for a "
+                 "homogeneous harmonic of degree k (Euler), and Y_{2,k,l}.x = (2k+1)Y − kY = "
+                 "(k+1) Y = 7 Y_{6,l}"))
+    return rows
+
+
+def _numerator_section(numerators, lams, degree, stored_cmp):
+    L = ["## Integer numerators over the printed denominators", ""]
+    if numerators is None:
+        need = max(d for _, _, d in DENOMINATORS.values()) + 2
+        return L + [f"Not computed: this run extracted at {len(lams)} values of lambda and the "
+                    f"quartic numerators need at least {need}.", ""]
+    nums = numerators
+    n = len(nums)
+    rec = sum(v["recovered"] for v in nums.values())
+    eq = sum(v["matches_printed"] for v in nums.values())
+    worst_k = max(nums, key=lambda k: nums[k]["max_dev_from_integer"])
+    worst = nums[worst_k]["max_dev_from_integer"]
+    L += [f"Fitted from this run's extractions at lambda = {list(lams)} (p = {degree}): **{rec} "
+          f"of {n} numerators have every fitted coefficient within INTEGER_TOL = "
+          f"{INTEGER_TOL:g} of an integer (worst distance {worst:.1e}, {worst_k}), and {eq} of "
+          f"{n} equal the printed integers.**", "",
+          "What this shows, and what it does not: the denominators, prefactors and numerator "
+          "degrees are the paper's (transcribed in `validation/rational.py`), and the 'printed' "
+          "integers are re-derived from the printed formulas by the same fit. The recovery "
+          "therefore restates the coefficient agreement of the table above on the scale of "
+          "those denominators (a relative error e of a coefficient becomes a distance of about "
+          "e times the numerator's size, up to 1e10 for the quartics); it is not an independent "
+          "derivation of the denominators.", "",
+          "| numerator | printed | distance of fit to nearest integer | fit residual | "
+          "recovered = printed |", "|---|---|---|---|---|"]
+    for k, v in nums.items():
+        L.append(f"| {k} | {v['printed']} | {v['max_dev_from_integer']:.1e} | "
+                 f"{v['fit_residual']:.1e} | {'yes' if v['matches_printed'] else 'NO'} |")
+    L.append("")
+    if stored_cmp is not None:
+        L += [f"The stored higher-resolution extraction ({_stored_label()}; p = "
+              f"{stored_cmp['degree']}, lambda = {stored_cmp['stored_lams']}) agrees with this "
+              f"run at the common lambda {stored_cmp['common_lams']} to "
+              f"{stored_cmp['max_rel_diff']:.1e} relative (largest over the coefficients; "
+              f"threshold {FLAG_REL_TOL:.0e}: "
+              f"{'consistent' if stored_cmp['max_rel_diff'] <= FLAG_REL_TOL else 'INCONSISTENT'}"
+              f"); its worst numerator distance is {stored_cmp['worst_dev']:.1e}.", ""]
+    return L
+
+
+def _convergence_section(convergence):
+    if not convergence:
+        return []
+    L = ["## eps-convergence of the reduced model to the full equations", "",
+         "| lambda | p | order F2 | order F4 | truncated F2 | truncated F4 | eps fitted | points |",
+         "|---|---|---|---|---|---|---|---|"]
+    for c in convergence:
+        eps = np.asarray(c["eps"])
+        sel = eps <= c["fit_max_eps"]
+        L.append(f"| {c['lam']:g} | {c['degree']} | {c['order_F2']:.3f} | {c['order_F4']:.3f} "
+                 f"| {c['order_F2_truncated']:.3f} | {c['order_F4_truncated']:.3f} | "
+                 f"{eps[sel].min():.0e}..{eps[sel].max():.2g} | {int(sel.sum())} |")
+    orders = [c[k] for c in convergence for k in ("order_F2", "order_F4")]
+    trunc = [c[k] for c in convergence for k in ("order_F2_truncated", "order_F4_truncated")]
+    lo, hi = TRUNCATED_ORDER_RANGE
+    e_all = np.concatenate([np.asarray(c["eps"]) for c in convergence])
+    fmax = max(c["fit_max_eps"] for c in convergence)
+    ok = min(orders) >= CONVERGENCE_ORDER_MIN
+    tok = lo <= min(trunc) and max(trunc) <= hi
+    L += ["", f"Differences computed for eps from {e_all.min():.0e} to {e_all.max():.2g}; the "
+          f"exponents are fitted on eps <= {fmax:g} (points above the noise floor only). "
+          f"Smallest fitted exponent {min(orders):.3f} "
+          f"({'>=' if ok else '<'} CONVERGENCE_ORDER_MIN = {CONVERGENCE_ORDER_MIN}): "
+          f"{'the reduced model is cubic-order accurate' if ok else 'cubic order NOT confirmed'}."
+          f" Truncated theory: {min(trunc):.3f}..{max(trunc):.3f} "
+          f"({'inside' if tok else 'OUTSIDE'} {list(TRUNCATED_ORDER_RANGE)}: "
+          f"{'the study sees a missing order' if tok else 'the study may not see a missing order'}"
+          ").", ""]
+    return L
+
+
+def _tables_section(tables_result, lams):
+    if tables_result is None:
+        return []
+    L = ["## Tables 1 and 2 (reduced model) against the printed values", ""]
+    same = all(tables_result[k].get("corrected", {}).get("identical_to_present", False)
+               for k in ("lambda_c0", "lambda_cinf"))
+    for key, title in (("lambda_c0", "lambda_c0 (Ca -> 0)"), ("lambda_cinf", "lambda_cinf")):
+        e = tables_result[key]
+        pp = e["paper"]["Present"]
+        L += [f"### {title}", "", "| row | slope | offset | rel. diff slope | rel. diff offset |",
+              "|---|---|---|---|---|", f"| printed 'Present' | {pp['slope']} | {pp['offset']} | "
+              "- | - |"]
+        names = ["present"] + (["corrected"] if "corrected" in e and not same else [])
+        for name in names:
+            f = e[name]
+            fits = [(f"{name}, linear {f['delta_range'][0]:g}-{f['delta_range'][1]:g}", f)]
+            if "small_delta_asymptotic" in f:
+                fits.append((f"{name}, small-Delta asymptotic", f["small_delta_asymptotic"]))
+            for label, g in fits:
+                ds = abs(g["slope"] - pp["slope"]) / abs(pp["slope"])
+                do = abs(g["offset"] - pp["offset"]) / abs(pp["offset"])
+                L.append(f"| {label} | {g['slope']:.4f} | {g['offset']:.4f} | {ds:.1e} | "
+                         f"{do:.1e} |")
+        if "small_delta_asymptotic" in e["present"]:
+            a = e["present"]["small_delta_asymptotic"]
+            ds = abs(a["slope"] - pp["slope"]) / abs(pp["slope"])
+            do = abs(a["offset"] - pp["offset"]) / abs(pp["offset"])
+            L += ["", f"Small-Delta fit against the printed row (threshold TABLE_AGREE_REL = "
+                  f"{TABLE_AGREE_REL:g}): slope {ds:.1e} "
+                  f"({'agrees' if ds <= TABLE_AGREE_REL else 'differs'}), offset {do:.1e} "
+                  f"({'agrees' if do <= TABLE_AGREE_REL else 'differs'})."]
+        L.append("")
+    if "corrected" in tables_result["lambda_c0"]:
+        c = tables_result["lambda_c0"]["corrected"]
+        if same:
+            L += [f"Corrected tables: the coefficient set rebuilt from the recovered numerators "
+                  f"({c['source']}) has {c['numerators_equal_printed']} numerators equal to the "
+                  "printed ones, so it is the appendix's set and its tables are the 'present' "
+                  "rows above by construction (not recomputed).", ""]
+        else:
+            L += [f"Corrected rows: {c['source']} ({c['numerators_equal_printed']} numerators "
+                  "equal to the printed ones).", ""]
+    else:
+        L += ["No corrected tables: the numerators were not all recovered.", ""]
+    return L
+
+
+def errata_markdown(comparisons: dict, settings: dict, numerators: dict | None,
+                    convergence: list, tables_result: dict | None, checks: dict | None = None,
+                    stored_cmp: dict | None = None) -> str:
+    """The errata report as Markdown; every stated result comes from the arguments."""
+    from .extraction import FIT_CONDITION_MAX, FIT_RESIDUAL_TOL
+
+    flag_tol = settings["flag_tol"]
+    rtol = settings.get("residual_tol", FIT_RESIDUAL_TOL)
+    L = ["# Errata report: the paper's appendix judged by the full boundary-integral solver", ""]
+    L += [f"Coefficients extracted at degree p = {settings['degree']} by Cauchy integrals on "
+          f"|eps| = {settings['radius']} ({settings['n_points']} points), "
+          f"{settings['n_states']} random states; verdicts: 'REFUTED' when the relative "
+          f"difference exceeds {flag_tol:g}, 'undetermined' when a fit residual exceeds "
+          f"FIT_RESIDUAL_TOL = {rtol:g} (the data do not follow the ansatz).", ""]
+    lams = sorted(comparisons)
+    L += ["## Every coefficient at several viscosity contrasts", "",
+          "| coefficient | part | lambda | paper | extracted | rel. diff | fit residual "
+          "| verdict |",
+          "|---|---|---|---|---|---|---|---|"]
+    for name in ALL_NAMES:
+        for lam in lams:
+            if name in comparisons[lam]["coefficients"]:
+                L += coefficient_rows(name, comparisons[lam]["coefficients"][name], lam)
+    allv = [v for c in comparisons.values() for v in c["coefficients"].values()]
+    count = {k: sum(v["verdict"] == k for v in allv) for k in ("confirmed", "REFUTED",
+                                                                "undetermined")}
+    worst = max(v["rel_diff"] for v in allv)
+    resid = {(lam, k): r for lam, c in comparisons.items() for k, r in c["residual"].items()}
+    fit_res = {k: r for k, r in resid.items() if "/order" in k[1] and not k[1].startswith(
+        ("kappa/F4/order0", "z0/F4/order0", "flow/F4/order0"))}
+    f4_0 = {k: r for k, r in resid.items() if k not in fit_res}
+    wr = max(fit_res, key=fit_res.get)
+    cond = max(r for c in comparisons.values() for r in c.get("condition", {}).values()) \
+        if any(c.get("condition") for c in comparisons.values()) else None
+    over = sorted(f"{k[1]} (lambda = {k[0]:g}): {r:.1e}" for k, r in fit_res.items() if r > rtol)
+    L += ["", f"**{len(allv)} coefficient values ({len(ALL_NAMES)} names x {len(lams)} lambda, "
+          f"as far as extracted): {count['confirmed']} confirmed, {count['REFUTED']} refuted, "
+          f"{count['undetermined']} undetermined; largest relative difference {worst:.1e} "
+          f"(threshold {flag_tol:g}).**", ""]
+    if over:
+        L += [f"Fits above FIT_RESIDUAL_TOL = {rtol:g}, where the paper's ansatz does not "
+              f"account for the data (the solver degree p = {settings['degree']} is too low, or "
+              f"a term is missing): " + "; ".join(over) + ".", ""]
+    else:
+        L += [f"Largest fit residual {fit_res[wr]:.1e} ({wr[1]}, lambda = {wr[0]:g}) <= "
+              f"FIT_RESIDUAL_TOL = {rtol:g}: within this threshold the paper's ansatz accounts "
+              "for all of F2 and F4 at the orders fitted.", ""]
+    if f4_0:
+        m = max(f4_0.values())
+        L += [f"F4 has no order-0 term: its order-0 Taylor coefficient is {m:.1e} of the data "
+              f"scale ({'<=' if m <= rtol else '>'} {rtol:g}).", ""]
+    if cond is not None:
+        L += [f"Largest condition number of a fit matrix: {cond:.1e} (limit FIT_CONDITION_MAX "
+              f"= {FIT_CONDITION_MAX:.0e}); largest Cauchy error estimate "
+              f"{max(c['taylor_error'] for c in comparisons.values()):.1e}.", ""]
+    L += _numerator_section(numerators, lams, settings["degree"], stored_cmp)
+    L += _convergence_section(convergence)
+    if checks is not None:
+        L += ["## Misprints in the paper's text, with this run's evidence", "",
+              "| where | correction | evidence |", "|---|---|---|"]
+        L += [f"| {w} | {c} | {e} |" for w, c, e in _misprint_rows(checks, flag_tol, rtol)]
+        L.append("")
+    L += _tables_section(tables_result, lams)
+    return "\n".join(L)
+
+
+def _stored_comparison(comparisons, reference):
+    """Largest relative difference between this run and the stored extraction at common λ."""
+    stored = {e["lam"]: e["values"] for e in reference["extractions"]}
+    common = sorted(set(stored) & set(comparisons))
+    if not common:
+        return None
+    worst = 0.0
+    for lam in common:
+        for name, v in comparisons[lam]["coefficients"].items():
+            sv = stored[lam][name]
+            if isinstance(v["extracted"], dict):
+                a = np.array([v["extracted"]["z0_part"], v["extracted"]["kappa_part"]])
+                b = np.asarray(sv, dtype=float)
+                ref = np.array([v["paper"]["z0_part"], v["paper"]["kappa_part"]])
+            else:
+                a, b = np.array([v["extracted"]]), np.array([float(sv)])
+                ref = np.array([v["paper"]])
+            # the scale of compare(): the paper's value, absolute where it vanishes (b2, λ = 2)
+            scale = float(np.abs(ref).max()) or 1.0
+            worst = max(worst, float(np.abs(a - b).max() / scale))
+    return {"common_lams": common, "max_rel_diff": worst,
+            "stored_lams": sorted(stored), "degree": reference["settings"]["degree"],
+            "worst_dev": max(v["max_dev_from_integer"]
+                             for v in reference["numerators"].values())}
+
+
+def _values_of(coefficients: dict) -> dict:
+    """Extracted values (as ``ExtractionResult.values``) from a :func:`compare` result."""
+    return {n: ((v["extracted"]["z0_part"], v["extracted"]["kappa_part"])
+                if isinstance(v["extracted"], dict) else v["extracted"])
+            for n, v in coefficients.items()}
+
+
+def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_states=2,
+                 flag_tol=FLAG_REL_TOL, convergence_lams=(1.0, 4.0), convergence_degree=12,
+                 with_tables=True, progress=True, quick=False, sweeper=None):
+    """Run the headline job and write ``errata.md`` / ``errata.json`` and plots under ``out``.
+
+    Parameters
+    ----------
+    out : str
+        Output folder.
+    lams : sequence of float
+        Viscosity contrasts of the extraction (at least 6 for the numerators).
+    quick : bool
+        Smaller tables (3 excess areas, no small-Δ fit) and one convergence study on 6 ε: for
+        tests; the extraction itself is unchanged.
+    sweeper : validation.sweep.Sweeper, optional
+        Runs the extractions (one task per λ) and the table points as its tasks; by default
+        they run here one after another.
+
+    Returns
+    -------
+    dict with ``comparisons`` (per λ), ``numerators``, ``checks``, ``convergence``, ``tables``
+    and ``seconds``.
     """
     from .convergence import convergence_study, plot_convergence
-    from .extraction import bim_sampler, compare, extract
+    from .extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract
 
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
@@ -220,32 +516,64 @@ def run_headline(out, lams=(0.5, 1.0, 4.0), degree=8, radius=0.1, n_points=16, n
     def bar(desc):
         return progress_bar(desc) if progress else None
 
-    comparisons = {}
-    for lam in lams:
-        res = extract(bim_sampler(lam, degree), n_states=n_states, n_flows=2, radius=radius,
-                      n_points=n_points, seed=0, progress=bar(f"coefficients lambda={lam:g}"))
-        comparisons[lam] = {"coefficients": compare(res, CoefficientSet.paper(lam), flag_tol),
-                            "taylor_error": res.taylor_error,
-                            "residual": {f"{p}/{e}/order{o}": r
-                                         for (p, e, o), r in res.residual.items()}}
+    comparisons, values = {}, {}
+    if sweeper is not None:
+        from .tasks import sweep_coefficients
+
+        found = sweep_coefficients(sweeper, lams, degree=degree, n_states=n_states, n_flows=2,
+                                   radius=radius, n_points=n_points, max_order=2, seed=0,
+                                   flag_tol=flag_tol)
+        for lam, r in zip(lams, found, strict=True):
+            comparisons[lam] = {k: r[k] for k in ("coefficients", "taylor_error", "residual",
+                                                  "condition") if k in r}
+            values[lam] = _values_of(r["coefficients"])
+    else:
+        for lam in lams:
+            res = extract(bim_sampler(lam, degree), n_states=n_states, n_flows=2, radius=radius,
+                          n_points=n_points, seed=0, progress=bar(f"coefficients lambda={lam:g}"))
+            values[lam] = res.values
+            comparisons[lam] = {
+                "coefficients": compare(res, CoefficientSet.paper(lam), flag_tol),
+                "taylor_error": res.taylor_error,
+                "condition": {f"{p}/{e}/order{o}": c for (p, e, o), c in res.condition.items()},
+                "residual": {f"{p}/{e}/order{o}": r for (p, e, o), r in res.residual.items()}}
+    need = max(d for _, _, d in DENOMINATORS.values()) + 2
+    numerators = (recover_numerators(list(lams), [values[lam] for lam in lams])
+                  if len(lams) >= need else None)
+    checks = misprint_checks(comparisons, degree)
     conv = []
-    for lam in convergence_lams:
-        c = convergence_study(lam=lam, degree=12, n_states=2, progress=bar(f"convergence {lam:g}"))
+    conv_lams = convergence_lams[:1] if quick else convergence_lams
+    for lam in conv_lams:
+        kw = {"eps_values": np.geomspace(1e-3, 0.1, 6), "n_states": 1} if quick else {}
+        c = convergence_study(lam=lam, degree=convergence_degree, **({"n_states": 2} | kw),
+                              progress=bar(f"convergence {lam:g}"))
         plot_convergence(c, os.path.join(out, f"convergence_lam{lam:g}.png"))
         conv.append(c)
     reference = load_reference() if REFERENCE_FILE.exists() else None
+    stored_cmp = _stored_comparison(comparisons, reference) if reference is not None else None
     tables_result = None
     if with_tables:
         from reduced.tables import tables
 
-        tables_result = tables(progress=progress, omega_variants=False)
-        add_corrected_tables(tables_result, reference, progress=progress)
+        kw = {"deltas": (0.05, 0.1, 0.2), "small_deltas": ()} if quick else {}
+        if sweeper is not None:
+            from .tasks import sweep_tables
+
+            tables_result = sweep_tables(sweeper, corrected=False, omega_variants=False, **kw)
+        else:
+            tables_result = tables(progress=progress, omega_variants=False, **kw)
+        if numerators is not None:
+            add_corrected_tables(tables_result, numerators, progress=progress,
+                                 source=f"this run's numerators (lambda = {list(lams)}, "
+                                        f"p = {degree})")
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
-                "flag_tol": flag_tol}
-    md = errata_markdown(comparisons, settings, reference, conv, tables_result)
+                "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
+    md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,
+                         stored_cmp)
     with open(os.path.join(out, "errata.md"), "w") as fh:
         fh.write(md)
-    result = {"settings": settings, "comparisons": comparisons, "convergence": conv,
+    result = {"settings": settings, "comparisons": comparisons, "numerators": numerators,
+              "checks": checks, "stored_reference": stored_cmp, "convergence": conv,
               "tables": tables_result, "seconds": time.perf_counter() - t0}
     with open(os.path.join(out, "errata.json"), "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)
