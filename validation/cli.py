@@ -14,9 +14,12 @@ import os
 import sys
 import time
 
-from validation.output import progress_bar, to_jsonable
+from validation.output import to_jsonable
+from validation.sweep import SweepError, add_sweep_arguments, sweeper_from_args
 
 DEFAULT_OUT = "out"
+#: the subcommands that run many independent tasks through validation.sweep
+SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench")
 
 
 def _log(msg):
@@ -73,18 +76,48 @@ def _omega_in_f4(args):
     return args.omega_f4 == "paper"
 
 
+def _sweep_info(sweeper):
+    """The sweep's engine, store and task counts (for the JSON output)."""
+    return {"engine": sweeper.engine,
+            "store": None if sweeper.store is None else str(sweeper.store.root),
+            **sweeper.stats}
+
+
 # --------------------------------------------------------------------------- subcommands
+
+
+#: what --quick changes (each makes the subcommand do less work; tests/test_cli.py checks it)
+QUICK_TABLES = {"deltas": (0.05, 0.1, 0.2), "small_deltas": ()}
+QUICK_GRID = 3
+QUICK_TT_ANGLE = {"deltas": (0.15,), "n": 4}
+DEFAULT_BENCH_DEGREES = (8, 12, 16, 24, 32)
+QUICK_BENCH_DEGREES = (6, 8)
+
+
+def coefficient_settings(args) -> dict:
+    """The extraction settings of ``coefficients`` (``--quick`` resolved) and its solve count.
+
+    Each state costs ``2 + n_flows`` parts, each ``n_points/2 + 1`` complex solves (conjugate
+    symmetry gives the rest).
+    """
+    quick = args.quick
+    st = {"n_states": args.states or (1 if quick else 4), "n_flows": 1 if quick else 2,
+          "n_points": args.points or (12 if quick else 16), "max_order": 1 if quick else 2}
+    st["n_solves"] = st["n_states"] * (2 + st["n_flows"]) * (st["n_points"] // 2 + 1)
+    return st
 
 
 def cmd_tables(args):
     from reduced import tables as rt
-    from validation.report import add_corrected_tables
+    from validation.tasks import sweep_tables
 
     t0 = time.perf_counter()
-    result = rt.tables(progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
-    if not args.no_corrected:
-        add_corrected_tables(result, progress=not args.quiet, omega_in_f4=_omega_in_f4(args))
+    kw = QUICK_TABLES if args.quick else {}
+    with sweeper_from_args(args) as sw:
+        result = sweep_tables(sw, omega_in_f4=_omega_in_f4(args), corrected=not args.no_corrected,
+                              **kw)
     result["seconds"] = time.perf_counter() - t0
+    result["sweep"] = _sweep_info(sw)
     md = rt.tables_markdown(result)
     out = _out_dir(args)
     if out:
@@ -101,27 +134,53 @@ def cmd_tables(args):
     return 0
 
 
+def _check_delta(delta):
+    from reduced.model import check_delta
+
+    try:
+        return check_delta(delta)
+    except ValueError as exc:
+        raise UsageError(f"--delta: {exc}") from exc
+
+
 def cmd_lambda_c(args):
     from reduced import tables as rt
 
+    _check_delta(args.delta)
     result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args))
-    _emit(result, args.json, f"lambda_c = {result['lambda_c']:.6g} ({result['kind']})")
+    summary = f"lambda_c = {result['lambda_c']:.6g} ({result['kind']})"
+    out = _out_dir(args)
+    if out:
+        name = f"lambda_c_delta{args.delta:g}_ca{args.ca:g}"
+        with open(os.path.join(out, name + ".md"), "w") as fh:
+            fh.write(f"| Delta | Ca | omega in f4 | lambda_c | kind |\n|---|---|---|---|---|\n"
+                     f"| {args.delta:g} | {args.ca:g} | {args.omega_f4} | "
+                     f"{result['lambda_c']:.6g} | {result['kind']} |\n")
+        with open(os.path.join(out, name + ".json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=2)
+    _emit(result, args.json, summary)
     return 0
 
 
 def cmd_figures(args):
     from reduced import figures as rf
+    from validation.tasks import sweep_phase_diagram
 
+    _check_delta(args.delta)
     out = args.out
     os.makedirs(out, exist_ok=True)
     paths = {}
     t0 = time.perf_counter()
+    grid = QUICK_GRID if args.quick else args.grid
     paths["phase_diagram"] = os.path.join(out, "fig1_phase_diagram.png")
-    pd = rf.plot_phase_diagram(paths["phase_diagram"], delta=args.delta, n_ca=args.grid,
-                               n_lam=args.grid, progress=not args.quiet)
+    with sweeper_from_args(args) as sw:
+        data = sweep_phase_diagram(sw, delta=args.delta, n_ca=grid, n_lam=grid)
+    pd = rf.plot_phase_diagram(paths["phase_diagram"], data=data)
     paths["tt_angle"] = os.path.join(out, "fig3_tt_angle.png")
-    rf.plot_tt_angle(paths["tt_angle"], progress=not args.quiet)
-    result = {"files": paths, "phase_diagram": pd, "seconds": time.perf_counter() - t0}
+    rf.plot_tt_angle(paths["tt_angle"], progress=not args.quiet,
+                     **(QUICK_TT_ANGLE if args.quick else {}))
+    result = {"files": paths, "phase_diagram": pd, "seconds": time.perf_counter() - t0,
+              "sweep": _sweep_info(sw)}
     _emit(result, args.json, "\n".join(f"wrote {p}" for p in paths.values()))
     return 0
 
@@ -131,41 +190,57 @@ def cmd_run(args):
     from reduced import figures as rf
     from reduced import tables as rt
     from validation.report import run_headline
+    from validation.tasks import sweep_phase_diagram
 
     t0 = time.perf_counter()
     out = args.out
     os.makedirs(out, exist_ok=True)
     _log(f"== full solver vs paper: coefficients at lambda = {args.lams}, p = {args.degree} ==")
-    res = run_headline(out, lams=tuple(args.lams), degree=args.degree, progress=not args.quiet)
+    grid = QUICK_GRID if args.quick else args.grid
+    sw = sweeper_from_args(args)
+    with sw:
+        res = run_headline(out, lams=tuple(args.lams), degree=args.degree,
+                           progress=not args.quiet, sweeper=sw, quick=args.quick)
+        data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
     tab = res["tables"]
     with open(os.path.join(out, "tables.md"), "w") as fh:
         fh.write(rt.tables_markdown(tab))
     with open(os.path.join(out, "tables.json"), "w") as fh:
         json.dump(to_jsonable(tab), fh, indent=2)
     rf.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=tab)
-    _log(f"== reduced model: phase diagram at Delta = 0.43 ({args.grid} x {args.grid}) and "
-         "TT angle ==")
-    pd = rf.plot_phase_diagram(os.path.join(out, "fig1_phase_diagram.png"), delta=0.43,
-                               n_ca=args.grid, n_lam=args.grid, progress=not args.quiet)
-    rf.plot_tt_angle(os.path.join(out, "fig3_tt_angle.png"), progress=not args.quiet)
+    _log(f"== reduced model: phase diagram at Delta = 0.43 ({grid} x {grid}) and TT angle ==")
+    pd = rf.plot_phase_diagram(os.path.join(out, "fig1_phase_diagram.png"), data=data)
+    rf.plot_tt_angle(os.path.join(out, "fig3_tt_angle.png"), progress=not args.quiet,
+                     **(QUICK_TT_ANGLE if args.quick else {}))
     seconds = time.perf_counter() - t0
     with open(os.path.join(out, "errata.md")) as fh:
         report = fh.read()
     summary = {"seconds": seconds, "out": out, "lams": args.lams, "degree": args.degree,
+               "quick": args.quick,
                "refuted": sorted({n for c in res["comparisons"].values()
                                   for n, v in c["coefficients"].items() if v["flagged"]}),
+               "undetermined": sorted({n for c in res["comparisons"].values()
+                                       for n, v in c["coefficients"].items()
+                                       if v["verdict"] == "undetermined"}),
+               "numerators_equal_printed": (
+                   None if res["numerators"] is None else
+                   sum(v["matches_printed"] for v in res["numerators"].values())),
                "convergence": [{k: c[k] for k in ("lam", "order_F2", "order_F4",
                                                    "order_F2_truncated", "order_F4_truncated")}
                                for c in res["convergence"]],
-               "phase_diagram": pd}
+               "phase_diagram": pd, "sweep": _sweep_info(sw)}
     _emit(summary, args.json, report + f"\n(main job done in {seconds:.0f} s; files under {out}/)")
     return 0
 
 
 def cmd_bench(args):
-    from validation.bench import plot_bench, run_bench
+    from validation.bench import plot_bench
+    from validation.tasks import bench_task
 
-    result = run_bench(degrees=tuple(args.degrees), progress=not args.quiet)
+    degrees = args.degrees or (QUICK_BENCH_DEGREES if args.quick else DEFAULT_BENCH_DEGREES)
+    with sweeper_from_args(args) as sw:  # one task: concurrent timings are not benchmarks
+        result = sw.map(bench_task, [{"degrees": list(degrees)}], desc="bench")[0]
+    result["sweep"] = _sweep_info(sw)
     out = _out_dir(args)
     if out:
         with open(os.path.join(out, "bench.json"), "w") as fh:
@@ -185,8 +260,8 @@ def coefficients_markdown(result):
              f"degree p = {result['degree']}, Cauchy circle |eps| = {result['radius']} with "
              f"{result['n_points']} points, {result['n_states']} random states; "
              f"largest Cauchy error estimate {result['taylor_error']:.1e}", "",
-             "| coefficient | part | paper | extracted | rel. diff | verdict |",
-             "|---|---|---|---|---|---|"]
+             "| coefficient | part | paper | extracted | rel. diff | fit residual | verdict |",
+             "|---|---|---|---|---|---|---|"]
     for name, v in result["coefficients"].items():
         lines += coefficient_rows(name, v)
     lines += ["", "Fit residuals (relative):", ""]
@@ -195,48 +270,65 @@ def coefficients_markdown(result):
 
 
 def cmd_coefficients(args):
-    from reduced.coefficients import CoefficientSet
-    from validation.extraction import bim_sampler, compare, extract
+    from validation.tasks import sweep_coefficients
 
     t0 = time.perf_counter()
-    max_order = 1 if args.quick else 2
-    res = extract(bim_sampler(args.lam, args.degree), n_states=args.states, n_flows=2,
-                  radius=args.radius, n_points=args.points, max_order=max_order, seed=args.seed,
-                  progress=None if args.quiet else progress_bar("coefficients"))
-    cmp = compare(res, CoefficientSet.paper(args.lam), args.flag_tol)
-    result = {"lam": args.lam, "degree": args.degree, "radius": args.radius,
-              "n_points": args.points, "n_states": args.states, "max_order": max_order,
-              "taylor_error": res.taylor_error, "flag_rel_tol": args.flag_tol,
-              "coefficients": cmp,
-              "residual": {f"{p}/{e}/order{o}": r for (p, e, o), r in res.residual.items()},
-              "seconds": time.perf_counter() - t0}
+    st = coefficient_settings(args)
+    with sweeper_from_args(args) as sw:  # one task per lambda
+        found = sweep_coefficients(sw, args.lam, degree=args.degree, radius=args.radius,
+                                   seed=args.seed, flag_tol=args.flag_tol,
+                                   **{k: st[k] for k in ("n_states", "n_flows", "n_points",
+                                                         "max_order")})
+    found = [dict(r, n_solves=st["n_solves"], quick=args.quick) for r in found]
+    seconds = time.perf_counter() - t0
     out = _out_dir(args)
-    md = coefficients_markdown(result)
-    if out:
-        with open(os.path.join(out, f"coefficients_lam{args.lam:g}.md"), "w") as fh:
-            fh.write(md)
-        with open(os.path.join(out, f"coefficients_lam{args.lam:g}.json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
-    _emit(result, args.json, md)
+    mds = []
+    for result in found:
+        md = coefficients_markdown(result)
+        mds.append(md)
+        if out:
+            lam = result["lam"]
+            with open(os.path.join(out, f"coefficients_lam{lam:g}.md"), "w") as fh:
+                fh.write(md)
+            with open(os.path.join(out, f"coefficients_lam{lam:g}.json"), "w") as fh:
+                json.dump(to_jsonable(result), fh, indent=2)
+    if len(found) == 1:  # one lambda: the object of API.md
+        result = dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
+    else:
+        result = {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
+                  "sweep": _sweep_info(sw)}
+    _emit(result, args.json, "\n".join(mds))
     return 0
 
 
 def cmd_convergence(args):
-    from validation.convergence import convergence_study, plot_convergence
+    from validation.convergence import plot_convergence
+    from validation.tasks import sweep_convergence
 
     t0 = time.perf_counter()
-    res = convergence_study(lam=args.lam, degree=args.degree, n_states=args.states,
-                            seed=args.seed,
-                            progress=None if args.quiet else progress_bar("convergence"))
-    res["seconds"] = time.perf_counter() - t0
+    degree = args.degree or (12 if args.quick else 16)
+    states = args.states or (1 if args.quick else 2)
+    with sweeper_from_args(args) as sw:  # one task per lambda
+        found = sweep_convergence(sw, args.lam, degree=degree, n_states=states,
+                                  seed=args.seed)
+    seconds = time.perf_counter() - t0
     out = _out_dir(args)
-    if out:
-        plot_convergence(res, os.path.join(out, f"convergence_lam{args.lam:g}.png"))
-        with open(os.path.join(out, f"convergence_lam{args.lam:g}.json"), "w") as fh:
-            json.dump(to_jsonable(res), fh, indent=2)
-    _emit(res, args.json, f"order_F2 = {res['order_F2']:.3f}, order_F4 = {res['order_F4']:.3f} "
-                          f"(truncated theory: {res['order_F2_truncated']:.3f}, "
-                          f"{res['order_F4_truncated']:.3f})")
+    lines = []
+    for res in found:
+        lam = res["lam"]
+        if out:
+            plot_convergence(res, os.path.join(out, f"convergence_lam{lam:g}.png"))
+            with open(os.path.join(out, f"convergence_lam{lam:g}.json"), "w") as fh:
+                json.dump(to_jsonable(res), fh, indent=2)
+        lines.append(f"lambda = {lam:g}: order_F2 = {res['order_F2']:.3f}, order_F4 = "
+                     f"{res['order_F4']:.3f} (truncated theory: {res['order_F2_truncated']:.3f}, "
+                     f"{res['order_F4_truncated']:.3f})")
+    if len(found) == 1:
+        result = dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
+    else:
+        result = {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
+                  "sweep": _sweep_info(sw)}
+    _emit(result, args.json, "\n".join(lines))
     return 0
 
 
@@ -248,6 +340,50 @@ def _nonneg_float(text):
     if not math.isfinite(v) or v < 0:
         raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return v
+
+
+class UsageError(ValueError):
+    """Invalid input found by a subcommand (reported as one line, exit code 2)."""
+
+
+def _int_at_least(lo, what, even=False):
+    """argparse type: an integer >= ``lo`` (and even), with a message naming ``what``."""
+
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from exc
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"{what} must be >= {lo}, got {v}")
+        if even and v % 2:
+            raise argparse.ArgumentTypeError(f"{what} must be even, got {v}")
+        return v
+
+    return parse
+
+
+def _extraction_degree(text):
+    from validation.extraction import MIN_EXTRACTION_DEGREE
+
+    return _int_at_least(MIN_EXTRACTION_DEGREE, "the solver degree p (--degree; the orders "
+                         "0..2 of F2, F4 are not resolved below)")(text)
+
+
+#: options of the shared parent parser and the subcommands that use them; given to another
+#: subcommand, they are rejected rather than silently ignored.
+OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
+                "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench")}
+
+
+def _reject_unused(parser, args):
+    given = {"omega_f4": args.omega_f4 != "paper", "no_files": args.no_files}
+    for opt, users in OPTION_USERS.items():
+        if given[opt] and args.command not in users:
+            parser.error(f"--{opt.replace('_', '-')} does not apply to {args.command!r} (used by: "
+                         f"{', '.join(users)})")
+    if getattr(args, "serial", False) and getattr(args, "scheduler", None):
+        parser.error("--serial and --scheduler exclude each other")
 
 
 # --------------------------------------------------------------------------- parser
@@ -270,6 +406,8 @@ def build_parser():
 
     s = sub.add_parser("tables", parents=[common],
                        help="Tables 1 and 2 of the paper (reduced model)")
+    s.add_argument("--quick", action="store_true",
+                   help="3 excess areas (0.05, 0.1, 0.2), no small-Delta fit")
     s.add_argument("--no-plots", action="store_true")
     s.add_argument("--no-corrected", action="store_true",
                    help="skip the fits with the coefficient set recovered from the full solver")
@@ -284,25 +422,39 @@ def build_parser():
 
     s = sub.add_parser("figures", parents=[common], help="phase diagram and TT angle figures")
     s.add_argument("--delta", type=_positive_float, default=0.43)
-    s.add_argument("--grid", type=int, default=40, help="phase-diagram grid size per axis")
+    s.add_argument("--grid", type=_int_at_least(2, "--grid"), default=40,
+                   help="phase-diagram grid size per axis")
+    s.add_argument("--quick", action="store_true",
+                   help="a 3 x 3 phase diagram and a 4-point TT-angle curve at one Delta")
     s.set_defaults(func=cmd_figures)
 
     s = sub.add_parser("run", parents=[common], help="the main job on its embedded default")
-    s.add_argument("--grid", type=int, default=24, help="phase-diagram grid size per axis")
-    s.add_argument("--lams", type=_nonneg_float, nargs="+", default=[0.5, 1.0, 4.0],
-                   help="viscosity contrasts of the coefficient extraction")
-    s.add_argument("--degree", type=int, default=8, help="solver degree p of the extraction")
+    s.add_argument("--grid", type=_int_at_least(2, "--grid"), default=24,
+                   help="phase-diagram grid size per axis")
+    s.add_argument("--lams", type=_nonneg_float, nargs="+",
+                   default=[0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0],
+                   help="viscosity contrasts of the coefficient extraction (>= 6 of them for "
+                        "the integer numerators)")
+    s.add_argument("--degree", type=_extraction_degree, default=8,
+                   help="solver degree p of the extraction")
+    s.add_argument("--quick", action="store_true",
+                   help="quick tables (3 excess areas), one short convergence study, a 3 x 3 "
+                        "phase diagram; the extraction is unchanged")
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("coefficients", parents=[common],
                        help="every appendix coefficient extracted from the full solver")
-    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
-    s.add_argument("--quick", action="store_true", help="orders 0 and 1 only")
-    s.add_argument("--degree", type=int, default=10,
-                   help="solver degree p (orders <= 2 are exact from p = 8 on)")
-    s.add_argument("--states", type=int, default=4, help="random states in the fits")
+    s.add_argument("--lam", type=_nonneg_float, nargs="+", required=True,
+                   help="viscosity contrast(s): one task each")
+    s.add_argument("--quick", action="store_true",
+                   help="orders 0 and 1 only, with 12 Cauchy points, 1 state and 1 flow")
+    s.add_argument("--degree", type=_extraction_degree, default=10,
+                   help="solver degree p (the orders 0..2 are exact from p = 5 on)")
+    s.add_argument("--states", type=_int_at_least(1, "--states"), default=None,
+                   help="random states in the fits (default 4; 1 with --quick)")
     s.add_argument("--radius", type=_positive_float, default=0.1, help="Cauchy circle radius")
-    s.add_argument("--points", type=int, default=16, help="points on the Cauchy circle")
+    s.add_argument("--points", type=_int_at_least(4, "--points", even=True), default=None,
+                   help="points on the Cauchy circle (default 16; 12 with --quick)")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--flag-tol", type=_positive_float, default=1e-6,
                    help="relative difference above which a coefficient is refuted")
@@ -310,15 +462,23 @@ def build_parser():
 
     s = sub.add_parser("convergence", parents=[common],
                        help="full-vs-reduced F2/F4 differences over eps, fitted exponents")
-    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
-    s.add_argument("--degree", type=int, default=16)
-    s.add_argument("--states", type=int, default=2)
+    s.add_argument("--lam", type=_nonneg_float, nargs="+", required=True,
+                   help="viscosity contrast(s): one task each")
+    s.add_argument("--degree", type=_extraction_degree, default=None,
+                   help="solver degree p (default 16; 12 with --quick)")
+    s.add_argument("--states", type=_int_at_least(1, "--states"), default=None,
+                   help="random states (default 2; 1 with --quick)")
     s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--quick", action="store_true", help="p = 12 and 1 state unless given")
     s.set_defaults(func=cmd_convergence)
 
     s = sub.add_parser("bench", parents=[common], help="full solver: run time against error over p")
-    s.add_argument("--degrees", type=int, nargs="+", default=[8, 12, 16, 24, 32])
+    s.add_argument("--degrees", type=_int_at_least(4, "--degrees"), nargs="+", default=None,
+                   help="solver degrees p (default 8 12 16 24 32; 6 8 with --quick)")
+    s.add_argument("--quick", action="store_true", help="p = 6 and 8 (reference p = 16)")
     s.set_defaults(func=cmd_bench)
+    for name in SWEEP_COMMANDS:
+        add_sweep_arguments(sub.choices[name])
     return p
 
 
@@ -326,8 +486,19 @@ def main(argv=None):
     """Parse ``argv`` (default ``sys.argv[1:]``), run the subcommand, return its exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    _reject_unused(parser, args)
+    from validation.extraction import ExtractionError
+
     try:
         return args.func(args)
-    except ValueError as exc:
+    except SweepError as exc:  # failed tasks (their inputs and causes) or no scheduler
+        _log(f"error: {exc}")
+        return 3
+    except KeyboardInterrupt:
+        if getattr(args, "store", None) is not None or args.command in SWEEP_COMMANDS:
+            _log("interrupted: every finished task is in the store; rerun the same command to "
+                 "resume")
+        return 130
+    except (UsageError, ExtractionError) as exc:  # input errors: one line; bugs: a traceback
         _log(f"error: {exc}")
         return 2
