@@ -101,6 +101,9 @@ class Spectrum:
     blocks : class of each eigenvalue (0..3, :data:`BLOCK_NAMES`)
     neutral : eigenvalues of the translation subspace (≈ 0: a check)
     leading : the eigenvalue of largest real part; leading_block : its class
+    jacobians : class -> (coefficient indices, block Jacobian of ∂t f)
+    modes : class -> (indices, eigenvalues, eigenvectors (n_block, k) in the block's
+        coefficients, tangent to the manifold / free of translations)
     timings : seconds and complex solves
     """
 
@@ -108,6 +111,7 @@ class Spectrum:
     blocks: np.ndarray
     neutral: np.ndarray
     jacobians: dict = field(default_factory=dict)
+    modes: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
     @property
@@ -145,7 +149,7 @@ def spectrum(state, classes=None):
     surf = Surface(c, p, upsample=3 * p)
     gV, gA = manifold_gradients(surf)
     trans = translation_modes(Surface(c, p))
-    eig, blk, neutral = [], [], []
+    eig, blk, neutral, modes = [], [], [], {}
     for b, (idx, J) in jacs.items():
         if b == 0:
             U = np.stack([gV[idx], gA[idx]], axis=1)
@@ -161,13 +165,14 @@ def spectrum(state, classes=None):
             else:
                 W = np.eye(idx.size)
             M = W.T @ J @ W
-        ev = np.linalg.eigvals(M)
+        ev, vec = np.linalg.eig(M)
+        modes[b] = (idx, ev, W @ vec)
         eig.extend(ev)
         blk.extend([b] * ev.size)
     eig, blk = np.array(eig), np.array(blk)
     order = np.argsort(-eig.real, kind="stable")
     return Spectrum(eigenvalues=eig[order], blocks=blk[order], neutral=np.array(neutral),
-                    jacobians=jacs,
+                    jacobians=jacs, modes=modes,
                     timings=dict(seconds=time.perf_counter() - t0,
                                  complex_solves=int(sum(J.shape[1] for _, J in
                                                         jacs.values()))))

@@ -1,0 +1,64 @@
+"""The steady states and the spectrum against the time evolution (bim.evolve): a TT state
+does not move beyond its discretisation residual, and a small perturbation along an
+eigenvector grows or decays at its eigenvalue."""
+
+import numpy as np
+import pytest
+
+import bim
+from bim.stability import translation_modes
+
+DELTA, LAM, KAPPA = 0.05, 3.0, 1.0
+
+# drift speed of a TT state under evolve, relative to the speed its residual ∂t f implies
+# (the part of ∂t f along the manifold normals, the discrete conservation defect, moves the
+# state along the family of steady states); measured 1.015 at p = 5 and 8
+DRIFT_OVER_RESIDUAL_MAX = 1.1
+# the residual falls spectrally with p: measured 1.04e-4 (p = 5) -> 8.0e-7 (p = 8)
+DRIFT_DROP_5_TO_8 = 1e-2
+# perturbation δ = 1e-4 along the leading TT-block eigenvector, evolved over t = 0.3, minus
+# the unperturbed evolution: its deviation from δ·Re(v e^{σt}), relative to it (nonlinear
+# O(δ) terms, the integrator at rtol 1e-8); measured 1.5e-3 (class 0), 1.9e-4 (class 2)
+LINEAR_GROWTH_TOL = 5e-3
+
+
+def test_tt_state_is_a_fixed_point_of_evolve():
+    rates = {}
+    for p in (5, 8):
+        tt = bim.tank_treading(DELTA, LAM, KAPPA, p)
+        traj = bim.evolve(tt.surface, LAM, KAPPA, bim.SHEAR, 0.5, rtol=1e-7, n_out=1)
+        c0, c1 = traj.coeffs[0], traj.coeffs[-1]
+        F, _ = bim.dfdt_coeffs(c0, p, LAM, KAPPA, bim.SHEAR)
+        rates[p] = np.linalg.norm(c1 - c0) / 0.5 / np.linalg.norm(c0[1:])
+        assert rates[p] < DRIFT_OVER_RESIDUAL_MAX * np.linalg.norm(F) / np.linalg.norm(c0[1:])
+    assert rates[8] < DRIFT_DROP_5_TO_8 * rates[5]
+
+
+@pytest.mark.parametrize("block", [0, 2])
+def test_spectrum_matches_evolution_of_a_perturbation(block):
+    """Class 0 (the TT block) and class 2 (inversion-odd, z-even: the in-plane
+    translations are deflated, the next mode is a genuine decay)."""
+    p = 5
+    tt = bim.tank_treading(DELTA, LAM, KAPPA, p)
+    sp = tt.spectrum()
+    idx, ev, vec = sp.modes[block]
+    k = int(np.argmax(ev.real))
+    sig, v = ev[k], vec[:, k]
+    v = v / np.linalg.norm(v)
+    delta, t = 1e-4, 0.3
+    c = tt.surface.coeffs.copy()
+    c[idx] += delta * v.real
+    kw = dict(rtol=1e-8, n_out=1)
+    pert = bim.evolve(bim.Surface(c, p), LAM, KAPPA, bim.SHEAR, t, **kw).coeffs[-1]
+    base = bim.evolve(tt.surface, LAM, KAPPA, bim.SHEAR, t, **kw).coeffs[-1]
+    got = (pert - base)[idx]
+    want = delta * (v * np.exp(sig * t)).real
+    # the spectrum is that of the quotient by the translations: compare modulo them (the
+    # perturbation also excites its translation component, which does not decay)
+    t_modes = translation_modes(tt.surface)[:, idx]
+    t_modes = t_modes[np.linalg.norm(t_modes, axis=1) > 0]
+    if t_modes.size:
+        U, _ = np.linalg.qr(t_modes.T)
+        got, want = got - U @ (U.T @ got), want - U @ (U.T @ want)
+    err = np.linalg.norm(got - want) / np.linalg.norm(want)
+    assert err < LINEAR_GROWTH_TOL, (sig, err)
