@@ -45,6 +45,7 @@ target latitude; the latitudes are split over :data:`THREADS` worker threads.
 
 import os
 import time
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -60,7 +61,13 @@ __all__ = ["LayerOperators", "assemble_layers", "is_centro_symmetric", "CENTRO_S
 
 
 def _real_apply(fn, x, *args):
-    """Apply a real-linear transform along the last (batch) axis to real or complex x."""
+    """Apply a real-linear transform along the last (batch) axis to real or complex x
+    (complex: on its real view, real and imaginary parts interleaved as columns)."""
+    if np.iscomplexobj(x) and x.dtype == np.complex128:
+        xc = np.ascontiguousarray(x)
+        shape = xc.shape
+        out = fn(*args, xc.view(float).reshape(shape[:-1] + (2 * shape[-1],)))
+        return np.ascontiguousarray(out).view(complex)
     if np.iscomplexobj(x):
         B = x.shape[-1]
         out = fn(*args, np.concatenate([x.real, x.imag], axis=-1))
@@ -77,7 +84,10 @@ def _proj(grid, tableT, g):
 
 
 def _proj_layers_t(grid, wt, ns, nv):
-    """:func:`bim.quadrature.proj_layers_t` for real or complex weights."""
+    """:func:`bim.quadrature.proj_layers_t` for real or complex weights (complex scalar
+    columns: on the real view of the weights, one transform for both parts)."""
+    if np.iscomplexobj(wt) and nv == 0 and wt.flags.c_contiguous:
+        return qd.proj_layers_t(grid, wt.view(float), 2 * ns, 0)[0].view(complex), None
     if np.iscomplexobj(wt):
         a, b = qd.proj_layers_t(grid, np.ascontiguousarray(wt.real), ns, nv)
         c, d = qd.proj_layers_t(grid, np.ascontiguousarray(wt.imag), ns, nv)
@@ -188,8 +198,8 @@ def _cores():
 
 
 #: bytes of the kernel-weight buffer of one assembly thread: the target longitudes of a
-#: latitude are processed in blocks that fit it (p = 64: 32 of 130 per block)
-ASSEMBLY_CHUNK_BYTES = 32e6
+#: latitude are processed in blocks that fit it (p = 64: 16 of 130 per block)
+ASSEMBLY_CHUNK_BYTES = 16e6
 
 #: smallest degree at which the GMRES layer products split their longitudes over threads
 PRODUCT_MIN_DEGREE = 24
@@ -201,6 +211,22 @@ def product_threads(p, tasks):
     if p < PRODUCT_MIN_DEGREE:
         return 1
     return max(1, min(n, tasks))
+
+
+#: degree from which the layer functionals store their columns of degree above 5p/8 in
+#: single precision (mixed storage, 31% less memory at p = 64). Rounding those columns
+#: (relative 6e-8) moves the answer by about 6e-8 times the share of the high degrees in
+#: the densities: measured at p = 64 on the bench shape, split at p/2 moved ∂t f by
+#: 2.3e-13 (too much), split at 5p/8 by the figure in docs/bim.md "Speed".
+MIXED_MIN_DEGREE = 48
+
+
+def mixed_split(p):
+    """Number of coefficient columns (of (p + 2)²) stored in double precision: the degrees
+    ≤ 5p/8 (p ≥ :data:`MIXED_MIN_DEGREE`), all of them below."""
+    if p < MIXED_MIN_DEGREE:
+        return (p + 2) ** 2
+    return ((5 * p) // 8 + 1) ** 2
 
 
 def assembly_threads(p, tasks):
@@ -253,6 +279,8 @@ class LayerOperators:
     rot_s: np.ndarray
     timings: dict = field(default_factory=dict)
     sym: bool = False
+    S_hi: object = None
+    D_hi: object = None
 
     @property
     def density_degree(self):
@@ -301,15 +329,26 @@ class LayerOperators:
         out[nlat - 1:nlat - 1 - half:-1] = fun[self._partner_lon()[k], :half] * signs
         return out
 
+    @staticmethod
+    def _joined(lo, hi):
+        """All coefficient columns of a layer: the double-precision low degrees and (mixed
+        storage) the single-precision high degrees, in the double precision dtype."""
+        if lo is None or hi is None:
+            return lo
+        return np.concatenate([lo, hi.astype(lo.dtype)], axis=-1)
+
     def full_functionals(self):
-        """``(S_fun, D_fun)`` with every target latitude (expanded from the stored northern
-        half for a centro-symmetric shape; the stored arrays themselves otherwise)."""
+        """``(S_fun, D_fun)`` with every target latitude and every coefficient column
+        (expanded from the stored northern half for a centro-symmetric shape, joined with
+        the single-precision high degrees of mixed storage)."""
+        S = self._joined(self.S_fun, self.S_hi)
+        D = self._joined(self.D_fun, self.D_hi)
         if not self.sym:
-            return self.S_fun, self.D_fun
+            return S, D
         par = _inversion_signs(self.p + 1)[0]
         S, D = [None if F is None else
                 np.stack([self._full_lon(F, k, par) for k in range(self.grid.nphi)])
-                for F in (self.S_fun, self.D_fun)]
+                for F in (S, D)]
         return S, D
 
     def _scatter(self, u, B):
@@ -354,13 +393,14 @@ class LayerOperators:
         return out
 
     # ---------------------------------------------------------------- products
-    def _sym6_values(self, fun, dens):
+    def _sym6_values(self, fun, dens, hi=None):
         """Grid values (nlat, nphi, 3, B) of ``Σ_c F_ic a_c`` for stored symmetric kernels
-        ``fun`` (S_fun or D_fun) and Cartesian coefficient columns (3·ncoef_d, B)."""
+        ``fun`` (S_fun or D_fun; ``hi`` their single-precision high-degree columns, mixed
+        storage) and Cartesian coefficient columns (3·ncoef_d, B)."""
         dens = np.asarray(dens)
         if np.iscomplexobj(dens) and not np.iscomplexobj(fun):
             B = dens.shape[1]
-            out = self._sym6_values(fun, np.concatenate([dens.real, dens.imag], axis=1))
+            out = self._sym6_values(fun, np.concatenate([dens.real, dens.imag], axis=1), hi)
             return out[..., :B] + 1j * out[..., B:]
         nphi, nlat, nst = self.grid.nphi, self.grid.nlat, self.n_stored
         ncoef = (self.p + 2) ** 2
@@ -371,6 +411,7 @@ class LayerOperators:
         partner, _ = qd.partner_index(self.p + 1)
         par = _inversion_signs(self.p + 1)[0]
         if B >= MANY_COLUMNS:  # dense matrices: rotate the functionals, not the input
+            fun = self._joined(fun, hi)
             vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(fun, dens))
             for k in range(nphi):
                 g = self._full_lon(fun, k, par)
@@ -385,7 +426,11 @@ class LayerOperators:
         R = rot.shape[1] // (3 * B)
         # (nphi, R·3B, nst·6): the product as aᵀ Fᵀ, measured 15-25% faster than F a for
         # the three columns per target
-        u = self._matmul_lon(rot, np.swapaxes(fun.reshape(nphi, nst * 6, ncoef), 1, 2))
+        nlo = fun.shape[-1]
+        u = self._matmul_lon(rot[..., :nlo], np.swapaxes(fun.reshape(nphi, nst * 6, nlo), 1, 2))
+        if hi is not None:  # the high degrees in single precision (memory traffic halved)
+            u += self._matmul_lon(rot[..., nlo:].astype(hi.dtype),
+                                  np.swapaxes(hi.reshape(nphi, nst * 6, -1), 1, 2))
         u = u.reshape(nphi, R * B, 3, nst, 6)  # F_s · a_c per (k, rb, c, j, s)
         vals = (u[:, :, 0][..., _SYM33[:, 0]] + u[:, :, 1][..., _SYM33[:, 1]]
                 + u[:, :, 2][..., _SYM33[:, 2]])  # (k, rb, j, i): Σ_c F_ic a_c
@@ -394,7 +439,7 @@ class LayerOperators:
     def single_values(self, dens):
         """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef_d, B)
         (Cartesian, component-major, degree ≤ p + 1: ncoef_d = (p + 2)²)."""
-        return self._sym6_values(self.S_fun, dens)
+        return self._sym6_values(self.S_fun, dens, self.S_hi)
 
     def velocity_cartesian(self, V):
         """Cartesian coefficients (3·(p + 2)², B) (component-major, degree ≤ p + 1, exact)
@@ -417,7 +462,7 @@ class LayerOperators:
         V = np.asarray(V)
         B = V.shape[1]
         ncoef = (self.p + 1) ** 2
-        vals = self._sym6_values(self.D_fun, self.velocity_cartesian(V))
+        vals = self._sym6_values(self.D_fun, self.velocity_cartesian(V), self.D_hi)
         v = _vsh_synth(self.grid, V.reshape(3, ncoef, B))
         return vals + np.einsum("ijab,ijbk->ijak", self.local, v)
 
@@ -532,7 +577,6 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     nlat, nphi = base.nlat, base.nphi
     nq = rg.nlat * rg.nphi
     Wq = np.repeat(W, rg.nphi)
-    wig = qd.grid_wigner(pd, p)
     partner, m_of = qd.partner_index(p)
     rho_b, _, NJ_b, _, J_b = radial_geometry(base, a_f[:, None])
     frame = np.ascontiguousarray(np.stack([rg.points, rg.e_theta, rg.e_phi], axis=2)
@@ -543,20 +587,32 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     a_z = qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)), alpha[None, :])
     use_sym = symmetry == "auto" and nphi % 2 == 0 and is_centro_symmetric(a_f, p)
     nst = (nlat + 1) // 2 if use_sym else nlat  # stored latitudes (LayerOperators.sym)
+    # Wigner tables: cached for the degrees of repeated solves; from MIXED_MIN_DEGREE built
+    # per assembly and dropped after it (100 MB at p = 64)
+    wig = (qd.grid_wigner if p < MIXED_MIN_DEGREE else qd.grid_wigner.__wrapped__)(pd, p, nst)
     lats = list(range(nst))
-    Sfun = np.empty((nphi, nst, 6, ncoef_d), dtype=dtype)
-    Dfun = np.empty((nphi, nst, 6, ncoef_d), dtype=dtype) if double else None
+    nlo = mixed_split(p)  # columns stored in double precision (the rest: single)
+    low = np.complex64 if dtype is complex else np.float32
+    Sfun = np.empty((nphi, nst, 6, nlo), dtype=dtype)
+    Dfun = np.empty((nphi, nst, 6, nlo), dtype=dtype) if double else None
+    Shi = np.empty((nphi, nst, 6, ncoef_d - nlo), dtype=low) if nlo < ncoef_d else None
+    Dhi = None if Shi is None or not double else np.empty_like(Shi)
     local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
 
     ncols = 12 if double else 6  # kernel columns per target: S (and D) components
     chunk = max(1, min(nphi, int(ASSEMBLY_CHUNK_BYTES // (nq * ncols * np.dtype(dtype).itemsize))))
 
-    def work(js):
-        """Assemble the target latitudes js (one worker: its own kernel buffers)."""
+    def work(queue):
+        """Assemble target latitudes taken from ``queue`` until it is empty (one worker: its
+        own kernel buffers; a worker slowed by other processes simply takes fewer)."""
         tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
         WT = np.empty((rg.nphi, rg.nlat, ncols * chunk), dtype=dtype)
         KS = np.empty((nq, 6, chunk) if double else (1, 6, 1), dtype=dtype)
-        for j in js:
+        while True:
+            try:
+                j = queue.popleft()  # atomic under the GIL
+            except IndexError:
+                break
             t1 = time.perf_counter()
             blocks = wig[j]
             Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
@@ -580,10 +636,17 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 # rotation back to the original frame: functionals on the density (and
                 # velocity) Cartesian coefficients, degree p + 1
                 h = _proj_layers_t(rg, wt, ncols * nb, 0)[0]
-                h = qd.apply_wigner(blocks, h, transpose=False).reshape(ncoef_d, ncols, nb)
-                Sfun[ks, j] = np.transpose(h[:, :6], (2, 1, 0))  # Rz(φ_k): on the input
+                h = qd.apply_wigner(blocks, h, transpose=False)
+                # one 2-D transpose (rows (c, k)), then contiguous row copies: 10x faster
+                # than storing the 3-D transpose into the strided destination
+                hT = np.ascontiguousarray(h.T).reshape(ncols, nb, ncoef_d)
+                Sfun[ks, j] = np.swapaxes(hT[:6, :, :nlo], 0, 1)  # Rz(φ_k): on the input
+                if Shi is not None:
+                    Shi[ks, j] = np.swapaxes(hT[:6, :, nlo:], 0, 1)
                 if double:
-                    Dfun[ks, j] = np.transpose(h[:, 6:], (2, 1, 0))
+                    Dfun[ks, j] = np.swapaxes(hT[6:, :, :nlo], 0, 1)
+                    if Dhi is not None:
+                        Dhi[ks, j] = np.swapaxes(hT[6:, :, nlo:], 0, 1)
                     Ks = np.moveaxis(ksb.sum(axis=0)[_SYM9], 0, 1).reshape(nb, 3, 3)
                     local[j, ks] = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks])
                                     - 0.5 * np.eye(3))
@@ -594,11 +657,12 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         return tim
 
     nthreads = assembly_threads(p, len(lats))
+    queue = deque(lats)
     if nthreads == 1:
-        parts = [work(lats)]
-    else:  # interleaved latitudes: equal work per thread; numpy and the kernel drop the GIL
+        parts = [work(queue)]
+    else:  # numpy and the kernel drop the GIL; latitudes handed out one at a time
         with ThreadPoolExecutor(nthreads) as ex:
-            parts = list(ex.map(work, [lats[i::nthreads] for i in range(nthreads)]))
+            parts = list(ex.map(work, [queue] * nthreads))
     tim = {key: sum(t[key] for t in parts) for key in parts[0]}  # thread-seconds
     tim["threads"] = nthreads
     if use_sym and double:  # the local part of the southern targets (see Notes)
@@ -614,7 +678,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     rot_c = np.ascontiguousarray(np.cos(m_d[None, :] * alpha[:, None]))
     rot_s = np.ascontiguousarray(np.sin(m_d[None, :] * alpha[:, None]))
     return LayerOperators(p, q, base, Sfun, Dfun, local, NJ_b[..., 0].reshape(-1, 3),
-                          J_b[..., 0].reshape(-1), rot_c, rot_s, tim, sym=bool(use_sym))
+                          J_b[..., 0].reshape(-1), rot_c, rot_s, tim, sym=bool(use_sym),
+                          S_hi=Shi, D_hi=Dhi)
 
 
 def sphere_blocks(l):

@@ -404,30 +404,43 @@ def wigner_y(p, angles):
     for l in range(p + 1):
         w, V = _jy_eig(l)
         U = _real_from_complex(l)
-        ph = np.exp(1j * angles[:, None] * w[None, :])  # d(−θ) = exp(+iθ J_y)
-        d = (V[None, :, :] * ph[:, None, :]) @ V.conj().T  # (nang, n, n)
-        D = U @ np.swapaxes(d, 1, 2) @ U.conj().T  # U dᵀ U†
-        out.append(np.ascontiguousarray(D.real))
+        n = 2 * l + 1
+        # U dᵀ U† with d(−θ) = exp(+iθ J_y) = V diag(e^{iθw}) V†:  A diag(e^{iθw}) C with
+        # A = U conj(V), C = Vᵀ U†; real part by two real products over all angles at once
+        A = U @ V.conj()
+        C = V.T @ U.conj().T
+        ph = np.exp(1j * angles[:, None] * w[None, :])  # (nang, n)
+        Aph = A[None, :, :] * ph[:, None, :]
+        D = Aph.real.reshape(-1, n) @ C.real - Aph.imag.reshape(-1, n) @ C.imag
+        out.append(np.ascontiguousarray(D.reshape(angles.size, n, n)))
     return out
 
 
 @lru_cache(maxsize=8)
 @_freeze
-def grid_wigner(p, lat_degree=None):
+def grid_wigner(p, lat_degree=None, count=None):
     """:func:`wigner_y` to degree p at the latitudes of ``sphere_grid(lat_degree)`` (default
     p), as per-latitude lists (the layer assembly rotates densities of degree p + 1 to the
-    targets of the degree-p grid)."""
+    targets of the degree-p grid); ``count``: only the first ``count`` latitudes (a
+    centro-symmetric assembly needs the northern half: 100 MB less at p = 64)."""
     lat = p if lat_degree is None else int(lat_degree)
-    blocks = wigner_y(p, sphere_grid(lat).theta)
-    return [[b[j] for b in blocks] for j in range(lat + 1)]
+    n = lat + 1 if count is None else min(lat + 1, int(count))
+    blocks = wigner_y(p, sphere_grid(lat).theta[:n])
+    return [[b[j] for b in blocks] for j in range(n)]
 
 
 def apply_wigner(blocks, a, transpose):
     """Apply per-degree matrices (2l+1, 2l+1) or stacked (B, 2l+1, 2l+1) to coefficients.
 
     ``a`` has shape (ncoef, B). With ``transpose`` the matrices are applied transposed.
-    Stacked blocks act column-wise (column b uses block b).
+    Stacked blocks act column-wise (column b uses block b). Complex ``a`` with real 2-D
+    blocks is processed as its real view (real and imaginary parts as twice the columns:
+    half the flops of a complex product).
     """
+    if (np.iscomplexobj(a) and a.ndim == 2 and all(D.ndim == 2 for D in blocks)
+            and not any(np.iscomplexobj(D) for D in blocks)):
+        ac = np.ascontiguousarray(a)
+        return apply_wigner(blocks, ac.view(float), transpose).view(ac.dtype)
     out = np.empty_like(a)
     for l, D in enumerate(blocks):
         s = slice(l * l, (l + 1) * (l + 1))

@@ -272,11 +272,14 @@ def _stored_bytes(p, lam, is_complex, symmetric):
     """Bytes of the stored layer functionals (:class:`bim.operators.LayerOperators`): 6
     symmetric kernel components per target on the (p + 2)² Cartesian coefficients (degree
     p + 1), for the single layer and (λ ≠ 1) the double layer; a centro-symmetric shape
-    stores only the northern (nlat + 1) // 2 target latitudes."""
+    stores only the northern (nlat + 1) // 2 target latitudes; from
+    :data:`bim.operators.MIXED_MIN_DEGREE` the columns of degree above p // 2 are single
+    precision."""
     item = 16 if is_complex else 8
     nlat, nphi = p + 1, 2 * p + 2
     rows = (nlat + 1) // 2 if symmetric else nlat
-    per_layer = 6 * rows * nphi * (p + 2) ** 2 * item
+    nlo = op.mixed_split(p)  # double-precision columns; the others in single precision
+    per_layer = 6 * rows * nphi * (nlo * item + ((p + 2) ** 2 - nlo) * item // 2)
     return per_layer * (1 if lam == 1.0 else 2)
 
 

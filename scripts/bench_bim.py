@@ -4,6 +4,14 @@ Usage::
 
     python scripts/bench_bim.py [p1 p2 ...]        # default 8 12 16 24 32
     python scripts/bench_bim.py --solvers [p ...]  # dense LU vs GMRES, 4 right-hand sides
+    python scripts/bench_bim.py --speed [p ...]    # issue 12 targets, default 16 32 64
+
+``--speed`` times the free-tension shear solve at λ = 5 (prepare + solve, minimum of 3;
+one run at p ≥ 48) in this plain process (no environment variables: the library sets its
+own threads), real and complex (the bench shape plus a complex step 1e-20i along Y_32),
+with a yardstick measured in the same run (the best of 5 products of two 1500×1500
+matrices on one BLAS thread) and the peak resident memory; it adds a "speed" entry to
+data/bim_bench.json.
 
 Writes data/bim_bench.json (or data/bim_solvers.json) with the machine and load, and
 out/bench.png (work-precision plot). OpenBLAS is limited to one thread unless
@@ -16,7 +24,8 @@ import json
 import os
 import sys
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # must precede the numpy import
+if "--speed" not in sys.argv:  # --speed measures a plain process: no environment set
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # must precede the numpy import
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
@@ -32,7 +41,85 @@ def _dump(res, name):
     print(f"wrote {path}")
 
 
+def _yardstick():
+    """Best of 5 products of two 1500×1500 matrices on one BLAS thread (seconds)."""
+    import time
+
+    import numpy as np
+
+    import bim
+
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, 1500, 1500))
+    best = np.inf
+    with bim.blas_threads(1):
+        for _ in range(5):
+            t = time.perf_counter()
+            a @ b
+            best = min(best, time.perf_counter() - t)
+    return best
+
+
+def speed(degrees):
+    """The issue-12 timings (see the module docstring)."""
+    import resource
+    import time
+    import warnings
+
+    import numpy as np
+
+    import bim
+    from bim import operators as op
+    from validation.bench import bench_shape
+
+    f = bench_shape(0.2)
+    with warnings.catch_warnings():  # warm the numba cache and the transform tables
+        warnings.simplefilter("ignore", bim.ConvergenceWarning)
+        bim.solve(bim.Surface.from_function(f, 6), 5.0, 1.0, bim.SHEAR, method="gmres")
+    out = dict(yardstick_matmul_1500=_yardstick(), threads=op.assembly_threads(32, 99),
+               machine=os.cpu_count(), load_average=os.getloadavg(), rows=[])
+    print(f"yardstick (1500x1500 matmul, 1 thread): {out['yardstick_matmul_1500']:.3f} s")
+    for p in degrees:
+        surf = bim.Surface.from_function(f, p)
+        c = surf.coeffs.astype(complex)
+        c[3 * 3 + 3 + 2] += 1e-20j
+        for kind, s in (("real", surf), ("complex", bim.Surface(c, p))):
+            best, parts = np.inf, None
+            for _ in range(1 if p >= 48 else 3):
+                t0 = time.perf_counter()
+                P = bim.prepare(s, 5.0, method="gmres", memory_limit=1e12)
+                t1 = time.perf_counter()
+                sol = bim.solve(s, 5.0, 1.0, bim.SHEAR, prepared=P)
+                t2 = time.perf_counter()
+                if t2 - t0 < best:
+                    best, parts = t2 - t0, (t1 - t0, t2 - t1, sol.iterations,
+                                            dict(P.ops.timings))
+                del P
+            row = dict(degree=p, kind=kind, seconds=best, prepare=parts[0], solve=parts[1],
+                       iterations=parts[2], assembly_detail=parts[3],
+                       peak_rss_GB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
+                       estimate_GB=bim.solver.memory_estimate(p, 5.0, kind == "complex",
+                                                              symmetric=True) / 1e9)
+            out["rows"].append(row)
+            print(f"p={p:3d} {kind:7s} {best:8.3f} s (prepare {parts[0]:.3f}, solve "
+                  f"{parts[1]:.3f}, {parts[2]} it.)  peak RSS so far {row['peak_rss_GB']:.2f} "
+                  f"GB, estimate {row['estimate_GB']:.2f} GB", flush=True)
+    return out
+
+
 def main(argv):
+    if "--speed" in argv:
+        degrees = tuple(int(a) for a in argv if a != "--speed") or (16, 32, 64)
+        res = speed(degrees)
+        path = os.path.join(ROOT, "data", "bim_bench.json")
+        try:
+            with open(path) as fh:
+                old = json.load(fh)
+        except (OSError, ValueError):
+            old = {}
+        old.pop("script", None)
+        _dump(dict(old, speed=res), "bim_bench.json")
+        return
     solvers = "--solvers" in argv
     argv = [a for a in argv if a != "--solvers"]
     if solvers:

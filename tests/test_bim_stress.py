@@ -52,9 +52,11 @@ def test_memory_limit_is_loud():
     stored = bim.solver._stored_bytes(8, 5.0, False, P.ops.sym)
     assert P.ops.S_fun.nbytes + P.ops.D_fun.nbytes == stored
     assert stored < need < stored + 0.3e9
-    # p = 64: 1.8 GB per layer, real; half of it for a centro-symmetric shape
-    assert bim.solver._stored_bytes(64, 5.0, False, False) == 2 * 6 * 66**2 * 65 * 130 * 8
-    assert bim.solver._stored_bytes(64, 5.0, False, True) == 2 * 6 * 66**2 * 33 * 130 * 8
+    # p = 64, real, two layers: the degrees ≤ 40 (41² columns of 66²) in double precision,
+    # the others in single (mixed storage): 2.5 GB; 1.2 GB for a centro-symmetric shape
+    per_target = 6 * (41**2 * 8 + (66**2 - 41**2) * 4)
+    assert bim.solver._stored_bytes(64, 5.0, False, False) == 2 * per_target * 65 * 130
+    assert bim.solver._stored_bytes(64, 5.0, False, True) == 2 * per_target * 33 * 130
 
 
 def test_large_viscosity_contrast_warns():
