@@ -36,6 +36,7 @@ from .steady import (
     COMPLEX_STEP,
     TankTreading,
     _is_planar,
+    direct_lambda,
     manifold_gradients,
     symmetry_classes,
     tank_treading,
@@ -228,7 +229,7 @@ def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, j
     return g, kind, sig, sp.leading_block, tt, J
 
 
-def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=1.0, growth=1.4,
+def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growth=1.4,
                     lam_max=1e3, coarse_degree=6, rtol=LAMBDA_RTOL, classes=None,
                     maxiter=30, progress=None):
     """The λ at which the TT state at (Δ, κ) loses stability or ceases to exist.
@@ -239,7 +240,9 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=1.0, growth
     kappa : float, bending rigidity 1/Ca
     degree : int, SH degree p of the final location
     flow : optional flow (default simple shear)
-    lam_start : λ where the branch is entered from the leading-order shape (must be stable)
+    lam_start : λ where the march starts (must be stable); default
+        :func:`bim.steady.direct_lambda` (the largest λ entered from the leading-order
+        shape), or 1 if that is below 1
     growth : ratio of the geometric continuation steps of the bracketing march
     lam_max : give up above this λ (ValueError)
     coarse_degree : degree of the bracketing march (min(p, coarse_degree))
@@ -256,7 +259,7 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=1.0, growth
     pc = min(degree, coarse_degree)
     hist = []
     # 1. bracket on the coarse degree by continuation
-    lam = float(lam_start)
+    lam = float(max(1.0, direct_lambda(excess_area)) if lam_start is None else lam_start)
     r = _evaluate(excess_area, lam, kappa, pc, flow, None, classes, coarse_degree)
     if r is None or r[0] >= 0:
         raise ValueError(f"the TT state at lam_start = {lam} is not stable at degree {pc} "

@@ -42,6 +42,7 @@ from .solver import FLOW_TRACE_TOL
 from .surface import Surface
 
 __all__ = ["TankTreading", "tank_treading", "symmetry_classes", "leading_order_shape",
+           "direct_lambda",
            "to_manifold", "manifold_gradients", "NEWTON_TOL", "COMPLEX_STEP"]
 
 #: relative residual of the projected equations at which Newton stops (with the
@@ -53,6 +54,23 @@ COMPLEX_STEP = 1e-20
 COARSE_DEGREE = 6
 #: grid degree of the area and volume quadratures, as a multiple of p
 AREA_UPSAMPLE = 3
+#: bending rigidity above which :func:`tank_treading` without a guess follows the branch in
+#: κ from this value (geometric steps of KAPPA_STEP) instead of starting from the
+#: leading-order shape: measured at Δ = 0.05, λ = 3, p = 6, Newton from the leading-order
+#: shape at κ = 300 lands on a spurious state (∂t f 5e-4 of the velocity along the manifold
+#: normals, eigenvalue +31) while the branch from κ = 30 gives a stable one
+KAPPA_DIRECT = 30.0
+KAPPA_STEP = 10.0
+#: smallest inclination of the leading-order shape from which Newton starts directly
+#: (:func:`direct_lambda`); larger λ follow the branch in λ
+DIRECT_ANGLE = np.pi / 8
+#: continuation in λ: first step, largest step and smallest step (relative to max(1, λ))
+LAM_STEP = 2.0
+LAM_STEP_MAX = 0.25
+MIN_LAM_STEP = 1e-3
+#: continuation: largest distance of the corrected state from the linear predictor,
+#: relative to the step between states, accepted (else the step is halved)
+BRANCH_JUMP = 0.8
 #: excess area above which the radial graph is not attempted (a 2:1 spheroid has Δ ≈ 0.9)
 MAX_EXCESS_AREA = 3.0
 
@@ -230,8 +248,14 @@ class _Problem:
         self.n_real = self.n_complex = 0
         self.t_solve = self.t_jac = 0.0
 
-    def evaluate(self, c):
-        """Residual vector, its parts and the geometry at c."""
+    def evaluate(self, c, frame=None):
+        """Residual vector, its parts and the geometry at c.
+
+        ``frame`` = (T, vscale), the tangent basis and the velocity scale of the projected
+        residual; default those of c itself. Within one Newton iteration the frame of the
+        current iterate is kept for the trial points, so that the residual compared by the
+        line search has the derivative the linear system used.
+        """
         t = time.perf_counter()
         F, sol = dfdt_coeffs(c, self.p, self.lam, self.kappa, self.G)
         self.n_real += 1
@@ -240,12 +264,19 @@ class _Problem:
         gV, gA = manifold_gradients(s)
         vscale = np.sqrt(np.sum(sol.weights * np.sum(sol.velocity**2, axis=1)) / (4 * np.pi))
         Q, _ = np.linalg.qr(np.stack([gV[self.idx], gA[self.idx]], axis=1), mode="complete")
-        T = Q[:, 2:]  # tangent basis of the TT block
-        res = np.concatenate([T.T @ F[self.idx] / vscale,
-                              [(s.volume() - self.V0) / self.V0,
-                               (s.area() - self.A0) / self.A0]])
-        return dict(res=res, F=F, sol=sol, T=T, gV=gV, gA=gA, vscale=vscale,
-                    full=float(np.linalg.norm(F) / vscale * np.sqrt(1.0 / (4 * np.pi))))
+        own = (Q[:, 2:], vscale)  # tangent basis of the TT block, velocity scale
+        ev = dict(F=F, sol=sol, gV=gV, gA=gA, own=own,
+                  cons=np.array([(s.volume() - self.V0) / self.V0,
+                                 (s.area() - self.A0) / self.A0]),
+                  full=float(np.linalg.norm(F) / vscale * np.sqrt(1.0 / (4 * np.pi))))
+        return self.reframe(ev, own if frame is None else frame)
+
+    def reframe(self, ev, frame=None):
+        """The residual of ``ev`` in ``frame`` (default its own); no new solve."""
+        T, vscale = ev["own"] if frame is None else frame
+        ev = dict(ev, frame=(T, vscale), T=T, vscale=vscale)
+        ev["res"] = np.concatenate([T.T @ ev["F"][self.idx] / vscale, ev["cons"]])
+        return ev
 
     def jacobian(self, c):
         """TT-block Jacobian of F (nb, nb) by complex steps."""
@@ -278,45 +309,127 @@ def _approx_jacobian(prob, J_coarse, idx_coarse_p, zbar):
     return J
 
 
-def _newton(prob, c, tol, maxiter, J=None, exact=True, history=None, max_backtrack=6):
+def _newton(prob, c, tol, maxiter, J=None, exact=True, history=None, max_backtrack=6,
+            max_restarts=4):
     """Damped Newton (exact Jacobian each iteration) or, with ``exact=False``, Broyden's
-    method from the system matrix of the block Jacobian J (rank-one updates of the matrix
-    of the residual map, no further Jacobian evaluations)."""
+    method from the system matrix of the block Jacobian J (rank-one updates, no further
+    Jacobian evaluations while the residual decreases). Both backtrack on the residual of
+    the current iterate's frame; when Broyden's step fails to decrease it, the exact
+    Jacobian is recomputed at the current point (at most ``max_restarts`` times)."""
     history = [] if history is None else history
     ev = prob.evaluate(c)
     norm = np.linalg.norm(ev["res"])
     history.append(float(norm))
-    it = 0
+    it = restarts = 0
     B = None
+    fresh = False  # B was built from an exact Jacobian at this very point
     while norm > tol and it < maxiter:
         if exact or J is None:
             J = prob.jacobian(c)
-            B = prob.system(ev, J)
+            B, fresh = prob.system(ev, J), True
         elif B is None:
-            B = prob.system(ev, J)
+            B, fresh = prob.system(ev, J), False
         dx = np.linalg.solve(B, -ev["res"])
-        step = 1.0
+        step, ok = 1.0, False
         for _ in range(max_backtrack):
             trial = c.copy()
             trial[prob.idx] += step * dx
             try:
-                ev_t = prob.evaluate(trial)
+                ev_t = prob.evaluate(trial, frame=ev["frame"])
             except ValueError:  # not a radial graph any more
                 step *= 0.5
                 continue
             norm_t = np.linalg.norm(ev_t["res"])
-            if norm_t < norm or not exact:
+            if norm_t < norm:
+                ok = True
                 break
             step *= 0.5
-        else:
-            break
-        if not exact:  # good Broyden: B s = Δr along the step taken
+        if not ok:
+            if exact or fresh or restarts >= max_restarts:
+                break
+            J = prob.jacobian(c)  # Broyden lost its way: a fresh Jacobian here
+            B, fresh = prob.system(ev, J), True
+            restarts += 1
+            continue
+        if not exact:  # good Broyden: B s = Δr along the step taken (one frame)
             s_vec = step * dx
             B = B + np.outer(ev_t["res"] - ev["res"] - B @ s_vec, s_vec) / (s_vec @ s_vec)
-        c, ev, norm = trial, ev_t, norm_t
+            fresh = False
+        c, ev = trial, prob.reframe(ev_t)
+        norm = np.linalg.norm(ev["res"])
         history.append(float(norm))
         it += 1
     return c, ev, J, it
+
+
+def direct_lambda(excess_area):
+    """Largest λ at which Newton starts from the leading-order shape: where its angle
+    ``π/4 − √Δ (23λ+32)/(16√(30π))`` is still :data:`DIRECT_ANGLE` (above it the
+    leading-order shape is far from the TT state and Newton may land on another steady
+    state, MATH.md §11)."""
+    room = (np.pi / 4 - DIRECT_ANGLE) * 16 * np.sqrt(30 * np.pi) / np.sqrt(excess_area)
+    return max(0.0, (room - 32.0) / 23.0)
+
+
+def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
+    """TT state at (λ, κ) following the branch from (λ0, κ0): geometric continuation in κ
+    at λ0, then in λ at κ (linear predictor, step halved when the corrector fails or lands
+    far from the predictor), at a degree of at most ``coarse_degree``; the final state at
+    p from the last one."""
+    t0 = time.perf_counter()
+    pc = min(p, kw.get("coarse_degree", COARSE_DEGREE))
+    history = []
+    solves = dict(real_solves=0, complex_solves=0, solve=0.0, jacobian=0.0)
+
+    def solve(lm, kp, q, guess):
+        st = tank_treading(excess_area, lm, kp, q, flow=flow, guess=guess, **kw)
+        history.extend(st.history)
+        for key in solves:
+            solves[key] += st.timings[key]
+        return st
+
+    state = solve(lam0, kappa0, pc, leading_order_shape(excess_area, lam0, pc, flow))
+    for name, start, target in (("kappa", kappa0, kappa), ("lam", lam0, lam)):
+        if start == target:
+            continue
+        pts = [(start, state.surface.coeffs)]
+        x, step = start, np.log(KAPPA_STEP) if name == "kappa" else LAM_STEP
+        while x != target:
+            if name == "kappa":
+                x_new = min(target, float(np.exp(np.log(x) + step)))
+            else:
+                x_new = min(target, x + step)
+            guess = pts[-1][1]
+            if len(pts) >= 2:
+                (x1, c1), (x2, c2) = pts[-2], pts[-1]
+                guess = c2 + (x_new - x2) / (x2 - x1) * (c2 - c1)
+            try:
+                args = (lam0, x_new) if name == "kappa" else (x_new, kappa)
+                st = solve(*args, pc, guess)
+                jump = (np.linalg.norm(st.surface.coeffs - guess)
+                        / max(np.linalg.norm(st.surface.coeffs - pts[-1][1]), 1e-300))
+                if len(pts) >= 2 and jump > BRANCH_JUMP:
+                    raise NoSteadyState(f"corrector {jump:.2f} steps from the predictor")
+            except NoSteadyState as err:
+                if (name == "kappa" and step < np.log(1.05)) or \
+                        (name == "lam" and step < MIN_LAM_STEP * max(1.0, x)):
+                    raise NoSteadyState(
+                        f"the TT branch followed from λ = {lam0:g}, κ = {kappa0:g} ends "
+                        f"near {name} = {x:.6g} (a fold, or no convergence: {err}) before "
+                        f"{name} = {target:g}", residual=err.residual,
+                        history=history) from None
+                step *= 0.5
+                continue
+            pts.append((x_new, st.surface.coeffs))
+            state, x = st, x_new
+            if name == "lam":
+                step = min(step * 1.5, LAM_STEP_MAX * max(1.0, x))
+    if pc != p:
+        state = solve(lam, kappa, p, state.surface)
+    state.history = history
+    state.timings = dict(solves, total=time.perf_counter() - t0,
+                         branch=dict(lam0=lam0, kappa0=kappa0))
+    return state
 
 
 def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NEWTON_TOL,
@@ -365,6 +478,15 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
     if method not in ("broyden", "newton"):
         raise ValueError(f"method must be 'broyden' or 'newton', got {method!r}")
     t0 = time.perf_counter()
+    lam0 = min(lam, direct_lambda(excess_area))
+    kappa0 = min(kappa, KAPPA_DIRECT)
+    if guess is None and (lam0, kappa0) != (lam, kappa):
+        # far from the leading-order regime the projected equations have other solutions
+        # (MATH.md §11; at large κ spurious ones with ∂t f along the manifold normals and
+        # an eigenvalue ∝ κ): follow the TT branch from (λ0, κ0) instead
+        return _branch(excess_area, lam, kappa, p, None if flow is None else G, lam0,
+                       kappa0, tol=tol, maxiter=maxiter, coarse_degree=coarse_degree,
+                       method=method, chord_maxiter=chord_maxiter)
     if guess is None:
         c = leading_order_shape(excess_area, lam, p, None if flow is None else G)
     else:

@@ -132,9 +132,22 @@ def test_invalid_input(kwargs, match):
 
 
 def test_no_state_beyond_the_fold():
-    """Ca → 0 (stiff membrane, κ = 100): the TT branch ends at a fold near λ ≈ 19 at
-    Δ = 0.05; at λ = 60 Newton must fail loudly, saying how close it came."""
-    with pytest.raises(bim.NoSteadyState, match="residual") as err:
-        bim.tank_treading(DELTA, 60.0, 100.0, 4, maxiter=8, chord_maxiter=8)
+    """Ca → 0 (stiff membrane, κ = 100): the TT branch followed from small λ ends at a fold
+    (near λ = 18.93 at p = 6; the reduced model's fold is at 19.00); at λ = 30 there is no
+    TT state, and the error says where the branch ended and how close Newton came. (Other
+    steady states exist there: an out-of-plane-unstable one with inclination 0.52 is found
+    by Newton from poor guesses; the branch is what is followed, MATH.md §11.)"""
+    with pytest.raises(bim.NoSteadyState, match="ends near lam") as err:
+        bim.tank_treading(DELTA, 30.0, 100.0, 4)
     assert err.value.residual > bim.steady.NEWTON_TOL
     assert len(err.value.history) > 1
+
+
+def test_branch_is_followed_beyond_the_direct_range():
+    """λ = 16, Ca = 1 is beyond the leading-order start (bim.steady.direct_lambda): the
+    state is found by continuation, on the stable TT branch (MATH.md §11)."""
+    assert bim.steady.direct_lambda(DELTA) < 16.0
+    tt = bim.tank_treading(DELTA, 16.0, KAPPA, 4)
+    assert "branch" in tt.timings
+    assert 0 < tt.inclination < np.pi / 4
+    assert bim.spectrum(tt, [0]).leading.real < 0
