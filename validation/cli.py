@@ -19,7 +19,8 @@ from validation.sweep import SweepError, add_sweep_arguments, sweeper_from_args
 
 DEFAULT_OUT = "out"
 #: the subcommands that run many independent tasks through validation.sweep
-SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench")
+SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench",
+                  "full-lambda-c", "full-tables")
 
 
 def _log(msg):
@@ -332,6 +333,118 @@ def cmd_convergence(args):
     return 0
 
 
+def _full_error(exc):
+    """An input the full equations cannot take (Δ, degree) as a one-line usage error."""
+    return UsageError(str(exc))
+
+
+def cmd_full_lambda_c(args):
+    from validation.full import full_lambda_c, preflight
+
+    t0 = time.perf_counter()
+    try:
+        preflight(args.delta, args.ca, args.degree)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    with sweeper_from_args(args) as sw:
+        result = full_lambda_c(args.delta, args.ca, degree=args.degree, sweeper=sw)
+    result["seconds"] = time.perf_counter() - t0
+    result["sweep"] = _sweep_info(sw)
+    red = result["reduced"]
+    summary = (f"full: lambda_c = {result['lambda_c']:.6g} +- {result['error_estimate']:.1e} "
+               f"({result['kind']}, p = {result['degree']}); reduced: {red['lambda_c']:.6g} "
+               f"({red['kind']})")
+    out = _out_dir(args)
+    if out:
+        name = f"full_lambda_c_delta{args.delta:g}_ca{args.ca:g}"
+        with open(os.path.join(out, name + ".md"), "w") as fh:
+            fh.write("| Delta | Ca | p | full lambda_c | error | kind | reduced lambda_c | kind |\n"
+                     "|---|---|---|---|---|---|---|---|\n"
+                     f"| {args.delta:g} | {args.ca:g} | {args.degree} | "
+                     f"{result['lambda_c']:.6g} | {result['error_estimate']:.1e} | "
+                     f"{result['kind']} | {red['lambda_c']:.6g} | {red['kind']} |\n")
+        with open(os.path.join(out, name + ".json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=2)
+    _emit(result, args.json, summary)
+    return 0
+
+
+def cmd_full_tables(args):
+    from validation.full import (
+        FULL_STUDY,
+        QUICK_STUDY,
+        lambda_c_study,
+        plot_lambda_c_full,
+        study_markdown,
+    )
+
+    t0 = time.perf_counter()
+    st = QUICK_STUDY if args.quick else FULL_STUDY
+    deltas = tuple(args.deltas) if args.deltas else st["lc_deltas"]
+    if len(deltas) < 3:
+        raise UsageError("--deltas: the fit s/eps + o + c*eps needs at least three excess areas")
+    degrees = ((args.degree,) if args.quick else (args.degree - 2, args.degree)) \
+        if args.degree else st["degrees"]
+    try:
+        from validation.full import _check_delta
+
+        for d in deltas:
+            _check_delta(d)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    with sweeper_from_args(args) as sw:
+        lc = lambda_c_study(sw, deltas=deltas, degrees=degrees, classes=st["lc_classes"])
+    result = {"lambda_c0": lc["lambda_c0"], "lambda_cinf": lc["lambda_cinf"],
+              "settings": lc["settings"], "failures": lc["failures"],
+              "seconds": time.perf_counter() - t0, "sweep": _sweep_info(sw)}
+    md = study_markdown({"lambda_c": lc})
+    out = _out_dir(args)
+    if out:
+        with open(os.path.join(out, "full_tables.md"), "w") as fh:
+            fh.write(md)
+        with open(os.path.join(out, "full_tables.json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=2)
+        plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
+        _log(f"wrote {out}/full_tables.md, {out}/full_tables.json, {out}/full_lambda_c.png")
+    _emit(result, args.json, md)
+    return 0
+
+
+def cmd_tt_angle(args):
+    from validation.full import full_tt_angle, reduced_tt_angle
+
+    if not (0 < args.ca < math.inf):
+        raise UsageError(f"--ca: the TT angle needs a finite capillary number > 0, got {args.ca}")
+    t0 = time.perf_counter()
+    try:
+        full = full_tt_angle(args.delta, args.lam, args.ca, degree=args.degree)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    red = reduced_tt_angle(args.delta, args.lam, args.ca)
+    result = {"full": full["inclination"], "reduced": red["reduced"], "lot": red["lot"],
+              "full_f2": full["f2_inclination"], "degree": args.degree,
+              "details": {"full": full, "reduced": red}, "seconds": time.perf_counter() - t0}
+
+    def deg(v):
+        return "none" if v is None else f"{math.degrees(v):.5f} deg"
+
+    summary = (f"TT inclination at Delta = {args.delta:g}, lambda = {args.lam:g}, Ca = "
+               f"{args.ca:g}: full {deg(result['full'])} (p = {args.degree}), reduced "
+               f"{deg(result['reduced'])}, LOT {deg(result['lot'])}")
+    out = _out_dir(args)
+    if out:
+        name = f"tt_angle_delta{args.delta:g}_lam{args.lam:g}_ca{args.ca:g}"
+        with open(os.path.join(out, name + ".md"), "w") as fh:
+            fh.write("| Delta | lambda | Ca | p | full (rad) | reduced (rad) | LOT (rad) |\n"
+                     "|---|---|---|---|---|---|---|\n"
+                     f"| {args.delta:g} | {args.lam:g} | {args.ca:g} | {args.degree} | "
+                     f"{result['full']:.7f} | {result['reduced']} | {result['lot']} |\n")
+        with open(os.path.join(out, name + ".json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=2)
+    _emit(result, args.json, summary)
+    return 0
+
+
 def _nonneg_float(text):
     try:
         v = float(text)
@@ -373,7 +486,8 @@ def _extraction_degree(text):
 #: options of the shared parent parser and the subcommands that use them; given to another
 #: subcommand, they are rejected rather than silently ignored.
 OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
-                "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench")}
+                "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench",
+                             "full-lambda-c", "full-tables", "tt-angle")}
 
 
 def _reject_unused(parser, args):
@@ -477,6 +591,35 @@ def build_parser():
                    help="solver degrees p (default 8 12 16 24 32; 6 8 with --quick)")
     s.add_argument("--quick", action="store_true", help="p = 6 and 8 (reference p = 16)")
     s.set_defaults(func=cmd_bench)
+
+    s = sub.add_parser("full-lambda-c", parents=[common],
+                       help="the full equations' critical viscosity contrast (and the reduced)")
+    s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
+    s.add_argument("--ca", type=parse_capillary, required=True,
+                   help="capillary number: a positive number, 0 or inf for the limits")
+    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
+                   help="SH degree p of the full solver (default 8)")
+    s.set_defaults(func=cmd_full_lambda_c)
+
+    s = sub.add_parser("full-tables", parents=[common],
+                       help="Tables 1 and 2 from the full equations (fit s/eps + o + c eps)")
+    s.add_argument("--deltas", type=_positive_float, nargs="+", default=None,
+                   help="excess areas (default 0.01 ... 0.1; 0.01 0.02 0.05 with --quick)")
+    s.add_argument("--degree", type=_int_at_least(6, "--degree"), default=None,
+                   help="top SH degree p (the error bars compare with p - 2; default 8, 6 "
+                        "with --quick)")
+    s.add_argument("--quick", action="store_true",
+                   help="three excess areas at p = 6, TT block only")
+    s.set_defaults(func=cmd_full_tables)
+
+    s = sub.add_parser("tt-angle", parents=[common],
+                       help="TT inclination: full equations, reduced model, LOT")
+    s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
+    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
+    s.add_argument("--ca", type=parse_capillary, required=True, help="capillary number (> 0)")
+    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
+                   help="SH degree p of the full solver (default 8)")
+    s.set_defaults(func=cmd_tt_angle)
     for name in SWEEP_COMMANDS:
         add_sweep_arguments(sub.choices[name])
     return p

@@ -1,0 +1,155 @@
+"""The full equations beside the reduced model (validation/full.py, issue 9).
+
+Fast: the fit s/ε + o + c·ε and its error bars on synthetic data, the limit extrapolation
+against bim's, the TT inclinations at Δ = 0.01 against the reduced model at the order the
+theory implies, the resolution guard and the CLI's JSON keys (tt-angle; the errors of
+full-lambda-c). Slow: full-lambda-c's keys, and the fitted full slopes against the closed
+forms (the quick study through the sweep layer).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from validation import full
+from validation.cli import main
+
+SWEEP = ["--serial", "--quiet"]
+
+
+# ---------------------------------------------------------------- fits and limits
+
+
+def test_fit_inverse_eps_recovers_coefficients_within_error_bars():
+    rng = np.random.default_rng(3)
+    d = np.array([0.01, 0.015, 0.02, 0.03, 0.05, 0.07])
+    e = np.sqrt(d)
+    sigma = 1e-3 * np.ones_like(d)
+    hits = 0
+    for _ in range(200):
+        y = 3.9 / e + 1.35 + 2.0 * e + sigma * rng.standard_normal(d.size)
+        f = full.fit_inverse_eps(d, y, sigma)
+        hits += abs(f["slope"] - 3.9) <= f["slope_error_points"]
+    # a 1-sigma bar covers the truth in 68 % of the draws: 200 draws give 0.68 +- 0.033
+    assert 0.58 < hits / 200 < 0.78
+
+
+def test_fit_inverse_eps_is_exact_on_its_model_and_needs_three_points():
+    d = np.array([0.01, 0.02, 0.05, 0.1])
+    y = 4.7754 / np.sqrt(d) - 0.67 + 3.0 * np.sqrt(d)
+    f = full.fit_inverse_eps(d, y)
+    assert abs(f["slope"] - 4.7754) < 1e-10 and abs(f["offset"] + 0.67) < 1e-9
+    assert f["slope_error_window"] < 1e-9
+    with pytest.raises(ValueError, match="three"):
+        full.fit_inverse_eps(d[:2], y[:2])
+
+
+def test_extrapolate_limit_equals_bims_critical_lambda_limit(monkeypatch):
+    """The task-split limit gives what bim.stability.critical_lambda_limit gives."""
+    from bim import stability
+
+    def law(kb):
+        return 20.0 + 3.0 / kb**2 + 40.0 / kb**4 + 7.0 * kb**2 + 50.0 * kb**3
+
+    def fake(excess_area, kappa, degree, **kw):
+        kb = kappa * math.sqrt(excess_area)
+        return stability.Critical(lambda_c=law(kb), kind="fold", eigenvalue=0j, block=0,
+                                  bracket=(0, 1), error_estimate=0.0, history=[],
+                                  timings={"total": 0.0})
+
+    monkeypatch.setattr(stability, "critical_lambda", fake)
+    for limit, kbs in (("ca0", full.KAPPA_BAR_CA0), ("cainf", stability.KAPPA_BAR_CAINF)):
+        ref = stability.critical_lambda_limit(0.05, 6, limit, kappa_bars=kbs)
+        val, err = full.extrapolate_limit(limit, kbs, [law(k) for k in kbs])
+        assert abs(val - ref.lambda_c) < 1e-12 * abs(val)
+        assert abs(err - ref.error_estimate) < 1e-12 * abs(val)
+
+
+# ---------------------------------------------------------------- TT inclination
+
+
+@pytest.fixture(scope="module")
+def angles_small_delta():
+    """Full (p = 6) and reduced TT angles at λ = 1, Ca = 10 and Δ = 0.01, 0.04."""
+    return {d: (full.full_tt_angle(d, 1.0, 10.0, degree=6, check=False),
+                full.reduced_tt_angle(d, 1.0, 10.0)) for d in (0.01, 0.04)}
+
+
+def test_tt_angle_full_and_reduced_agree_at_the_theorys_order(angles_small_delta):
+    """The f2 angles differ at O(ε³) (F2's error is O(ε³)): doubling ε multiplies the
+    difference by about 8, against 4 for a missing ε² term and 2 for ε."""
+    (f1, r1), (f2, r2) = angles_small_delta[0.01], angles_small_delta[0.04]
+    d1 = f1["f2_inclination"] - r1["reduced"]
+    d2 = f2["f2_inclination"] - r2["reduced"]
+    order = math.log(abs(d2 / d1)) / math.log(2.0)  # exponent in ε
+    assert 2.6 < order < 3.4, (d1, d2, order)
+    # and the angle itself is (π/4 − ψ)/ε ≈ (23λ + 32)/(16√(30π)) at leading order
+    lim = 55.0 / (16.0 * math.sqrt(30.0 * math.pi))
+    assert abs((math.pi / 4 - f1["inclination"]) / 0.1 - lim) < 0.05 * lim
+
+
+def test_tt_angle_cli_json_keys(capsys):
+    code = main(["tt-angle", "--delta", "0.01", "--lam", "1", "--ca", "10", "--degree", "8",
+                 "--no-files", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert {"full", "reduced", "lot"} <= set(out)
+    assert 0 < out["lot"] < out["full"] < math.pi / 4
+
+
+# ---------------------------------------------------------------- guards
+
+
+def test_full_lambda_c_rejects_an_unresolved_degree(capsys):
+    code = main(["full-lambda-c", "--delta", "0.05", "--ca", "1", "--degree", "4", "--no-files",
+                 "--json"] + SWEEP)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "not resolved" in err and "raise the degree" in err
+
+
+def test_full_lambda_c_rejects_delta_beyond_the_radial_graph(capsys):
+    code = main(["full-lambda-c", "--delta", "5", "--ca", "1", "--no-files", "--json"] + SWEEP)
+    err = capsys.readouterr().err
+    assert code == 2 and "MAX_EXCESS_AREA" in err
+
+
+def test_shape_tail_of_a_pure_degree_two_shape_is_zero_and_of_a_top_degree_is_one():
+    import bim
+
+    c = np.zeros(49)
+    c[6] = 0.1  # l = 2
+    assert full.shape_tail(bim.Surface(c, 6)) == 0.0
+    c[36 + 6] = 0.1  # l = 6
+    assert abs(full.shape_tail(bim.Surface(c, 6)) - math.sqrt(0.5)) < 1e-12
+
+
+# ---------------------------------------------------------------- slow
+
+
+@pytest.mark.slow
+def test_full_lambda_c_cli_json_keys(capsys, tmp_path):
+    code = main(["full-lambda-c", "--delta", "0.01", "--ca", "1", "--degree", "8",
+                 "--out", str(tmp_path), "--json"] + SWEEP)
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert {"lambda_c", "kind", "error_estimate", "degree", "reduced"} <= set(out)
+    assert {"lambda_c", "kind"} <= set(out["reduced"])
+    assert out["kind"] in ("fold", "hopf") and out["degree"] == 8
+    assert abs(out["lambda_c"] - out["reduced"]["lambda_c"]) < 0.05 * out["lambda_c"]
+
+
+@pytest.mark.slow
+def test_full_tables_slopes_equal_the_closed_forms_within_their_error_bars(capsys, tmp_path):
+    code = main(["full-tables", "--quick", "--out", str(tmp_path), "--json"] + SWEEP)
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    slopes = full.closed_form_slopes()
+    for key in ("lambda_c0", "lambda_cinf"):
+        e = out[key]
+        assert {"full", "present", "paper"} <= set(e)
+        f = e["full"]
+        assert {"slope", "offset", "slope_error", "offset_error", "points"} <= set(f)
+        assert abs(f["slope"] - slopes[key]) <= f["slope_error"], (key, f)
