@@ -201,7 +201,8 @@ def cmd_run(args):
     sw = sweeper_from_args(args)
     with sw:
         res = run_headline(out, lams=tuple(args.lams), degree=args.degree,
-                           progress=not args.quiet, sweeper=sw, quick=args.quick)
+                           progress=not args.quiet, sweeper=sw, quick=args.quick,
+                           with_full=not args.quick)
         data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
     tab = res["tables"]
     with open(os.path.join(out, "tables.md"), "w") as fh:
@@ -216,6 +217,9 @@ def cmd_run(args):
     seconds = time.perf_counter() - t0
     with open(os.path.join(out, "errata.md")) as fh:
         report = fh.read()
+    if res.get("full_study") is not None:
+        with open(os.path.join(out, "full_study.md")) as fh:
+            report += "\n" + fh.read()
     summary = {"seconds": seconds, "out": out, "lams": args.lams, "degree": args.degree,
                "quick": args.quick,
                "refuted": sorted({n for c in res["comparisons"].values()
@@ -230,6 +234,16 @@ def cmd_run(args):
                                                    "order_F2_truncated", "order_F4_truncated")}
                                for c in res["convergence"]],
                "phase_diagram": pd, "sweep": _sweep_info(sw)}
+    fs = res.get("full_study")
+    if fs is not None:
+        summary["full_study"] = {
+            k: {"full": None if fs["lambda_c"][k]["full"] is None else
+                {n: fs["lambda_c"][k]["full"][n] for n in ("slope", "offset", "slope_error",
+                                                           "offset_error")},
+                "gaps": fs["lambda_c"][k]["gaps"]} for k in ("lambda_c0", "lambda_cinf")}
+        summary["full_study"]["angle_exponents"] = [
+            {k: c[k] for k in ("lam", "ca", "exponent_f2", "exponent_volume")}
+            for c in fs["angles"]["convergence"]]
     _emit(summary, args.json, report + f"\n(main job done in {seconds:.0f} s; files under {out}/)")
     return 0
 

@@ -780,3 +780,37 @@ def plot_angles(path, an):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
+    """Both parts ((a) angles, (b) λ_c) with ``settings`` (default :data:`QUICK_STUDY`);
+    writes ``full_study.md``, ``full_study.json``, ``full_lambda_c.png`` and
+    ``full_tt_angle.png`` under ``out`` (when given) and returns the result."""
+    import json
+    import os
+
+    from .output import to_jsonable
+
+    st = dict(QUICK_STUDY if settings is None else settings)
+    say = progress_log or (lambda msg: None)
+    t0 = time.perf_counter()
+    say("full equations: TT inclination against the reduced model and LOT")
+    an = angle_study(sweeper, deltas=st["angle_deltas"], lams=st["angle_lams"],
+                     cas=st["angle_cas"], degree=st["angle_degree"],
+                     curve_deltas=st["curve_deltas"], curve_cas=st["curve_cas"],
+                     curve_n=st["curve_n"])
+    say(f"full equations: lambda_c0 and lambda_cinf at Delta = {list(st['lc_deltas'])}, "
+        f"p = {list(st['degrees'])}")
+    lc = lambda_c_study(sweeper, deltas=st["lc_deltas"], degrees=st["degrees"],
+                        classes=st["lc_classes"])
+    result = {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+              "angles": an, "lambda_c": lc, "seconds": time.perf_counter() - t0}
+    if out:
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "full_study.md"), "w") as fh:
+            fh.write(study_markdown(result))
+        with open(os.path.join(out, "full_study.json"), "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=1)
+        plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
+        plot_angles(os.path.join(out, "full_tt_angle.png"), an)
+    return result

@@ -486,7 +486,7 @@ def _values_of(coefficients: dict) -> dict:
 
 def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_states=2,
                  flag_tol=FLAG_REL_TOL, convergence_lams=(1.0, 4.0), convergence_degree=12,
-                 with_tables=True, progress=True, quick=False, sweeper=None):
+                 with_tables=True, progress=True, quick=False, sweeper=None, with_full=False):
     """Run the headline job and write ``errata.md`` / ``errata.json`` and plots under ``out``.
 
     Parameters
@@ -501,6 +501,10 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     sweeper : validation.sweep.Sweeper, optional
         Runs the extractions (one task per λ) and the table points as its tasks; by default
         they run here one after another.
+    with_full : bool
+        Also the short full-equation study (:func:`validation.full.run_study` with
+        ``QUICK_STUDY``: TT angles and λ_c from the full equations beside the reduced model),
+        written to ``full_study.md`` and returned as ``"full_study"``.
 
     Returns
     -------
@@ -566,6 +570,11 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
             add_corrected_tables(tables_result, numerators, progress=progress,
                                  source=f"this run's numerators (lambda = {list(lams)}, "
                                         f"p = {degree})")
+    full_study = None
+    if with_full:
+        from .full import run_study
+
+        full_study = run_study(out, sweeper)
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
                 "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
     md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,
@@ -574,7 +583,8 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         fh.write(md)
     result = {"settings": settings, "comparisons": comparisons, "numerators": numerators,
               "checks": checks, "stored_reference": stored_cmp, "convergence": conv,
-              "tables": tables_result, "seconds": time.perf_counter() - t0}
+              "tables": tables_result, "full_study": full_study,
+              "seconds": time.perf_counter() - t0}
     with open(os.path.join(out, "errata.json"), "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)
     return result

@@ -1,0 +1,65 @@
+"""The full-equation study of issue 9: λ_c0, λ_c∞ against Δ and the TT inclination, from the
+full equations, the reduced model and LOT, with the paper's Tables 1 and 2.
+
+Runs :func:`validation.full.run_study` through the sweep layer (a dask LocalCluster by
+default, ``--serial``, or ``--scheduler ADDRESS``), with a resumable result store (default
+``out/full_study_store``): an interrupted run resumes where it stopped. Writes
+``data/full_study.json`` (with the command that remakes it and the machine) and, under
+``out/``, ``full_study.md`` and the plots.
+
+    python scripts/full_study.py            # the full study (FULL_STUDY)
+    python scripts/full_study.py --quick    # the short version (QUICK_STUDY, as make run)
+"""
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+def main(argv=None):
+    from validation.full import FULL_STUDY, QUICK_STUDY, run_study
+    from validation.output import to_jsonable
+    from validation.sweep import Sweeper
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="the short version (as make run)")
+    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_study_store"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "out"))
+    ap.add_argument("--data", default=None,
+                    help="JSON result (default data/full_study.json, "
+                         "data/full_study_quick.json with --quick)")
+    ap.add_argument("--serial", action="store_true")
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--workers", type=int, default=None)
+    args = ap.parse_args(argv)
+    data = args.data or os.path.join(ROOT, "data", "full_study_quick.json" if args.quick
+                                     else "full_study.json")
+    t0 = time.perf_counter()
+    with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
+                 workers=args.workers) as sw:
+        result = run_study(args.out, sw, QUICK_STUDY if args.quick else FULL_STUDY,
+                           progress_log=lambda m: print(m, file=sys.stderr, flush=True))
+        stats = dict(sw.stats)
+    result["wall_seconds"] = time.perf_counter() - t0
+    result["sweep"] = {"engine": sw.engine, "store": args.store, **stats}
+    result["command"] = "python scripts/full_study.py" + (" --quick" if args.quick else "")
+    result["machine"] = {"cores": os.cpu_count(), "processor": platform.machine(),
+                         "python": platform.python_version(),
+                         "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}
+    os.makedirs(os.path.dirname(data), exist_ok=True)
+    with open(data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    print(f"wrote {data} and {args.out}/full_study.md in {result['wall_seconds']:.0f} s "
+          f"(tasks' own time {stats['seconds_tasks']:.0f} s; {stats['computed']} computed, "
+          f"{stats['cached']} from the store)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
