@@ -400,9 +400,11 @@ def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
             else:
                 x_new = min(target, x + step)
             guess = pts[-1][1]
-            if len(pts) >= 2:
+            if len(pts) >= 2:  # linear predictor, in 1/κ for κ (the shape saturates)
                 (x1, c1), (x2, c2) = pts[-2], pts[-1]
-                guess = c2 + (x_new - x2) / (x2 - x1) * (c2 - c1)
+                u1, u2, u = ((1 / x1, 1 / x2, 1 / x_new) if name == "kappa"
+                             else (x1, x2, x_new))
+                guess = c2 + (u - u2) / (u2 - u1) * (c2 - c1)
             try:
                 args = (lam0, x_new) if name == "kappa" else (x_new, kappa)
                 st = solve(*args, pc, guess)
