@@ -36,8 +36,12 @@ Also: :meth:`SHGrid.hessian` (exact tangential Hessian of a band-limited field),
 
 Implementation: associated Legendre functions from the standard stable three-term
 recurrence (precomputed once per grid), FFT in φ, and the Legendre step as one batched
-matrix product over the orders m. shtns is not used (on this machine it refuses
-``nlat < 32``, and these transforms are fast enough at the degrees used).
+matrix product over the orders m. shtns is not used and no longer a dependency (issue 12,
+docs/bim.md "Speed"): its AVX-512 build aborts the process below 32 latitudes, and where it
+is allowed it did not pay: in the assembly's adjoint transforms (hundreds of columns per
+latitude, one shtns call each) the layer assembly at p = 32 took 1.9 s with it against
+1.0 s with the batched transforms here; on the geometry grid it is faster per call
+(0.4 vs 0.7 ms for 9 columns at p = 32) but those transforms are ~5% of a solve.
 """
 
 import functools
