@@ -197,8 +197,9 @@ def _cores():
         return max(1, os.cpu_count() or 1)
 
 
-#: bytes of the kernel-weight buffer of one assembly thread: the target longitudes of a
-#: latitude are processed in blocks that fit it (p = 64: 16 of 130 per block)
+#: bytes of the kernel-weight buffer of one assembly thread (half of it from
+#: MIXED_MIN_DEGREE): the target longitudes of a latitude are processed in blocks that fit
+#: it (p = 32: 66 of 66 per block, p = 64: 9 of 130)
 ASSEMBLY_CHUNK_BYTES = 16e6
 
 #: smallest degree at which the GMRES layer products split their longitudes over threads
@@ -588,8 +589,9 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     use_sym = symmetry == "auto" and nphi % 2 == 0 and is_centro_symmetric(a_f, p)
     nst = (nlat + 1) // 2 if use_sym else nlat  # stored latitudes (LayerOperators.sym)
     # Wigner tables: cached for the degrees of repeated solves; from MIXED_MIN_DEGREE built
-    # per assembly and dropped after it (100 MB at p = 64)
-    wig = (qd.grid_wigner if p < MIXED_MIN_DEGREE else qd.grid_wigner.__wrapped__)(pd, p, nst)
+    # per target latitude by its worker (100 MB less at p = 64, about 10 ms per latitude)
+    big = p >= MIXED_MIN_DEGREE
+    wig = None if big else qd.grid_wigner(pd, p, nst)
     lats = list(range(nst))
     nlo = mixed_split(p)  # columns stored in double precision (the rest: single)
     low = np.complex64 if dtype is complex else np.float32
@@ -600,7 +602,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
 
     ncols = 12 if double else 6  # kernel columns per target: S (and D) components
-    chunk = max(1, min(nphi, int(ASSEMBLY_CHUNK_BYTES // (nq * ncols * np.dtype(dtype).itemsize))))
+    budget = ASSEMBLY_CHUNK_BYTES / (2 if big else 1)
+    chunk = max(1, min(nphi, int(budget // (nq * ncols * np.dtype(dtype).itemsize))))
 
     def work(queue):
         """Assemble target latitudes taken from ``queue`` until it is empty (one worker: its
@@ -614,7 +617,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             except IndexError:
                 break
             t1 = time.perf_counter()
-            blocks = wig[j]
+            blocks = ([b[0] for b in qd.wigner_y(pd, base.theta[j])] if wig is None
+                      else wig[j])
             Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
             c = qd.apply_wigner(blocks[:p + 1], a_z, transpose=True)  # shape at the targets
             rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, nphi)

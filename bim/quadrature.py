@@ -391,24 +391,32 @@ def _real_from_complex(l):
     return U
 
 
+@lru_cache(maxsize=256)
+def _wigner_factors(l):
+    """``(w, A, C)`` with ``D_l(θ) = Re(A diag(e^{iθw}) C)``: ``U dᵀ U†`` with
+    ``d(−θ) = exp(+iθ J_y) = V diag(e^{iθw}) V†``, ``A = U conj(V)``, ``C = Vᵀ U†``."""
+    w, V = _jy_eig(l)
+    U = _real_from_complex(l)
+    out = (w, U @ V.conj(), V.T @ U.conj().T)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def wigner_y(p, angles):
     """Real Wigner matrices for rotations about y: list over l of (nang, 2l+1, 2l+1).
 
     ``Y_l(Ry(θ) u) = D_l(θ) Y_l(u)`` with Y_l the vector of the 2l+1 real harmonics of
     degree l in the order m = −l..l. Built as ``U exp(iθJ_y)ᵀ U†`` from the spectral
     decomposition of the angular-momentum matrix J_y (exact integer eigenvalues), which is
-    stable at every degree.
+    stable at every degree; per degree the factors are cached and the matrices at all
+    angles come from two real products.
     """
     angles = np.atleast_1d(np.asarray(angles, dtype=float))
     out = []
     for l in range(p + 1):
-        w, V = _jy_eig(l)
-        U = _real_from_complex(l)
+        w, A, C = _wigner_factors(l)
         n = 2 * l + 1
-        # U dᵀ U† with d(−θ) = exp(+iθ J_y) = V diag(e^{iθw}) V†:  A diag(e^{iθw}) C with
-        # A = U conj(V), C = Vᵀ U†; real part by two real products over all angles at once
-        A = U @ V.conj()
-        C = V.T @ U.conj().T
         ph = np.exp(1j * angles[:, None] * w[None, :])  # (nang, n)
         Aph = A[None, :, :] * ph[:, None, :]
         D = Aph.real.reshape(-1, n) @ C.real - Aph.imag.reshape(-1, n) @ C.imag

@@ -8,7 +8,8 @@ Usage::
 
 ``--speed`` times the free-tension shear solve at λ = 5 (prepare + solve, minimum of 3;
 one run at p ≥ 48) in this plain process (no environment variables: the library sets its
-own threads), real and complex (the bench shape plus a complex step 1e-20i along Y_32),
+own threads): the bench shape real, with complex ε (ε e^{0.3i}, the order extraction),
+with an odd part (real, no inversion symmetry) and with a complex step 1e-20i along Y_32,
 with a yardstick measured in the same run (the best of 5 products of two 1500×1500
 matrices on one BLAS thread) and the peak resident memory; it adds a "speed" entry to
 data/bim_bench.json.
@@ -82,8 +83,11 @@ def speed(degrees):
     for p in degrees:
         surf = bim.Surface.from_function(f, p)
         c = surf.coeffs.astype(complex)
-        c[3 * 3 + 3 + 2] += 1e-20j
-        for kind, s in (("real", surf), ("complex", bim.Surface(c, p))):
+        c[3 * 3 + 3 + 2] += 1e-20j  # complex step along Y_32 (odd: no inversion symmetry)
+        odd = bim.Surface.from_function(lambda x: f(x) + 0.02 * np.prod(x, axis=1), p)
+        cases = (("real", surf), ("complex_eps", bim.Surface(surf.coeffs * np.exp(0.3j), p)),
+                 ("real_odd", odd), ("complex_step", bim.Surface(c, p)))
+        for kind, s in cases:
             best, parts = np.inf, None
             for _ in range(1 if p >= 48 else 3):
                 t0 = time.perf_counter()
@@ -94,12 +98,13 @@ def speed(degrees):
                 if t2 - t0 < best:
                     best, parts = t2 - t0, (t1 - t0, t2 - t1, sol.iterations,
                                             dict(P.ops.timings))
+                P_sym = P.ops.sym
                 del P
             row = dict(degree=p, kind=kind, seconds=best, prepare=parts[0], solve=parts[1],
                        iterations=parts[2], assembly_detail=parts[3],
                        peak_rss_GB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
-                       estimate_GB=bim.solver.memory_estimate(p, 5.0, kind == "complex",
-                                                              symmetric=True) / 1e9)
+                       estimate_GB=bim.solver.memory_estimate(
+                           p, 5.0, s.is_complex, symmetric=P_sym) / 1e9)
             out["rows"].append(row)
             print(f"p={p:3d} {kind:7s} {best:8.3f} s (prepare {parts[0]:.3f}, solve "
                   f"{parts[1]:.3f}, {parts[2]} it.)  peak RSS so far {row['peak_rss_GB']:.2f} "
