@@ -202,7 +202,7 @@ def cmd_run(args):
     with sw:
         res = run_headline(out, lams=tuple(args.lams), degree=args.degree,
                            progress=not args.quiet, sweeper=sw, quick=args.quick,
-                           with_full=not args.quick)
+                           with_full=args.with_full)
         data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
     tab = res["tables"]
     with open(os.path.join(out, "tables.md"), "w") as fh:
@@ -568,6 +568,11 @@ def build_parser():
     s.add_argument("--quick", action="store_true",
                    help="quick tables (3 excess areas), one short convergence study, a 3 x 3 "
                         "phase diagram; the extraction is unchanged")
+    s.add_argument("--with-full", action="store_true",
+                   help="also the short full-equation study (validation.full.QUICK_STUDY: TT "
+                        "angles, lambda_c at 3 excess areas, p = 6); off by default: measured "
+                        "at 140-245 s per lambda_c task on this loaded machine, it does not "
+                        "fit make run's 10 minutes yet")
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("coefficients", parents=[common],
