@@ -147,7 +147,12 @@ def main(argv):
     for r in res["rows"]:
         print(f"{r['degree']:4d} {r['seconds']:9.3f} {r['assembly']:9.3f} {r['solve']:7.3f} "
               f"{r['method']:>7} {r['iterations']:5d} {r['error']:9.2e}")
-    _dump(res, "bim_bench.json")
+    try:  # keep the --speed entry of an earlier run
+        with open(os.path.join(ROOT, "data", "bim_bench.json")) as fh:
+            speed_entry = json.load(fh).get("speed")
+    except (OSError, ValueError):
+        speed_entry = None
+    _dump(res if speed_entry is None else dict(res, speed=speed_entry), "bim_bench.json")
     print("wrote", plot_bench(res, os.path.join(ROOT, "out", "bench.png")))
 
 
