@@ -172,7 +172,8 @@ def _rz(phi):
 
 
 #: worker threads of the assembly (target latitudes are independent; each worker holds its
-#: own kernel buffers) and of the GMRES products (longitude blocks); ``None``: all cores.
+#: own kernel buffers) and of the GMRES products (longitude blocks); ``None``: the idle
+#: cores (:func:`auto_threads`).
 #: Set with :func:`set_threads`. The BLAS pools stay at one thread (bim._threads): the
 #: threads here each call single-threaded BLAS.
 THREADS = None
@@ -197,6 +198,20 @@ def _cores():
         return max(1, os.cpu_count() or 1)
 
 
+def auto_threads():
+    """Threads for :data:`THREADS` = None: the cores not busy with other processes, judged
+    from the 1-minute load average less this process's own one (at least 1). On the shared
+    2-core machine threads lost to the serial path whenever another process was running
+    (p = 32 assembly 1.05 s with 2 threads against 0.69 s serial at load 2.2-2.6;
+    docs/bim.md "Speed"), so a busy machine gets the serial path."""
+    n = _cores()
+    try:
+        others = max(0.0, os.getloadavg()[0] - 1.0)
+    except (AttributeError, OSError):
+        others = 0.0
+    return max(1, min(n, int(round(n - others))))
+
+
 #: bytes of the kernel-weight buffer of one assembly thread (half of it from
 #: MIXED_MIN_DEGREE): the target longitudes of a latitude are processed in blocks that fit
 #: it (p = 32: 66 of 66 per block, p = 64: 9 of 130)
@@ -208,7 +223,7 @@ PRODUCT_MIN_DEGREE = 24
 
 def product_threads(p, tasks):
     """Worker threads of one layer product of degree p over ``tasks`` longitudes."""
-    n = _cores() if THREADS is None else THREADS
+    n = auto_threads() if THREADS is None else THREADS
     if p < PRODUCT_MIN_DEGREE:
         return 1
     return max(1, min(n, tasks))
@@ -232,7 +247,7 @@ def mixed_split(p):
 
 def assembly_threads(p, tasks):
     """Worker threads for ``tasks`` independent pieces of the degree-p assembly."""
-    n = _cores() if THREADS is None else THREADS
+    n = auto_threads() if THREADS is None else THREADS
     if p < PARALLEL_MIN_DEGREE:
         return 1
     return max(1, min(n, tasks))

@@ -303,7 +303,9 @@ def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=
     item = 16 if is_complex else 8
     ncoef = (p + 1) ** 2
     total = _stored_bytes(p, lam, is_complex, symmetric)
-    threads = op.assembly_threads(p, p + 1)
+    # assembly threads, at most (bim.operators.auto_threads may use fewer on a busy machine)
+    threads = 1 if p < op.PARALLEL_MIN_DEGREE else (op._cores() if op.THREADS is None
+                                                    else op.THREADS)
     q = p + 1
     nq = (q + 1) * (2 * q + 2)
     chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES, 3 * 12 * nq * (2 * p + 2) * item)
