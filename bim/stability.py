@@ -357,16 +357,19 @@ def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
         hi = (lam_b, rb)
     pts = [(lo[0], lo[1][0])]  # stable points (λ, g) at this degree
     g_lo, g_hi = lo[1][0], (None if hi[1] is None else hi[1][0])
-    side, est, prev = 0, None, None
+    side, est, prev = 0, _estimate(lo, hi, pts), None
     for _ in range(maxiter):
         width = hi[0] - lo[0]
-        if g_hi is not None:
+        if width < 2 * rtol * est:
+            break
+        if g_hi is not None:  # a state on both sides: regula falsi (Illinois)
             new = lo[0] - g_lo * width / (g_hi - g_lo)
-        elif len(pts) >= 2 and pts[-1][1] != pts[-2][1]:
-            (la, ga), (lb, gb) = pts[-2], pts[-1]
-            new = lb - gb * (lb - la) / (gb - ga)
-        else:
+            if prev is not None and abs(est - prev) < 0.1 * rtol * est:
+                break
+        elif len(pts) < 2:  # beyond a fold there is no state: bisect to a second point
             new = lo[0] + 0.5 * width
+        else:  # then straddle the secant estimate (g = σ|σ| is linear near a fold)
+            new = est + (0.4 if side == -1 else -0.4) * rtol * est
         if not lo[0] < new < hi[0]:
             new = lo[0] + 0.5 * width
         r = at(new)
@@ -385,12 +388,11 @@ def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
                 g_lo *= 0.5
             side = 1
         prev, est = est, _estimate(lo, hi, pts)
-        if hi[0] - lo[0] < 2 * rtol * est:
-            break
-        if prev is not None and abs(est - prev) < 0.25 * rtol * est \
-                and min(abs(new - est), abs(hi[0] - lo[0])) < rtol * est:
-            break
-    err = min(0.5 * (hi[0] - lo[0]), abs(est - prev) if prev is not None else np.inf)
+    # the crossing lies in [lo, hi]; with a state on both sides the regula falsi's last
+    # change is the sharper (and usual) measure of its error
+    err = 0.5 * (hi[0] - lo[0])
+    if hi[1] is not None and prev is not None:
+        err = min(err, abs(est - prev))
     return dict(lambda_c=est, kind=lo[1][1], error=float(err), lo=lo, hi=hi, states=states)
 
 
