@@ -10,10 +10,10 @@ import warnings
 
 import numpy as np
 import pytest
+from test_bim_solver import relaxation_rate
 
 import bim
 from bim.sh import SHGrid, degree_order
-from test_bim_solver import relaxation_rate
 
 # linear relaxation rates by complex step against the closed form: measured ≤ 5e-15
 # relative (every l ≤ p at p = 4, 7, 10)
