@@ -9,11 +9,8 @@ export OPENBLAS_NUM_THREADS ?= 1
 
 install: $(STAMP)
 
+# (no system packages: shtns, which needed libfftw3-dev, was measured and dropped, docs/bim.md)
 $(STAMP): pyproject.toml
-	@if ! dpkg -s libfftw3-dev >/dev/null 2>&1; then \
-	  echo "installing libfftw3-dev (needed to build shtns)"; \
-	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libfftw3-dev; \
-	fi
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $(STAMP)
 
