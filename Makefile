@@ -5,7 +5,7 @@ STAMP := .install-stamp
 # docs/bim.md); the solver's hot loops are its own numba kernels.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install run test test-fast bench lint clean
+.PHONY: install run test test-study test-fast bench lint clean
 
 install: $(STAMP)
 
@@ -22,9 +22,13 @@ run: install
 test: install
 	$(PY) -m pytest
 
+## the full-equation studies kept as tests (tens of minutes; not part of make test / CI)
+test-study: install
+	$(PY) -m pytest -m study
+
 ## the fast suite only
 test-fast: install
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -m "not slow and not study"
 
 bench: install
 	$(PY) scripts/bench_reduced.py

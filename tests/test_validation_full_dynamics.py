@@ -129,7 +129,7 @@ def test_shape_tail_of_a_pure_degree_two_shape_is_zero_and_of_a_top_degree_is_on
 # ---------------------------------------------------------------- slow
 
 
-@pytest.mark.slow
+@pytest.mark.study
 def test_full_lambda_c_cli_json_keys(capsys, tmp_path):
     code = main(["full-lambda-c", "--delta", "0.01", "--ca", "1", "--degree", "8",
                  "--out", str(tmp_path), "--json"] + SWEEP)
@@ -141,7 +141,7 @@ def test_full_lambda_c_cli_json_keys(capsys, tmp_path):
     assert abs(out["lambda_c"] - out["reduced"]["lambda_c"]) < 0.05 * out["lambda_c"]
 
 
-@pytest.mark.slow
+@pytest.mark.study
 def test_full_tables_slopes_equal_the_closed_forms_within_their_error_bars(capsys, tmp_path):
     code = main(["full-tables", "--quick", "--out", str(tmp_path), "--json"] + SWEEP)
     out = json.loads(capsys.readouterr().out)

@@ -728,8 +728,9 @@ def plot_lambda_c_full(path, lc):
         xs = np.linspace(0.0, 1.1 * max(xr.max(), 1.0), 100)
         ax.errorbar(x, y, yerr=err, fmt="o", label="full equations")
         f = e["full"]
-        if f is not None:
-            ax.plot(xs[1:], f["slope"] * xs[1:] + f["offset"] + f["eps_coeff"] / xs[1:], "C0-",
+        if f is not None:  # the fit over the range of its data only (no extrapolation)
+            xf = np.linspace(0.9 * x.min(), 1.05 * x.max(), 50) if x.size else xs[1:]
+            ax.plot(xf, f["slope"] * xf + f["offset"] + f["eps_coeff"] / xf, "C0-",
                     lw=0.8, label=f"full fit {f['slope']:.3f}/ε + {f['offset']:.2f} + c ε")
         ax.plot(x, [g["reduced"] for g in e["gaps"]], "s", mfc="none", label="reduced model")
         pp = e["paper"]["Present"]
