@@ -44,21 +44,9 @@ def _dump(res, name):
 
 def _yardstick():
     """Best of 5 products of two 1500×1500 matrices on one BLAS thread (seconds)."""
-    import time
+    from validation.bench import yardstick
 
-    import numpy as np
-
-    import bim
-
-    rng = np.random.default_rng(0)
-    a, b = rng.standard_normal((2, 1500, 1500))
-    best = np.inf
-    with bim.blas_threads(1):
-        for _ in range(5):
-            t = time.perf_counter()
-            a @ b
-            best = min(best, time.perf_counter() - t)
-    return best
+    return yardstick()
 
 
 def speed(degrees):

@@ -20,22 +20,9 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-import numpy as np  # noqa: E402
-from threadpoolctl import threadpool_limits  # noqa: E402
 
 import bim  # noqa: E402
-
-
-def yardstick():
-    rng = np.random.default_rng(0)
-    a, b = rng.standard_normal((2, 1500, 1500))
-    best = np.inf
-    with threadpool_limits(1, "blas"):
-        for _ in range(5):
-            t = time.perf_counter()
-            a @ b
-            best = min(best, time.perf_counter() - t)
-    return best
+from validation.bench import yardstick  # noqa: E402
 
 
 def main(argv):

@@ -23,16 +23,11 @@ from bim.sh import lm_index
 OUT = Path(__file__).resolve().parents[1] / "data" / "bench_evolve.json"
 
 
-def yardstick(n=1500, repeats=3):
-    """Best time (s) of an n x n float64 matmul."""
-    rng = np.random.default_rng(0)
-    a, b = rng.standard_normal((n, n)), rng.standard_normal((n, n))
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        a @ b
-        best = min(best, time.perf_counter() - t0)
-    return best
+def yardstick():
+    """The project's yardstick (validation.bench.yardstick): a 1500×1500 matmul."""
+    from validation.bench import yardstick as _y
+
+    return _y()
 
 
 def initial_shape(p, eps=0.3):

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from reduced.coefficients import ALL_NAMES, CoefficientSet
-from reduced.flows import decompose
-from reduced.projections import rotation_generators
 from validation.convergence import convergence_study
 from validation.extraction import bim_sampler, compare, extract
+from validation.report import printed_omega_sampler
 
 # Measured: orders 0-1 agree with the appendix to 1e-13..1e-12 at p = 8 (Cauchy circle |eps| = 0.1,
 # 16 points); the tolerance leaves a margin of ~30 over the worst case seen.
@@ -68,16 +67,7 @@ def test_eps_convergence_orders():
 def test_opposite_rotation_sign_is_refuted_by_full_solver():
     """MATH.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2 fit fails."""
     lam = 0.5
-    base = bim_sampler(lam, 8)
-
-    def flipped(state, eps, part, flow):
-        F2, F4 = base(state, eps, part, flow)
-        if part == "flow":  # F2_num holds eps*P2[(grad f2 x x).Omega]: flip Omega there
-            R2, R4 = rotation_generators(decompose(flow)[1])
-            F2 = F2 - 2 * eps * (R2 @ state.c2)
-            F4 = F4 - 2 * eps**2 * (R4 @ state.c4)
-        return F2, F4
-
+    flipped = printed_omega_sampler(bim_sampler(lam, 8))
     res = extract(flipped, n_states=1, n_flows=2, max_order=1, seed=3)
     cmp = compare(res, CoefficientSet.paper(lam), ORDER01_REL_TOL)
     # the b2 fit no longer describes the data: neither confirmed nor refuted, but undetermined

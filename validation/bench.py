@@ -22,6 +22,21 @@ from bim import SHEAR
 from .projection import volume_shift
 
 
+def yardstick(n=1500, repeats=5):
+    """Best of ``repeats`` products of two seeded n×n float64 matrices on one BLAS thread
+    (seconds): the machine's speed, measured beside a benchmark so its numbers compare
+    across machines and loads."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, n, n))
+    best = np.inf
+    with bim.blas_threads(1):
+        for _ in range(repeats):
+            t = time.perf_counter()
+            a @ b
+            best = min(best, time.perf_counter() - t)
+    return best
+
+
 def bench_shape(eps, seed=2024):
     """The benchmark's seeded shape function ``f(x)`` (x: (n, 3) unit vectors)."""
     rng = np.random.default_rng(seed)

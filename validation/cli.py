@@ -77,6 +77,14 @@ def _omega_in_f4(args):
     return args.omega_f4 == "paper"
 
 
+def _per_lam_result(found, seconds, sw):
+    """One λ: the object of API.md; several: ``{"lams", "results"}``; both with timings."""
+    if len(found) == 1:
+        return dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
+    return {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
+            "sweep": _sweep_info(sw)}
+
+
 def _sweep_info(sweeper):
     """The sweep's engine, store and task counts (for the JSON output)."""
     return {"engine": sweeper.engine,
@@ -307,12 +315,7 @@ def cmd_coefficients(args):
                 fh.write(md)
             with open(os.path.join(out, f"coefficients_lam{lam:g}.json"), "w") as fh:
                 json.dump(to_jsonable(result), fh, indent=2)
-    if len(found) == 1:  # one lambda: the object of API.md
-        result = dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
-    else:
-        result = {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
-                  "sweep": _sweep_info(sw)}
-    _emit(result, args.json, "\n".join(mds))
+    _emit(_per_lam_result(found, seconds, sw), args.json, "\n".join(mds))
     return 0
 
 
@@ -338,12 +341,7 @@ def cmd_convergence(args):
         lines.append(f"lambda = {lam:g}: order_F2 = {res['order_F2']:.3f}, order_F4 = "
                      f"{res['order_F4']:.3f} (truncated theory: {res['order_F2_truncated']:.3f}, "
                      f"{res['order_F4_truncated']:.3f})")
-    if len(found) == 1:
-        result = dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
-    else:
-        result = {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
-                  "sweep": _sweep_info(sw)}
-    _emit(result, args.json, "\n".join(lines))
+    _emit(_per_lam_result(found, seconds, sw), args.json, "\n".join(lines))
     return 0
 
 

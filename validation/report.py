@@ -182,23 +182,30 @@ def _pv_identity_error(p, q):
     return float(np.abs(ops.local).max())
 
 
-def _omega_sign_check(lam, degree, seed=3):
-    """Order-1 flow-F2 fit residuals with the corrected Ω (x × Ω = W x) and the printed sign."""
+def printed_omega_sampler(base):
+    """A sampler like ``base`` whose F2_num, F4_num use the printed sign of Ω (+½ curl):
+    ``base`` holds ε P2[(∇f2 × x)·Ω] with the corrected Ω, so the rotation term is flipped."""
     from reduced.flows import decompose
     from reduced.projections import rotation_generators
 
-    from .extraction import bim_sampler, extract
-
-    base = bim_sampler(lam, degree)
-
     def flipped(state, eps, part, flow):
         F2, F4 = base(state, eps, part, flow)
-        if part == "flow":  # F2_num holds eps*P2[(grad f2 x x).Omega]: flip Omega there
+        if part == "flow":
             R2, R4 = rotation_generators(decompose(flow)[1])
             F2 = F2 - 2 * eps * (R2 @ state.c2)
             F4 = F4 - 2 * eps**2 * (R4 @ state.c4)
         return F2, F4
 
+    return flipped
+
+
+def _omega_sign_check(lam, degree, seed=3):
+    """Order-1 flow-F2 fit residuals with the corrected Ω (x × Ω = W x) and the printed sign."""
+
+    from .extraction import bim_sampler, extract
+
+    base = bim_sampler(lam, degree)
+    flipped = printed_omega_sampler(base)
     out = {}
     for label, sampler in (("corrected", base), ("printed", flipped)):
         r = extract(sampler, n_states=1, n_flows=2, max_order=1, seed=seed)
