@@ -23,8 +23,13 @@ order m have parity (−1)^l under inversion and (−1)^(l+m) under the reflecti
 
 Jacobian. Columns by complex steps ``Im F(c + i h e_j)/h`` (h = 1e-20): exact to rounding,
 one complex solve each. The first Newton solves run at a lower degree, where the Jacobian is
-cheap; the degree-p iterations reuse it (a chord method), the higher-degree unknowns being
-preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
+cheap; the degree-p iterations start from it (Broyden updates), the higher-degree unknowns
+being preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
+
+Branch. Several steady states coexist (MATH.md §11); Newton starts from the leading-order
+shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`) and otherwise
+follows the TT branch from there by continuation (in κ, then in λ); :class:`NoSteadyState`
+says where the branch ended.
 """
 
 import time
