@@ -77,6 +77,14 @@ def _omega_in_f4(args):
     return args.omega_f4 == "paper"
 
 
+def _write_table(out, name, md, result):
+    """Write ``name.md`` (a Markdown table) and ``name.json`` (the result) under ``out``."""
+    with open(os.path.join(out, name + ".md"), "w") as fh:
+        fh.write(md)
+    with open(os.path.join(out, name + ".json"), "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=2)
+
+
 def _per_lam_result(found, seconds, sw):
     """One λ: the object of API.md; several: ``{"lams", "results"}``; both with timings."""
     if len(found) == 1:
@@ -130,10 +138,7 @@ def cmd_tables(args):
     md = rt.tables_markdown(result)
     out = _out_dir(args)
     if out:
-        with open(os.path.join(out, "tables.md"), "w") as fh:
-            fh.write(md)
-        with open(os.path.join(out, "tables.json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
+        _write_table(out, "tables", md, result)
         if not args.no_plots:
             from reduced.figures import plot_lambda_c
 
@@ -161,12 +166,10 @@ def cmd_lambda_c(args):
     out = _out_dir(args)
     if out:
         name = f"lambda_c_delta{args.delta:g}_ca{args.ca:g}"
-        with open(os.path.join(out, name + ".md"), "w") as fh:
-            fh.write(f"| Delta | Ca | omega in f4 | lambda_c | kind |\n|---|---|---|---|---|\n"
+        _write_table(out, name,
+                     f"| Delta | Ca | omega in f4 | lambda_c | kind |\n|---|---|---|---|---|\n"
                      f"| {args.delta:g} | {args.ca:g} | {args.omega_f4} | "
-                     f"{result['lambda_c']:.6g} | {result['kind']} |\n")
-        with open(os.path.join(out, name + ".json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
+                     f"{result['lambda_c']:.6g} | {result['kind']} |\n", result)
     _emit(result, args.json, summary)
     return 0
 
@@ -213,10 +216,7 @@ def cmd_run(args):
                            with_full=args.with_full)
         data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
     tab = res["tables"]
-    with open(os.path.join(out, "tables.md"), "w") as fh:
-        fh.write(rt.tables_markdown(tab))
-    with open(os.path.join(out, "tables.json"), "w") as fh:
-        json.dump(to_jsonable(tab), fh, indent=2)
+    _write_table(out, "tables", rt.tables_markdown(tab), tab)
     rf.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=tab)
     _log(f"== reduced model: phase diagram at Delta = 0.43 ({grid} x {grid}) and TT angle ==")
     pd = rf.plot_phase_diagram(os.path.join(out, "fig1_phase_diagram.png"), data=data)
@@ -311,10 +311,7 @@ def cmd_coefficients(args):
         mds.append(md)
         if out:
             lam = result["lam"]
-            with open(os.path.join(out, f"coefficients_lam{lam:g}.md"), "w") as fh:
-                fh.write(md)
-            with open(os.path.join(out, f"coefficients_lam{lam:g}.json"), "w") as fh:
-                json.dump(to_jsonable(result), fh, indent=2)
+            _write_table(out, f"coefficients_lam{lam:g}", md, result)
     _emit(_per_lam_result(found, seconds, sw), args.json, "\n".join(mds))
     return 0
 
@@ -369,14 +366,12 @@ def cmd_full_lambda_c(args):
     out = _out_dir(args)
     if out:
         name = f"full_lambda_c_delta{args.delta:g}_ca{args.ca:g}"
-        with open(os.path.join(out, name + ".md"), "w") as fh:
-            fh.write("| Delta | Ca | p | full lambda_c | error | kind | reduced lambda_c | kind |\n"
+        _write_table(out, name,
+                     "| Delta | Ca | p | full lambda_c | error | kind | reduced lambda_c | kind |\n"
                      "|---|---|---|---|---|---|---|---|\n"
                      f"| {args.delta:g} | {args.ca:g} | {args.degree} | "
                      f"{result['lambda_c']:.6g} | {result['error_estimate']:.1e} | "
-                     f"{result['kind']} | {red['lambda_c']:.6g} | {red['kind']} |\n")
-        with open(os.path.join(out, name + ".json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
+                     f"{result['kind']} | {red['lambda_c']:.6g} | {red['kind']} |\n", result)
     _emit(result, args.json, summary)
     return 0
 
@@ -412,10 +407,7 @@ def cmd_full_tables(args):
     md = study_markdown({"lambda_c": lc})
     out = _out_dir(args)
     if out:
-        with open(os.path.join(out, "full_tables.md"), "w") as fh:
-            fh.write(md)
-        with open(os.path.join(out, "full_tables.json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
+        _write_table(out, "full_tables", md, result)
         plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
         _log(f"wrote {out}/full_tables.md, {out}/full_tables.json, {out}/full_lambda_c.png")
     _emit(result, args.json, md)
@@ -446,13 +438,11 @@ def cmd_tt_angle(args):
     out = _out_dir(args)
     if out:
         name = f"tt_angle_delta{args.delta:g}_lam{args.lam:g}_ca{args.ca:g}"
-        with open(os.path.join(out, name + ".md"), "w") as fh:
-            fh.write("| Delta | lambda | Ca | p | full (rad) | reduced (rad) | LOT (rad) |\n"
+        _write_table(out, name,
+                     "| Delta | lambda | Ca | p | full (rad) | reduced (rad) | LOT (rad) |\n"
                      "|---|---|---|---|---|---|---|\n"
                      f"| {args.delta:g} | {args.lam:g} | {args.ca:g} | {args.degree} | "
-                     f"{result['full']:.7f} | {result['reduced']} | {result['lot']} |\n")
-        with open(os.path.join(out, name + ".json"), "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=2)
+                     f"{result['full']:.7f} | {result['reduced']} | {result['lot']} |\n", result)
     _emit(result, args.json, summary)
     return 0
 
