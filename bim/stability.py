@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import NoSteadyState
-from .rates import dfdt_coeffs
 from .steady import (
-    COMPLEX_STEP,
+    BRANCH_JUMP,
     TankTreading,
     _is_planar,
+    complex_step_block,
     direct_lambda,
     manifold_gradients,
     symmetry_classes,
@@ -53,9 +53,6 @@ BLOCK_NAMES = {0: "inversion-even, z-even (TT)", 1: "inversion-even, z-odd",
 HOPF_IMAG_TOL = 1e-6
 #: relative accuracy to which :func:`critical_lambda` locates λ_c
 LAMBDA_RTOL = 1e-4
-#: continuation: largest distance of the corrected state from the (linear) predictor,
-#: relative to the step between states, accepted without halving the step
-BRANCH_JUMP = 0.8
 #: smallest continuation step in log λ
 MIN_LOG_STEP = 0.01
 #: relative half-width of the bracket placed around the coarse degree's λ_c at the final
@@ -73,16 +70,9 @@ def block_jacobians(coeffs, p, lam, kappa, flow, classes=None, planar=True):
     cls = symmetry_classes(p, planar)
     want = sorted(set(cls)) if classes is None else classes
     out = {}
-    base = np.asarray(coeffs, dtype=float).astype(complex)
     for b in want:
         idx = np.flatnonzero(cls == b)
-        J = np.empty((idx.size, idx.size))
-        for j, k in enumerate(idx):
-            e = base.copy()
-            e[k] += 1j * COMPLEX_STEP
-            F, _ = dfdt_coeffs(e, p, lam, kappa, flow)
-            J[:, j] = F[idx].imag / COMPLEX_STEP
-        out[b] = (idx, J)
+        out[b] = (idx, complex_step_block(coeffs, p, lam, kappa, flow, idx))
     return out
 
 

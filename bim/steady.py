@@ -242,6 +242,19 @@ def _check(excess_area, lam, kappa, degree, flow):
     return float(excess_area), float(lam), float(kappa), int(degree), np.array(G, float)
 
 
+def complex_step_block(coeffs, p, lam, kappa, flow, idx):
+    """Block ``∂F[idx]/∂c[idx]`` (n, n) of the Jacobian of the ∂t f coefficients, column by
+    column by complex steps ``Im F(c + i h e_k)/h`` (h = :data:`COMPLEX_STEP`)."""
+    base = np.asarray(coeffs, dtype=float).astype(complex)
+    J = np.empty((idx.size, idx.size))
+    for j, k in enumerate(idx):
+        e = base.copy()
+        e[k] += 1j * COMPLEX_STEP
+        F, _ = dfdt_coeffs(e, p, lam, kappa, flow)
+        J[:, j] = F[idx].imag / COMPLEX_STEP
+    return J
+
+
 class _Problem:
     """F, the projected residual and its Jacobian at one degree (counts the solves)."""
 
@@ -286,14 +299,8 @@ class _Problem:
     def jacobian(self, c):
         """TT-block Jacobian of F (nb, nb) by complex steps."""
         t = time.perf_counter()
-        nb = self.idx.size
-        J = np.empty((nb, nb))
-        for j, k in enumerate(self.idx):
-            e = c.astype(complex)
-            e[k] += 1j * COMPLEX_STEP
-            F, _ = dfdt_coeffs(e, self.p, self.lam, self.kappa, self.G)
-            J[:, j] = F[self.idx].imag / COMPLEX_STEP
-        self.n_complex += nb
+        J = complex_step_block(c, self.p, self.lam, self.kappa, self.G, self.idx)
+        self.n_complex += self.idx.size
         self.t_jac += time.perf_counter() - t
         return J
 
