@@ -1,0 +1,91 @@
+"""Fig. 1 at Δ = 0.43 from the full equations beside the reduced model (issue 9 c).
+
+Runs :func:`validation.fig1.run_fig1` through the sweep layer (a dask LocalCluster by default,
+``--serial``, ``--workers N`` or ``--scheduler ADDRESS``) with a resumable result store (default
+``out/full_fig1_store``): an interrupted run resumes where it stopped. Writes
+``data/full_fig1.json`` (with the command that remakes it, the machine and the per-task
+seconds) and ``out/full_fig1.md``, ``out/full_fig1.png``.
+
+    python scripts/full_fig1.py --serial        # the study (FIG1_STUDY)
+    python scripts/full_fig1.py --quick --serial  # a smoke run (QUICK_FIG1), not stored in data/
+"""
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+def _task_seconds(result):
+    """Per-task seconds (as each task measured itself; from the store when cached)."""
+    rows = []
+    for r in result["border"]["rows"]:
+        for key in ("full", "check"):
+            t = r[key]
+            if t is not None:
+                rows.append({"task": "full_lambda_c_kappa", "ca": r["ca"], "degree": t["degree"],
+                             "seconds": t["seconds"]})
+    for c in result["border"]["block_checks"]:
+        rows.append({"task": "block_check", "ca": c["ca"], "lam": c["lam"],
+                     "degree": c["degree"], "seconds": c["seconds"]})
+    for pt in result["evolution"]["points"]:
+        rows.append({"task": "reduced_start", "ca": pt["ca"], "lam": pt["lam"],
+                     "seconds": pt["reduced"]["seconds"]})
+        rows.append({"task": "full_evolution_point", "ca": pt["ca"], "lam": pt["lam"],
+                     "degree": pt["full"]["degree"], "seconds": pt["full"]["seconds"]})
+    return rows
+
+
+def main(argv=None):
+    from validation.fig1 import FIG1_STUDY, QUICK_FIG1, run_fig1
+    from validation.output import to_jsonable
+    from validation.sweep import Sweeper
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="a smoke run (QUICK_FIG1)")
+    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_fig1_store"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "out"))
+    ap.add_argument("--data", default=None,
+                    help="JSON result (default data/full_fig1.json; with --quick "
+                         "out/full_fig1_quick.json)")
+    ap.add_argument("--serial", action="store_true")
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--fresh", action="store_true", help="ignore the store")
+    args = ap.parse_args(argv)
+    data = args.data or (os.path.join(ROOT, "out", "full_fig1_quick.json") if args.quick
+                         else os.path.join(ROOT, "data", "full_fig1.json"))
+    t0 = time.perf_counter()
+    with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
+                 workers=args.workers, fresh=args.fresh) as sw:
+        result = run_fig1(sw, QUICK_FIG1 if args.quick else FIG1_STUDY, out=args.out,
+                          progress_log=lambda m: print(m, file=sys.stderr, flush=True))
+        stats = dict(sw.stats)
+    result["wall_seconds"] = time.perf_counter() - t0
+    result["sweep"] = {"engine": sw.engine, "store": os.path.relpath(args.store, ROOT), **stats}
+    result["task_seconds"] = _task_seconds(result)
+    result["command"] = ("python scripts/full_fig1.py" + (" --quick" if args.quick else "")
+                         + (" --serial" if args.serial else "")
+                         + (f" --workers {args.workers}" if args.workers else ""))
+    result["script"] = "scripts/full_fig1.py"
+    result["machine"] = {"cores": os.cpu_count(), "processor": platform.machine(),
+                         "python": platform.python_version(),
+                         "load_average": list(os.getloadavg()),
+                         "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+                         "numba_threads": os.environ.get("NUMBA_NUM_THREADS")}
+    os.makedirs(os.path.dirname(data), exist_ok=True)
+    with open(data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    print(f"wrote {data}, {args.out}/full_fig1.md and {args.out}/full_fig1.png in "
+          f"{result['wall_seconds']:.0f} s (tasks' own time {stats['seconds_tasks']:.0f} s; "
+          f"{stats['computed']} computed, {stats['cached']} from the store)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
