@@ -28,8 +28,9 @@ being preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rate
 
 Branch. Several steady states coexist (MATH.md §11); Newton starts from the leading-order
 shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`) and otherwise
-follows the TT branch from there by continuation (in κ, then in λ); :class:`NoSteadyState`
-says where the branch ended.
+follows the TT branch from there by continuation (in κ, then in λ); where Newton from the
+leading-order shape is not trusted (Δ above :data:`DELTA_ENTRY`), the branch is entered by
+continuation in Δ from DELTA_ENTRY. :class:`NoSteadyState` says where the branch ended.
 """
 
 import time
@@ -76,6 +77,13 @@ MIN_LAM_STEP = 1e-3
 #: continuation: largest distance of the corrected state from the linear predictor,
 #: relative to the step between states, accepted (else the step is halved)
 BRANCH_JUMP = 0.8
+#: continuation in Δ, the entry of the branch above DELTA_ENTRY: Newton from the
+#: leading-order shape fails there (measured at Δ = 0.1, λ = 7, κ = 30 and at Δ = 0.43 for
+#: λ ≤ 2.7, κ = 3 and 30, p = 6) or lands on another steady state (Δ = 0.43, λ = 1, κ = 10);
+#: geometric steps of DELTA_STEP in Δ (square-rooted on failure, down to MIN_DELTA_STEP)
+DELTA_ENTRY = 0.05
+DELTA_STEP = 1.6
+MIN_DELTA_STEP = 1.01
 #: excess area above which the radial graph is not attempted (a 2:1 spheroid has Δ ≈ 0.9)
 MAX_EXCESS_AREA = 3.0
 
@@ -244,14 +252,26 @@ def _check(excess_area, lam, kappa, degree, flow):
 
 def complex_step_block(coeffs, p, lam, kappa, flow, idx):
     """Block ``∂F[idx]/∂c[idx]`` (n, n) of the Jacobian of the ∂t f coefficients, column by
-    column by complex steps ``Im F(c + i h e_k)/h`` (h = :data:`COMPLEX_STEP`)."""
-    base = np.asarray(coeffs, dtype=float).astype(complex)
+    column by complex steps ``Im F(c + i h e_k)/h`` (h = :data:`COMPLEX_STEP`).
+
+    The complex solves are linearised about the real solve at c
+    (:func:`bim.solver.solve_complex_steps`: one real factorisation for all columns, the
+    complex shape's operator applied to the real solution only); equal to the column-by-
+    column complex solves ``dfdt_coeffs(c + i h e_k)`` to rounding (tests/test_bim_speed_steps.py).
+    """
+    from .solver import ConvergenceWarning, solve_complex_steps
+
+    base = np.asarray(coeffs, dtype=float)
+    idx = np.asarray(idx)
+    surf = Surface(base, p)
+    E = np.zeros((idx.size, base.size))
+    E[np.arange(idx.size), idx] = 1.0
+    with warnings.catch_warnings():  # as dfdt_coeffs(quiet=True): the dynamics checks
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        _, sols = solve_complex_steps(surf, lam, kappa, flow, E, COMPLEX_STEP)
     J = np.empty((idx.size, idx.size))
-    for j, k in enumerate(idx):
-        e = base.copy()
-        e[k] += 1j * COMPLEX_STEP
-        F, _ = dfdt_coeffs(e, p, lam, kappa, flow)
-        J[:, j] = F[idx].imag / COMPLEX_STEP
+    for j, sol in enumerate(sols):
+        J[:, j] = surf.grid.analysis(sol.dfdt.imag)[idx] / COMPLEX_STEP
     return J
 
 
@@ -383,6 +403,47 @@ def direct_lambda(excess_area):
     return max(0.0, (room - 32.0) / 23.0)
 
 
+def _entry(excess_area, lam0, kappa0, pc, flow, solve, history, kw):
+    """TT state at (Δ, λ0, κ0), degree pc: Newton from the leading-order shape up to
+    :data:`DELTA_ENTRY`; above it, continuation in Δ from DELTA_ENTRY at the same (λ0, κ0)
+    (λ0 ≤ direct_lambda(Δ) is in the direct range at every smaller Δ). The predictor is
+    linear in ε = √Δ (the deformation is O(ε)); a step is halved when the corrector fails or
+    lands far from the predictor."""
+    if excess_area <= DELTA_ENTRY:
+        return solve(lam0, kappa0, pc, leading_order_shape(excess_area, lam0, pc, flow))
+    d = DELTA_ENTRY
+    state = tank_treading(d, lam0, kappa0, pc, flow=flow, **kw)
+    pts = [(np.sqrt(d), state.surface.coeffs)]
+    step = DELTA_STEP
+    while d != excess_area:
+        d_new = min(excess_area, d * step)
+        e_new = np.sqrt(d_new)
+        if len(pts) >= 2:
+            (e1, c1), (e2, c2) = pts[-2], pts[-1]
+            guess = c2 + (e_new - e2) / (e2 - e1) * (c2 - c1)
+        else:
+            guess = pts[-1][1] * (e_new / pts[-1][0])
+        try:
+            st = tank_treading(d_new, lam0, kappa0, pc, flow=flow, guess=guess, **kw)
+            history.extend(st.history)
+            jump = (np.linalg.norm(st.surface.coeffs - guess)
+                    / max(np.linalg.norm(st.surface.coeffs - pts[-1][1]), 1e-300))
+            if len(pts) >= 2 and jump > BRANCH_JUMP:
+                raise NoSteadyState(f"corrector {jump:.2f} steps from the predictor")
+        except NoSteadyState as err:
+            if step < MIN_DELTA_STEP:
+                raise NoSteadyState(
+                    f"no TT state at Δ = {excess_area:g}, λ = {lam0:g}, κ = {kappa0:g}: the "
+                    f"branch followed in Δ from {DELTA_ENTRY:g} ends near Δ = {d:.6g} ({err})",
+                    residual=err.residual, history=history) from None
+            step = np.sqrt(step)
+            continue
+        pts.append((e_new, st.surface.coeffs))
+        state, d = st, d_new
+        step = min(step * step, DELTA_STEP)
+    return state
+
+
 def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
     """TT state at (λ, κ) following the branch from (λ0, κ0): geometric continuation in κ
     at λ0, then in λ at κ (linear predictor, step halved when the corrector fails or lands
@@ -400,7 +461,7 @@ def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
             solves[key] += st.timings[key]
         return st
 
-    state = solve(lam0, kappa0, pc, leading_order_shape(excess_area, lam0, pc, flow))
+    state = _entry(excess_area, lam0, kappa0, pc, flow, solve, history, kw)
     for name, start, target in (("kappa", kappa0, kappa), ("lam", lam0, lam)):
         if start == target:
             continue
@@ -494,13 +555,20 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
     t0 = time.perf_counter()
     lam0 = min(lam, direct_lambda(excess_area))
     kappa0 = min(kappa, KAPPA_DIRECT)
+    kw = dict(tol=tol, maxiter=maxiter, coarse_degree=coarse_degree, method=method,
+              chord_maxiter=chord_maxiter)
     if guess is None and (lam0, kappa0) != (lam, kappa):
         # far from the leading-order regime the projected equations have other solutions
         # (MATH.md §11; at large κ spurious ones with ∂t f along the manifold normals and
         # an eigenvalue ∝ κ): follow the TT branch from (λ0, κ0) instead
         return _branch(excess_area, lam, kappa, p, None if flow is None else G, lam0,
-                       kappa0, tol=tol, maxiter=maxiter, coarse_degree=coarse_degree,
-                       method=method, chord_maxiter=chord_maxiter)
+                       kappa0, **kw)
+    if guess is None and excess_area > DELTA_ENTRY:
+        # above DELTA_ENTRY Newton from the leading-order shape may land on another steady
+        # state (measured at Δ = 0.43, λ = 1, κ = 10, p = 6: inclination 0.641, eigenvalue
+        # +2.46, against the branch's stable 0.598): enter the branch by continuation in Δ
+        return _branch(excess_area, lam, kappa, p, None if flow is None else G, lam, kappa,
+                       **kw)
     if guess is None:
         c = leading_order_shape(excess_area, lam, p, None if flow is None else G)
     else:

@@ -151,3 +151,22 @@ def test_branch_is_followed_beyond_the_direct_range():
     assert "branch" in tt.timings
     assert 0 < tt.inclination < np.pi / 4
     assert bim.spectrum(tt, [0]).leading.real < 0
+
+
+@pytest.mark.slow
+def test_large_excess_area_enters_the_branch_by_continuation_in_delta():
+    """Δ = 0.43 (Fig. 1), λ = 1, Ca = 0.1, p = 6: Newton from the leading-order shape lands on
+    another steady state (inclination 0.641, a real eigenvalue +2.46 in the TT block, measured);
+    without a guess, the branch is entered by continuation in Δ from DELTA_ENTRY and gives
+    the stable TT state (inclination 0.598, leading eigenvalue −2.76), on the manifold."""
+    d, lam, kappa, p = 0.43, 1.0, 10.0, 6
+    other = bim.tank_treading(d, lam, kappa, p,
+                              guess=bim.steady.leading_order_shape(d, lam, p))
+    assert bim.spectrum(other, [0]).leading.real > 0
+    tt = bim.tank_treading(d, lam, kappa, p)
+    assert "branch" in tt.timings
+    assert bim.spectrum(tt, [0]).leading.real < 0
+    assert 0 < tt.inclination < other.inclination
+    s = bim.Surface(tt.surface.coeffs, p, upsample=3 * p)
+    assert abs(s.volume() - 4 * np.pi / 3) < MANIFOLD_TOL * 4 * np.pi / 3
+    assert abs(s.area() - (4 * np.pi + d)) < MANIFOLD_TOL * 4 * np.pi
