@@ -2,7 +2,8 @@
 
 At each Δ and each limit (Ca → 0 as κ̄ = 100, Ca → ∞ as κ̄ = 0.004, and Ca = 10), the TT
 state of the full equations is solved at λ = 0.9 × the reduced model's λ_c (the part of the
-branch that λ_c depends on) at increasing degrees p, and its top-degree tail
+branch that λ_c depends on) at increasing degrees p (the first by following the branch, each
+next one by Newton from the state of the degree below), and its top-degree tail
 (:func:`validation.full.shape_tail`: fraction of the deformation's L2 norm in the two top
 degrees) is recorded against :data:`validation.full.TAIL_TOL`. The ladder stops at the first
 resolved degree, or at ``--max-degree``. Writes ``data/full_resolution.json``.
@@ -47,12 +48,14 @@ def main(argv=None):
             lam = 0.9 * lc_red
             row = {"case": case, "delta": delta, "kappa_bar": kb, "lam": lam,
                    "reduced_lambda_c": lc_red, "ladder": [], "resolved_degree": None}
+            prev = None  # each degree starts from the state of the one below (one branch)
             for p in args.degrees:
                 t0 = time.perf_counter()
                 try:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
-                        tt = bim.tank_treading(delta, lam, kb / eps, p)
+                        tt = bim.tank_treading(delta, lam, kb / eps, p, guess=prev)
+                    prev = tt.surface
                     tail = shape_tail(tt.surface)
                     item = {"degree": p, "tail": tail, "residual": float(tt.residual),
                             "inclination": float(tt.inclination)}
