@@ -153,3 +153,34 @@ def test_full_tables_slopes_equal_the_closed_forms_within_their_error_bars(capsy
         f = e["full"]
         assert {"slope", "offset", "slope_error", "offset_error", "points"} <= set(f)
         assert abs(f["slope"] - slopes[key]) <= f["slope_error"], (key, f)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(lams=[3.0]), "ascending"),
+    (dict(lams=[3.0, 2.0]), "ascending"),
+    (dict(kappa_bar=0.0), "kappa_bar"),
+    (dict(delta=-0.1), "excess area"),
+])
+def test_branch_scan_rejects_bad_input(kwargs, match):
+    args = dict(delta=0.05, kappa_bar=0.2, degree=4, lams=[2.0, 3.0])
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        full.full_branch_scan(**args)
+
+
+def test_branch_scan_follows_the_same_state_as_tank_treading():
+    """Each λ of the scan is Newton from the extrapolated branch; at λ = 3 it is the state
+    bim.tank_treading finds on its own (both converged to Newton's 1e-10 on the projected
+    residual: measured differences 1.3e-12 in the inclination, 3.3e-12 relative in the
+    leading eigenvalue, p = 4)."""
+    import bim
+
+    d, kb, p = 0.05, 0.2, 4
+    scan = full.full_branch_scan(d, kb, p, [1.0, 2.0, 3.0])
+    tt = bim.tank_treading(d, 3.0, kb / math.sqrt(d), p)
+    row = scan["rows"][-1]
+    assert row["lam"] == 3.0 and scan["ended"] is None
+    assert abs(row["inclination"] - tt.inclination) < 1e-10
+    sig = bim.spectrum(tt, [0]).eigenvalues[0]
+    assert abs(complex(*row["eigenvalues"][0]) - sig) < 1e-10 * abs(sig)
+    assert row["re_over_kappa_bar"] == pytest.approx(sig.real / kb, rel=1e-8)

@@ -43,7 +43,7 @@ import numpy as np
 
 __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "check_resolved", "preflight", "KAPPA_BAR_CA0", "full_tt_angle", "reduced_tt_angle",
-           "full_lambda_c_kappa",
+           "full_lambda_c_kappa", "full_branch_scan",
            "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
            "closed_form_slopes", "lambda_c_study", "angle_study", "study_markdown",
            "plot_lambda_c_full", "plot_angles", "QUICK_STUDY", "FULL_STUDY"]
@@ -51,6 +51,8 @@ __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
 #: largest fraction of the deformation's L2 norm (degree 0 excluded) in the two top degrees of
 #: a TT shape accepted as resolved by the radial graph of that degree
 TAIL_TOL = 1e-4
+#: smallest λ step (relative) of :func:`full_branch_scan` before the branch is declared ended
+BRANCH_SCAN_MIN_STEP = 1e-3
 _FULL_DEPS = ("bim", "reduced", "validation.full")
 _REDUCED_DEPS = ("reduced", "validation.full")
 
@@ -243,7 +245,78 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
             "n_evaluations": len(cr.history), "seconds": time.perf_counter() - t0}
 
 
-full_tt_angle.sweep_deps = full_lambda_c_kappa.sweep_deps = _FULL_DEPS
+def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> dict:
+    """The TT branch of the full equations at (Δ, κ̄) followed over ``lams`` (ascending), with
+    the leading eigenvalues at each λ: the raw material of the Ca → ∞ question, where the
+    leading pair is within 1e-4 of the imaginary axis and λ_c is a sign change of Re σ.
+
+    The first λ is entered by :func:`bim.tank_treading` (branch following); each next one by
+    Newton from the linear extrapolation of the last two states, the step halved (the
+    intermediate λ recorded too) when Newton fails, down to :data:`BRANCH_SCAN_MIN_STEP` of λ,
+    where the branch is declared ended (``ended``).
+
+    Returns
+    -------
+    dict
+        the inputs and ``rows``: per λ ``lam``, ``inclination``, ``tension_mean``,
+        ``residual``, ``tail``, ``eigenvalues`` (the ``n_eigs`` of largest real part, as
+        [re, im]), ``blocks`` (their classes), ``re_over_kappa_bar`` (leading Re σ / κ̄);
+        ``crossings`` (linear interpolation of the leading Re σ's sign changes between rows),
+        ``ended``, ``seconds``.
+    """
+    import bim
+
+    delta = _check_delta(delta)
+    eps = math.sqrt(delta)
+    kb = float(kappa_bar)
+    if not kb > 0:
+        raise ValueError(f"kappa_bar must be > 0, got {kappa_bar!r}")
+    lams = [float(x) for x in lams]
+    if len(lams) < 2 or any(b <= a for a, b in zip(lams, lams[1:])):
+        raise ValueError("lams must be at least two ascending values")
+    t0 = time.perf_counter()
+    kappa, p = kb / eps, int(degree)
+    cls = None if classes is None else [int(c) for c in classes]
+    rows, states, ended = [], [], None
+    todo = list(lams)
+    while todo and ended is None:
+        lam = todo[0]
+        guess = None
+        if len(states) >= 2:
+            (l1, c1), (l2, c2) = states[-2], states[-1]
+            guess = c2 + (lam - l2) / (l2 - l1) * (c2 - c1)
+        elif states:
+            guess = states[-1][1]
+        try:
+            tt = bim.tank_treading(delta, lam, kappa, p, guess=guess)
+        except bim.NoSteadyState as exc:
+            gap = lam - states[-1][0] if states else 0.0
+            if states and gap > BRANCH_SCAN_MIN_STEP * lam:  # refine towards the target
+                todo.insert(0, states[-1][0] + 0.5 * gap)
+                continue
+            ended = {"lam": lam, "failure": str(exc)}
+            break
+        todo.pop(0)
+        sp = bim.spectrum(tt, cls)
+        ev, bl = sp.eigenvalues[:int(n_eigs)], sp.blocks[:int(n_eigs)]
+        states.append((lam, tt.surface.coeffs))
+        rows.append({"lam": lam, "inclination": float(tt.inclination),
+                     "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
+                     "tail": shape_tail(tt.surface),
+                     "eigenvalues": [[float(z.real), float(z.imag)] for z in ev],
+                     "blocks": [int(b) for b in bl],
+                     "re_over_kappa_bar": float(ev[0].real) / kb})
+    crossings = []
+    for a, b in zip(rows, rows[1:]):
+        ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
+        if (ra < 0) != (rb < 0):
+            crossings.append(a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb))
+    return {"delta": delta, "kappa_bar": kb, "degree": p, "lams": lams, "classes": cls,
+            "rows": rows, "crossings": crossings, "ended": ended,
+            "seconds": time.perf_counter() - t0}
+
+
+full_tt_angle.sweep_deps = full_branch_scan.sweep_deps = full_lambda_c_kappa.sweep_deps = _FULL_DEPS
 reduced_tt_angle.sweep_deps = _REDUCED_DEPS
 
 

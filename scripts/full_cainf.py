@@ -1,0 +1,103 @@
+"""The Ca → ∞ question (issue 9 b): the full equations' TT branch at small κ̄ near the
+reduced model's λ_c∞, with the leading eigenvalues along it.
+
+At small κ̄ the leading complex pair of the TT state lies within ~1e-4 of the imaginary axis
+(docs/dynamics.md), so λ_c∞ is a sign change of a small Re σ. This scan records Re σ(λ) and
+Re σ/κ̄ at several κ̄, degrees and Δ (one :func:`validation.full.full_branch_scan` task per
+(Δ, κ̄, p), through the sweep layer): whether Re σ/κ̄ has a limit as κ̄ → 0 and as p grows
+decides whether the full equations' λ_c∞ is well posed, and the crossings give it.
+Writes ``data/full_cainf.json`` and ``out/full_cainf.png``.
+
+    python scripts/full_cainf.py [--deltas 0.01 0.02 0.05] [--kappa-bars 2e-3 5e-4]
+                                 [--degrees 6 8] [--n 17] [--serial | --workers N]
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+def plot(path, result):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scans = result["scans"]
+    deltas = sorted({s["delta"] for s in scans})
+    fig, axes = plt.subplots(1, len(deltas), figsize=(4.2 * len(deltas), 3.6), squeeze=False)
+    for ax, d in zip(axes[0], deltas):
+        for s in (s for s in scans if s["delta"] == d):
+            lam = [r["lam"] for r in s["rows"]]
+            y = [r["re_over_kappa_bar"] for r in s["rows"]]
+            ax.plot(lam, y, marker=".", label=f"κ̄={s['kappa_bar']:g}, p={s['degree']}")
+        red = result["reduced"][str(d)]
+        ax.axvline(red, color="k", ls="--", lw=0.8, label=f"reduced λ_c∞ = {red:.2f}")
+        ax.axhline(0.0, color="gray", lw=0.5)
+        ax.set_xlabel("λ")
+        ax.set_ylabel("leading Re σ / κ̄")
+        ax.set_title(f"Δ = {d:g}")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None):
+    from validation.full import full_branch_scan
+    from validation.output import to_jsonable
+    from validation.sweep import Sweeper
+    from validation.tasks import lambda_c_point
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--deltas", type=float, nargs="+", default=[0.01, 0.02, 0.05])
+    ap.add_argument("--kappa-bars", type=float, nargs="+", default=[2e-3, 5e-4])
+    ap.add_argument("--degrees", type=int, nargs="+", default=[6, 8])
+    ap.add_argument("--n", type=int, default=17, help="λ points per scan")
+    ap.add_argument("--lo", type=float, default=0.6, help="first λ / reduced λ_c∞")
+    ap.add_argument("--hi", type=float, default=1.4, help="last λ / reduced λ_c∞")
+    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_cainf_store"))
+    ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_cainf.json"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "out"))
+    ap.add_argument("--serial", action="store_true")
+    ap.add_argument("--workers", type=int, default=None)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
+    inputs = []
+    for d in args.deltas:
+        lams = np.linspace(args.lo, args.hi, args.n) * reduced[str(d)]
+        for p in args.degrees:
+            for kb in args.kappa_bars:
+                inputs.append({"delta": d, "kappa_bar": kb, "degree": p,
+                               "lams": [float(x) for x in lams], "classes": [0]})
+    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
+        scans = sw.map(full_branch_scan, inputs, desc="Ca -> inf branch scans")
+        stats = dict(sw.stats)
+    result = {"scans": scans, "reduced": reduced, "settings": vars(args),
+              "wall_seconds": time.perf_counter() - t0, "sweep": stats,
+              "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
+              "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
+    os.makedirs(os.path.dirname(args.data), exist_ok=True)
+    with open(args.data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    os.makedirs(args.out, exist_ok=True)
+    plot(os.path.join(args.out, "full_cainf.png"), result)
+    for s in scans:
+        print(f"Δ={s['delta']:g} κ̄={s['kappa_bar']:g} p={s['degree']}: crossings "
+              f"{[round(c, 3) for c in s['crossings']]} (reduced {reduced[str(s['delta'])]:.3f})"
+              f" ended={None if s['ended'] is None else s['ended']['lam']} "
+              f"{s['seconds']:.0f} s", file=sys.stderr)
+    print(f"wrote {args.data}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
