@@ -33,7 +33,7 @@ def plot(path, result):
     scans = result["scans"]
     deltas = sorted({s["delta"] for s in scans})
     fig, axes = plt.subplots(1, len(deltas), figsize=(4.2 * len(deltas), 3.6), squeeze=False)
-    for ax, d in zip(axes[0], deltas):
+    for ax, d in zip(axes[0], deltas, strict=True):
         for s in (s for s in scans if s["delta"] == d):
             lam = [r["lam"] for r in s["rows"]]
             y = [r["re_over_kappa_bar"] for r in s["rows"]]

@@ -3,6 +3,12 @@
 Usage::
 
     python scripts/full_lambda_c0.py [--store DIR] [--degrees 6 8] [--serial]
+    python scripts/full_lambda_c0.py --deltas 0.1 0.2 --degrees 8 10 --merge  # add Δ
+
+``--merge`` keeps the rows already in data/full_lambda_c0.json for the (Δ, p) not computed
+now, so that larger Δ can be added at the higher degrees they need (data/full_resolution.json);
+each fit then uses, at each Δ, the row of the highest degree, and the p error of a Δ is the
+change from the next lower degree there.
 
 For Δ = 0.01, 0.02, 0.05 and each degree, λ_c at κ̄ = 25, 50, 100
 (validation.full.KAPPA_BAR_CA0; TT block monitored, tasks of validation.full, run through
@@ -58,60 +64,107 @@ def main(argv=None):
     ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_study_store"))
     ap.add_argument("--degrees", type=int, nargs="+", default=[6, 8])
     ap.add_argument("--serial", action="store_true")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--deltas", type=float, nargs="+", default=list(DELTAS))
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the stored rows of the (Δ, p) not computed in this run")
+    ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_lambda_c0.json"))
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    red = {d: lambda_c_point(d, 0.0)[0] for d in DELTAS}
+    deltas = [float(d) for d in args.deltas]
+    red = {d: lambda_c_point(d, 0.0)[0] for d in deltas}
     inputs, where = [], []
-    for d in DELTAS:
+    for d in deltas:
         for p in args.degrees:
             for k in KAPPA_BAR_CA0:
                 inputs.append({"delta": d, "kappa_bar": float(k), "degree": p,
                                "lam_start": max(1.0, 0.5 * red[d]), "classes": [0],
                                "rtol": 1e-5, "record_failure": True, "check": False})
                 where.append((d, p))
-    with Sweeper(store=args.store, serial=args.serial) as sw:
+    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
         found = sw.map(full_lambda_c_kappa, inputs, desc="full lambda_c0")
     groups = {}
     for w, r in zip(where, found, strict=True):
         groups.setdefault(w, []).append(r)
     slope = closed_form_slopes()["lambda_c0"]
-    rows, fits = [], {}
+    rows = []
     for p in args.degrees:
-        vals, errs = [], []
-        for d in DELTAS:
+        for d in deltas:
             g = groups[(d, p)]
+            bad = [r for r in g if r["lambda_c"] is None]
+            if bad:
+                print(f"Δ = {d:g}, p = {p}: no λ_c ({bad[0]['failure']})", file=sys.stderr)
+                continue
             v, ex = extrapolate_limit("ca0", [r["kappa_bar"] for r in g],
                                       [r["lambda_c"] for r in g])
             loc = max(r["error_estimate"] for r in g)
-            vals.append(v)
-            errs.append(ex + loc)
             rows.append(dict(delta=d, degree=p, lambda_c0=v, error=ex + loc,
                              extrapolation_error=ex, location_error=loc,
                              tail=max(r["tail"] for r in g), reduced=red[d],
-                             points=[(r["kappa_bar"], r["lambda_c"]) for r in g]))
-        free = fit_inverse_eps(DELTAS, vals, errs)
-        o, c, oerr = fixed_slope_fit(DELTAS, vals, slope)
-        fits[p] = dict(free=free, fixed_slope=dict(slope=slope, offset=o, eps_coeff=c,
-                                                   offset_error_residual=oerr))
-    red_fit = fixed_slope_fit(DELTAS, [red[d] for d in DELTAS], slope)
-    out = dict(deltas=DELTAS, degrees=args.degrees, kappa_bars=list(KAPPA_BAR_CA0),
-               rows=rows, fits=fits, reduced_fixed_slope=dict(offset=red_fit[0],
-                                                              eps_coeff=red_fit[1]),
+                             points=[(r["kappa_bar"], r["lambda_c"]) for r in g],
+                             seconds=sum(r["seconds"] for r in g)))
+    old_wall = 0.0
+    if args.merge and os.path.exists(args.data):
+        with open(args.data) as fh:
+            old = json.load(fh)
+        new_keys = {(r["delta"], r["degree"]) for r in rows}
+        rows = [r for r in old["rows"] if (r["delta"], r["degree"]) not in new_keys] + rows
+        old_wall = float(old.get("wall_seconds", 0.0))
+    rows.sort(key=lambda r: (r["delta"], r["degree"]))
+    all_deltas = sorted({r["delta"] for r in rows})
+    top = {}
+    for r in rows:  # the highest degree at each Δ, with the change from the next lower one
+        top.setdefault(r["delta"], []).append(r)
+    best = []
+    for d in all_deltas:
+        rs = sorted(top[d], key=lambda r: r["degree"])
+        b = dict(rs[-1])
+        b["degree_error"] = abs(rs[-1]["lambda_c0"] - rs[-2]["lambda_c0"]) if len(rs) > 1 \
+            else None
+        best.append(b)
+    errs = [math.hypot(b["error"], b["degree_error"] or 0.0) for b in best]
+    vals = [b["lambda_c0"] for b in best]
+    fits = {}
+    free = fit_inverse_eps(all_deltas, vals, errs)
+    o, c, oerr = fixed_slope_fit(all_deltas, vals, slope)
+    e = np.sqrt(np.asarray(all_deltas))
+    A = np.stack([np.ones_like(e), e], axis=1) / np.asarray(errs)[:, None]
+    oerr_points = float(np.sqrt(np.linalg.inv(A.T @ A)[0, 0]))
+    fits["best"] = dict(free=free, fixed_slope=dict(
+        slope=slope, offset=o, eps_coeff=c, offset_error_residual=oerr,
+        offset_error_points=oerr_points), degrees=[b["degree"] for b in best],
+        deltas=all_deltas)
+    small = [i for i, d in enumerate(all_deltas) if d <= 0.05]
+    if len(small) >= 3 and len(small) < len(all_deltas):
+        fs = fit_inverse_eps([all_deltas[i] for i in small], [vals[i] for i in small],
+                             [errs[i] for i in small])
+        os_, cs, oerrs = fixed_slope_fit([all_deltas[i] for i in small],
+                                         [vals[i] for i in small], slope)
+        fits["small_delta"] = dict(free=fs, fixed_slope=dict(slope=slope, offset=os_,
+                                                             eps_coeff=cs,
+                                                             offset_error_residual=oerrs),
+                                   deltas=[all_deltas[i] for i in small])
+    red = {d: lambda_c_point(d, 0.0)[0] for d in all_deltas}
+    red_fit = fixed_slope_fit(all_deltas, [red[d] for d in all_deltas], slope)
+    out = dict(deltas=all_deltas, degrees=sorted({r["degree"] for r in rows}),
+               kappa_bars=list(KAPPA_BAR_CA0), rows=rows, best=best, fits=fits,
+               reduced_fixed_slope=dict(offset=red_fit[0], eps_coeff=red_fit[1]),
                closed_form_slope=slope, printed=dict(slope=3.89, offset=1.54),
-               wall_seconds=time.perf_counter() - t0,
+               wall_seconds=old_wall + time.perf_counter() - t0,
                command="python scripts/full_lambda_c0.py " + " ".join(argv or sys.argv[1:]),
                machine=f"{os.cpu_count()} cores")
-    with open(os.path.join(ROOT, "data", "full_lambda_c0.json"), "w") as fh:
+    with open(args.data, "w") as fh:
         json.dump(out, fh, indent=1, default=float)
     print("| Δ | p | full λ_c0 | ± | reduced | full − reduced | tail |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['delta']:g} | {r['degree']} | {r['lambda_c0']:.4f} | {r['error']:.1e} | "
               f"{r['reduced']:.4f} | {r['lambda_c0'] - r['reduced']:+.4f} | {r['tail']:.1e} |")
-    for p, f in fits.items():
+    for name, f in fits.items():
         fr, fx = f["free"], f["fixed_slope"]
-        print(f"p = {p}: free fit slope {fr['slope']:.4f} offset {fr['offset']:.3f}; "
-              f"slope fixed at {slope:.4f}: offset {fx['offset']:.3f} "
+        print(f"{name} (Δ = {f['deltas']}): free fit slope {fr['slope']:.4f} "
+              f"± {fr['slope_error_points']:.2g}, offset {fr['offset']:.3f}; slope fixed at "
+              f"{slope:.4f}: offset {fx['offset']:.3f} "
               f"(± {fx['offset_error_residual'] or math.nan:.2g} from the residual)")
     print(f"reduced model, same Δ, slope fixed: offset {red_fit[0]:.3f}")
 

@@ -272,7 +272,7 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     if not kb > 0:
         raise ValueError(f"kappa_bar must be > 0, got {kappa_bar!r}")
     lams = [float(x) for x in lams]
-    if len(lams) < 2 or any(b <= a for a, b in zip(lams, lams[1:])):
+    if len(lams) < 2 or any(b <= a for a, b in zip(lams, lams[1:], strict=False)):
         raise ValueError("lams must be at least two ascending values")
     t0 = time.perf_counter()
     kappa, p = kb / eps, int(degree)
@@ -307,7 +307,7 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
                      "blocks": [int(b) for b in bl],
                      "re_over_kappa_bar": float(ev[0].real) / kb})
     crossings = []
-    for a, b in zip(rows, rows[1:]):
+    for a, b in zip(rows, rows[1:], strict=False):
         ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
         if (ra < 0) != (rb < 0):
             crossings.append(a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb))
