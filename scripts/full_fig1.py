@@ -8,6 +8,7 @@ seconds) and ``out/full_fig1.md``, ``out/full_fig1.png``.
 
     python scripts/full_fig1.py --serial        # the study (FIG1_STUDY)
     python scripts/full_fig1.py --quick --serial  # a smoke run (QUICK_FIG1), not stored in data/
+    python scripts/full_fig1.py --from-data       # only the table and plot, from the JSON
 """
 
 import argparse
@@ -57,9 +58,23 @@ def main(argv=None):
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--fresh", action="store_true", help="ignore the store")
+    ap.add_argument("--from-data", action="store_true",
+                    help="compute nothing: write the table and the plot from the stored JSON")
     args = ap.parse_args(argv)
     data = args.data or (os.path.join(ROOT, "out", "full_fig1_quick.json") if args.quick
                          else os.path.join(ROOT, "data", "full_fig1.json"))
+    if args.from_data:
+        from validation.fig1 import fig1_markdown, plot_fig1
+
+        with open(data) as fh:
+            result = json.load(fh)
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "full_fig1.md"), "w") as fh:
+            fh.write(fig1_markdown(result))
+        plot_fig1(os.path.join(args.out, "full_fig1.png"), result)
+        print(f"wrote {args.out}/full_fig1.md and {args.out}/full_fig1.png from {data}",
+              file=sys.stderr)
+        return 0
     t0 = time.perf_counter()
     with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
                  workers=args.workers, fresh=args.fresh) as sw:

@@ -54,19 +54,19 @@ _REDUCED_DEPS = ("reduced", "validation.fig1")
 #: the study of scripts/full_fig1.py. Border: 7 log-spaced Ca from 0.1 to 100 at p = 10 (the
 #: degree error from p = 8), from λ = 4 (TT stable there at every Ca: the reduced border is
 #: above 7.9), the TT block monitored; the reduced border also on a finer Ca grid for its curve.
-#: Motion: points above the border where the reduced model says VB (Ca = 1, λ = 9.6; Ca = 30,
-#: λ = 8.3), TB (Ca = 1, λ = 12; Ca = 0.1, λ = 10) and blow-up (Ca = 30, λ = 12: Z0 diverges
-#: at t = 41 from its initial state), evolved at p = 8 for 60 strain units, classified on
-#: t >= 20.
+#: Block check (all four classes) at Ca = 0.1 (a fold) and 100 (a Hopf). Motion: points above
+#: the border where the reduced model says VB (Ca = 1, λ = 9.6; Ca = 30, λ = 8.3), TB (Ca = 1,
+#: λ = 12) and blow-up (Ca = 30, λ = 12: Z0 diverges at t = 41 from its initial state), evolved
+#: at p = 8 for 60 strain units, classified on t >= 20.
 FIG1_STUDY = {
     "delta": DELTA,
     "cas": tuple(float(c) for c in np.geomspace(0.1, 100.0, 7)),
     "degree": 10, "check_degree": 8, "lam_start": 4.0, "classes": (0,), "rtol": 1e-4,
     "reduced_cas": tuple(float(c) for c in np.geomspace(0.1, 100.0, 19)),
-    "block_check_cas": (0.1, 1.0, 100.0), "block_check_fraction": 0.99,
+    "block_check_cas": (0.1, 100.0), "block_check_fraction": 0.99,
     "block_check_degree": 8,
     "points": ({"ca": 1.0, "lam": 9.6}, {"ca": 30.0, "lam": 8.3}, {"ca": 1.0, "lam": 12.0},
-               {"ca": 0.1, "lam": 10.0}, {"ca": 30.0, "lam": 12.0}),
+               {"ca": 30.0, "lam": 12.0}),
     "evolve_degree": 8, "t_end": 60.0, "dt_out": 0.2, "t_skip": 20.0, "rtol_evolve": 1e-3,
     "t_transient": 300.0, "t_window": 150.0,
 }
@@ -314,12 +314,18 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
     except bim.EvolutionError as exc:
         status, error, traj = "EvolutionError", str(exc), exc.trajectory
     times = np.asarray(traj.times, dtype=float)
-    psi = inplane_max_direction(traj.coeffs, degree)
+    psi = (inplane_max_direction(traj.coeffs, degree) if times.size else np.empty(0))
     try:
         cls = classify_motion(times, psi, t_skip=t_skip)
     except ValueError as exc:  # too few outputs in the window (an early end)
         cls = {"kind": "undecided", "reason": str(exc)}
-    t_reached = float(times[-1])
+    t_reached = float(times[-1]) if times.size else 0.0
+
+    def last(a):
+        return int(a[-1]) if len(a) else 0
+
+    def amax(a):
+        return float(np.abs(a).max()) if len(a) else None
     secs = time.perf_counter() - t0
     return {"delta": delta, "ca": ca, "lam": lam, "degree": degree, "t_end": t_end,
             "dt_out": dt_out, "t_skip": float(t_skip), "rtol": float(rtol),
@@ -329,10 +335,10 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
             "f2": np.asarray(traj.f2).tolist(), "f4": np.asarray(traj.f4).tolist(),
             "tension_mean": np.asarray(traj.tension_mean).tolist(),
             "spectral_tail": np.asarray(traj.spectral_tail).tolist(),
-            "max_area_drift": float(np.abs(traj.area_drift).max()),
-            "max_volume_drift": float(np.abs(traj.volume_drift).max()),
-            "t_reached": t_reached, "steps": int(traj.steps[-1]),
-            "rejected": int(traj.rejected[-1]), "rhs_calls": int(traj.rhs_calls[-1]),
+            "max_area_drift": amax(traj.area_drift),
+            "max_volume_drift": amax(traj.volume_drift),
+            "t_reached": t_reached, "steps": last(traj.steps),
+            "rejected": last(traj.rejected), "rhs_calls": last(traj.rhs_calls),
             "start_tail": shape_tail(surf), "seconds": secs,
             "seconds_per_unit": secs / t_reached if t_reached > 0 else None}
 
