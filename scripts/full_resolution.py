@@ -25,6 +25,14 @@ sys.path.insert(0, ROOT)
 CASES = {"ca0": 100.0, "cainf": 0.004, "ca10": None}
 
 
+def _write(args, rows, tail_tol, seconds, argv):
+    out = {"tail_tol": tail_tol, "rows": rows, "seconds": seconds,
+           "command": "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:]),
+           "script": "scripts/full_resolution.py", "machine": f"{os.cpu_count()} cores"}
+    with open(args.data, "w") as fh:
+        json.dump(out, fh, indent=1)
+
+
 def main(argv=None):
     import bim
     from validation.full import TAIL_TOL, shape_tail
@@ -68,12 +76,14 @@ def main(argv=None):
                 if item["tail"] is not None and item["tail"] <= TAIL_TOL:
                     row["resolved_degree"] = p
                     break
+                if item["tail"] is None:  # no state: a higher degree will not find one
+                    break
             rows.append(row)
-    out = {"tail_tol": TAIL_TOL, "rows": rows, "seconds": time.perf_counter() - t_all,
-           "command": "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:]),
-           "script": "scripts/full_resolution.py", "machine": f"{os.cpu_count()} cores"}
-    with open(args.data, "w") as fh:
-        json.dump(out, fh, indent=1)
+            _write(args, rows, TAIL_TOL, time.perf_counter() - t_all, argv)  # partial results
+            if row["resolved_degree"] is None and all(it["tail"] is None
+                                                      for it in row["ladder"][:1]):
+                print(f"  {case} delta={delta:g}: {row['ladder'][0].get('failure')}",
+                      file=sys.stderr, flush=True)
     print(f"wrote {args.data}", file=sys.stderr)
     return 0
 
