@@ -8,7 +8,11 @@ default, ``--serial``, or ``--scheduler ADDRESS``), with a resumable result stor
 ``out/``, ``full_study.md`` and the plots.
 
     python scripts/full_study.py            # the full study (FULL_STUDY)
-    python scripts/full_study.py --quick    # the short version (QUICK_STUDY, as make run)
+    python scripts/full_study.py --quick    # the short version (QUICK_STUDY)
+    python scripts/full_study.py --part angles   # (a) only: data/full_angles.json
+
+The λ_c part of the full study at the degrees the larger Δ need is
+``scripts/full_lambda_c0.py`` (Ca → 0) and ``scripts/full_cainf.py`` (Ca → ∞).
 """
 
 import argparse
@@ -34,21 +38,29 @@ def main(argv=None):
     ap.add_argument("--data", default=None,
                     help="JSON result (default data/full_study.json, "
                          "data/full_study_quick.json with --quick)")
+    ap.add_argument("--part", choices=("all", "angles", "lambda_c"), default="all",
+                    help="run only the TT-angle part (a) or only the lambda_c part (b)")
     ap.add_argument("--serial", action="store_true")
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--workers", type=int, default=None)
     args = ap.parse_args(argv)
-    data = args.data or os.path.join(ROOT, "data", "full_study_quick.json" if args.quick
-                                     else "full_study.json")
+    name = {"all": "full_study", "angles": "full_angles", "lambda_c": "full_lambda_c"}[args.part]
+    data = args.data or os.path.join(ROOT, "data", f"{name}_quick.json" if args.quick
+                                     else f"{name}.json")
+    settings = dict(QUICK_STUDY if args.quick else FULL_STUDY)
+    if args.part == "angles":
+        settings["lc_deltas"] = ()
+    elif args.part == "lambda_c":
+        settings.update(angle_deltas=(), curve_deltas=())
     t0 = time.perf_counter()
     with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
                  workers=args.workers) as sw:
-        result = run_study(args.out, sw, QUICK_STUDY if args.quick else FULL_STUDY,
+        result = run_study(args.out, sw, settings,
                            progress_log=lambda m: print(m, file=sys.stderr, flush=True))
         stats = dict(sw.stats)
     result["wall_seconds"] = time.perf_counter() - t0
     result["sweep"] = {"engine": sw.engine, "store": args.store, **stats}
-    result["command"] = "python scripts/full_study.py" + (" --quick" if args.quick else "")
+    result["command"] = "python scripts/full_study.py " + " ".join(argv or sys.argv[1:])
     result["machine"] = {"cores": os.cpu_count(), "processor": platform.machine(),
                          "python": platform.python_version(),
                          "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}

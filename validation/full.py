@@ -259,8 +259,9 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     -------
     dict
         the inputs and ``rows``: per λ ``lam``, ``inclination``, ``tension_mean``,
-        ``residual``, ``tail``, ``eigenvalues`` (the ``n_eigs`` of largest real part, as
-        [re, im]), ``blocks`` (their classes), ``re_over_kappa_bar`` (leading Re σ / κ̄);
+        ``f2_inclination``, ``residual``, ``tail`` and, unless ``classes`` is ``[]`` (no
+        spectrum), ``eigenvalues`` (the ``n_eigs`` of largest real part, as [re, im]),
+        ``blocks`` (their classes), ``re_over_kappa_bar`` (leading Re σ / κ̄);
         ``crossings`` (linear interpolation of the leading Re σ's sign changes between rows),
         ``ended``, ``seconds``.
     """
@@ -297,17 +298,20 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
             ended = {"lam": lam, "failure": str(exc)}
             break
         todo.pop(0)
-        sp = bim.spectrum(tt, cls)
-        ev, bl = sp.eigenvalues[:int(n_eigs)], sp.blocks[:int(n_eigs)]
         states.append((lam, tt.surface.coeffs))
-        rows.append({"lam": lam, "inclination": float(tt.inclination),
-                     "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
-                     "tail": shape_tail(tt.surface),
-                     "eigenvalues": [[float(z.real), float(z.imag)] for z in ev],
-                     "blocks": [int(b) for b in bl],
-                     "re_over_kappa_bar": float(ev[0].real) / kb})
+        row = {"lam": lam, "inclination": float(tt.inclination),
+               "f2_inclination": f2_inclination(tt.surface),
+               "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
+               "tail": shape_tail(tt.surface)}
+        if cls != []:
+            sp = bim.spectrum(tt, cls)
+            ev, bl = sp.eigenvalues[:int(n_eigs)], sp.blocks[:int(n_eigs)]
+            row.update(eigenvalues=[[float(z.real), float(z.imag)] for z in ev],
+                       blocks=[int(b) for b in bl],
+                       re_over_kappa_bar=float(ev[0].real) / kb)
+        rows.append(row)
     crossings = []
-    for a, b in zip(rows, rows[1:], strict=False):
+    for a, b in zip(rows, rows[1:] if cls != [] else [], strict=False):
         ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
         if (ra < 0) != (rb < 0):
             crossings.append(a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb))
@@ -503,7 +507,7 @@ FULL_STUDY = {"lc_deltas": (0.01, 0.015, 0.02, 0.03, 0.05, 0.07, 0.1), "degrees"
               "angle_deltas": (0.0025, 0.005, 0.01, 0.02, 0.05, 0.1),
               "angle_lams": (0.0, 1.0, 4.0), "angle_cas": (10.0, 100.0), "angle_degree": 8,
               "curve_deltas": (0.02, 0.05, 0.15, 0.24, 0.42), "curve_cas": (10.0, 100.0),
-              "curve_n": 6}
+              "curve_n": 8, "curve_degree": 12}
 
 
 def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
@@ -635,13 +639,14 @@ def _exponent(x, y):
 def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
                 lams=QUICK_STUDY["angle_lams"], cas=QUICK_STUDY["angle_cas"],
                 degree=QUICK_STUDY["angle_degree"], curve_deltas=(), curve_cas=(),
-                curve_n=0) -> dict:
+                curve_n=0, curve_degree=None) -> dict:
     """TT inclination from the full equations, the reduced model and LOT.
 
     ``deltas`` × ``lams`` × ``cas``: the small-Δ convergence, with the fitted exponents (in Δ)
     of full-minus-reduced for the f2 angles (theory: 3/2) and for the volume's axis. The
     curves: at each Δ of ``curve_deltas`` and Ca of ``curve_cas``, ``curve_n`` λ from 0 to 0.9
-    of the reduced λ_c, against λ and Λ.
+    of the reduced λ_c, against λ and Λ, at ``curve_degree`` (default ``degree``), each curve
+    one :func:`full_branch_scan` (a λ where the branch ended has no full value).
 
     Returns
     -------
@@ -655,28 +660,39 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
     t0 = time.perf_counter()
     conv_in = [{"delta": float(d), "lam": float(lam), "ca": float(ca)} for lam in lams
                for ca in cas for d in deltas]
-    curve_in = []
+    curve_in, scans_in = [], []
+    cdeg = int(degree if curve_degree is None else curve_degree)
     for d in curve_deltas:
         for ca in curve_cas:
             lc = lambda_c_point(float(d), float(ca))[0]
-            curve_in += [{"delta": float(d), "lam": float(lam), "ca": float(ca)}
-                         for lam in np.linspace(0.0, 0.9 * lc, int(curve_n))]
+            grid = [float(x) for x in np.linspace(0.0, 0.9 * lc, int(curve_n))]
+            curve_in += [{"delta": float(d), "lam": lam, "ca": float(ca)} for lam in grid]
+            scans_in.append({"delta": float(d), "kappa_bar": math.sqrt(d) / float(ca),
+                             "degree": cdeg, "lams": grid, "classes": []})
     allin = conv_in + curve_in
     full = _map(sweeper, full_tt_angle, [dict(kw, degree=int(degree), check=False)
-                                         for kw in allin],
-                "full TT angle")
+                                         for kw in conv_in], "full TT angle")
+    # a curve is one branch (one task per (Δ, Ca)): each λ starts from the one below
+    scans = _map(sweeper, full_branch_scan, scans_in, "full TT angle curves")
+    for sc in scans:
+        by_lam = {r["lam"]: r for r in sc["rows"]}
+        for lam in sc["lams"]:
+            r = by_lam.get(lam)
+            full.append({"inclination": None, "f2_inclination": None,
+                         "tail": None, "residual": None} if r is None else r)
     red = _map(sweeper, reduced_tt_angle, allin, "reduced TT angle")
     rows = []
     for kw, f, r in zip(allin, full, red, strict=True):
         eps = math.sqrt(kw["delta"])
         lim = (23 * kw["lam"] + 32) / (16 * math.sqrt(30 * math.pi))
-        none = r["reduced"] is None
+        none = r["reduced"] is None or f["inclination"] is None
         rows.append(dict(kw, full=f["inclination"], full_f2=f["f2_inclination"],
                          reduced=r["reduced"], lot=r["lot"], tail=f["tail"],
                          residual=f["residual"], Lambda=big_lambda(kw["lam"], kw["delta"]),
                          diff_f2=None if none else f["f2_inclination"] - r["reduced"],
                          diff_volume=None if none else f["inclination"] - r["reduced"],
-                         scaled_deviation=(math.pi / 4 - f["inclination"]) / eps - lim))
+                         scaled_deviation=None if f["inclination"] is None else
+                         (math.pi / 4 - f["inclination"]) / eps - lim))
     n_conv = len(conv_in)
     conv = []
     for lam in lams:
@@ -693,7 +709,8 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
                                                                 for r in ok]) if len(ok) > 1
                     else None}
             conv.append(item)
-    return {"degree": int(degree), "convergence": conv, "curves": rows[n_conv:],
+    return {"degree": int(degree), "curve_degree": cdeg, "convergence": conv,
+            "curves": rows[n_conv:],
             "theory_exponent_f2": 1.5, "seconds": time.perf_counter() - t0}
 
 
@@ -769,12 +786,16 @@ def study_markdown(result) -> str:
             lines.append(f"| {c['lam']:g} | {c['ca']:g} | {_fmt(c['exponent_f2'], '.3f')} | "
                          f"{_fmt(c['exponent_volume'], '.3f')} |")
         if an["curves"]:
-            lines += ["", "| Δ | Ca | λ | Λ | full | reduced | LOT |",
-                      "|---|---|---|---|---|---|---|"]
+            lines += ["", f"TT inclination (radians) against λ, curves at p = "
+                          f"{an.get('curve_degree', an['degree'])} (tail: top-degree fraction, "
+                          f"resolved at ≤ {TAIL_TOL:.0e}; — where the branch ended):", "",
+                      "| Δ | Ca | λ | Λ | full | reduced | LOT | tail |",
+                      "|---|---|---|---|---|---|---|---|"]
             for r in an["curves"]:
                 lines.append(f"| {r['delta']:g} | {r['ca']:g} | {r['lam']:.3g} | "
-                             f"{r['Lambda']:.3f} | {r['full']:.5f} | {_fmt(r['reduced'], '.5f')} "
-                             f"| {_fmt(r['lot'], '.5f')} |")
+                             f"{r['Lambda']:.3f} | {_fmt(r['full'], '.5f')} | "
+                             f"{_fmt(r['reduced'], '.5f')} | {_fmt(r['lot'], '.5f')} | "
+                             f"{_fmt(r['tail'], '.1e')} |")
         lines.append("")
     return "\n".join(lines)
 
@@ -791,7 +812,7 @@ def _pyplot():
 def plot_lambda_c_full(path, lc):
     """λ_c against Δ^(−1/2): full points with error bars and fit, reduced, printed lines."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     for ax, key, title in ((axes[0], "lambda_c0", "Ca → 0"), (axes[1], "lambda_cinf", "Ca → ∞")):
         e = lc[key]
         x = np.array([g["delta"] for g in e["gaps"]]) ** -0.5
@@ -822,7 +843,7 @@ def plot_lambda_c_full(path, lc):
 def plot_angles(path, an):
     """|full − reduced| angle against Δ (log-log), and the curves against Λ."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     ax = axes[0]
     for i, c in enumerate(an["convergence"]):
         ok = [r for r in c["rows"] if r["reduced"] is not None]
@@ -839,12 +860,21 @@ def plot_angles(path, an):
     curves = {}
     for r in an["curves"]:
         curves.setdefault((r["delta"], r["ca"]), []).append(r)
+    def deg(v):
+        return np.degrees([np.nan if x is None else x for x in v])
+
     for i, ((d, ca), rs) in enumerate(sorted(curves.items())):
+        lam = [r["lam"] for r in rs]
         L = [r["Lambda"] for r in rs]
-        ax.plot(L, np.degrees([r["full"] for r in rs]), f"C{i % 10}-",
-                label=f"full Δ={d:g} Ca={ca:g}")
-        ax.plot(L, np.degrees([np.nan if r["reduced"] is None else r["reduced"] for r in rs]),
-                f"C{i % 10}--")
+        for a, x in ((axes[1], lam), (axes[2], L)):
+            a.plot(x, deg([r["full"] for r in rs]), f"C{i % 10}o-", ms=3,
+                   label=f"full Δ={d:g} Ca={ca:g}")
+            a.plot(x, deg([r["reduced"] for r in rs]), f"C{i % 10}--")
+            a.plot(x, deg([r["lot"] for r in rs]), f"C{i % 10}:", lw=0.8)
+    axes[1].set_xlabel(r"$\lambda$")
+    axes[1].set_ylabel("TT inclination (degrees); dashed: reduced, dotted: LOT")
+    axes[1].legend(fontsize=6)
+    ax = axes[2]
     Ls = np.linspace(0, 1, 100)
     ax.plot(Ls, np.degrees(0.5 * np.arccos(Ls)), "k:", label="LOT")
     ax.set_xlabel(r"$\Lambda$")
@@ -868,15 +898,18 @@ def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
     st = dict(QUICK_STUDY if settings is None else settings)
     say = progress_log or (lambda msg: None)
     t0 = time.perf_counter()
-    say("full equations: TT inclination against the reduced model and LOT")
-    an = angle_study(sweeper, deltas=st["angle_deltas"], lams=st["angle_lams"],
-                     cas=st["angle_cas"], degree=st["angle_degree"],
-                     curve_deltas=st["curve_deltas"], curve_cas=st["curve_cas"],
-                     curve_n=st["curve_n"])
-    say(f"full equations: lambda_c0 and lambda_cinf at Delta = {list(st['lc_deltas'])}, "
-        f"p = {list(st['degrees'])}")
-    lc = lambda_c_study(sweeper, deltas=st["lc_deltas"], degrees=st["degrees"],
-                        classes=st["lc_classes"])
+    an = lc = None
+    if st["angle_deltas"] or st["curve_deltas"]:
+        say("full equations: TT inclination against the reduced model and LOT")
+        an = angle_study(sweeper, deltas=st["angle_deltas"], lams=st["angle_lams"],
+                         cas=st["angle_cas"], degree=st["angle_degree"],
+                         curve_deltas=st["curve_deltas"], curve_cas=st["curve_cas"],
+                         curve_n=st["curve_n"], curve_degree=st.get("curve_degree"))
+    if st["lc_deltas"]:
+        say(f"full equations: lambda_c0 and lambda_cinf at Delta = {list(st['lc_deltas'])}, "
+            f"p = {list(st['degrees'])}")
+        lc = lambda_c_study(sweeper, deltas=st["lc_deltas"], degrees=st["degrees"],
+                            classes=st["lc_classes"])
     result = {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
               "angles": an, "lambda_c": lc, "seconds": time.perf_counter() - t0}
     if out:
@@ -885,6 +918,8 @@ def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
             fh.write(study_markdown(result))
         with open(os.path.join(out, "full_study.json"), "w") as fh:
             json.dump(to_jsonable(result), fh, indent=1)
-        plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
-        plot_angles(os.path.join(out, "full_tt_angle.png"), an)
+        if lc is not None:
+            plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
+        if an is not None:
+            plot_angles(os.path.join(out, "full_tt_angle.png"), an)
     return result
