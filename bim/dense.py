@@ -7,13 +7,17 @@ coefficients (3·ncoef, radial/Ψ/Φ component-major, :mod:`bim.quadrature`), z 
 coefficients of the tension (ncoef), z[0] carrying the uniform part.
 """
 
+from functools import lru_cache
+
 import numpy as np
 
 from . import operators as op
+from . import quadrature as qd
 from .sh import get_grid
 
 __all__ = ["tension_force_batch", "density_batch", "single_batch", "double_batch",
-           "constraint_batch", "COLUMN_CHUNK"]
+           "constraint_batch", "COLUMN_CHUNK", "TABLE_MAX_DEGREE", "tension_force_matrix",
+           "double_matrix", "constraint_matrix"]
 
 #: columns processed at once (bounds the memory of the fine-grid batches).
 COLUMN_CHUNK = 256
@@ -89,3 +93,112 @@ def constraint_batch(sg, vgrid, V):
         div = np.einsum("ni,nic->nc", a_t, g_t) + np.einsum("ni,nic->nc", a_p, g_p)
         out.append(sg.grid.analysis(div))
     return np.concatenate(out, axis=1)
+
+
+# ------------------------------------------------------------------ whole matrices
+# The dense system matrix applies the batched maps above to identity matrices. Their
+# shape-independent first steps (the synthesis of every unit coefficient vector on the
+# grids, its Cartesian coefficients, the derivatives of the Cartesian components) give
+# the same tables for every shape of a degree: they are cached here, and only the shape's
+# own steps run per matrix. Same operations column by column as the batched maps, so the
+# matrices agree with them to rounding (tests/test_bim_speed_dense.py).
+
+#: largest degree whose unit-vector tables are cached (p = 12: 38 MB for the three kinds;
+#: the tables grow as p⁴); above it the matrices are built by the batched maps
+TABLE_MAX_DEGREE = 12
+
+
+def _readonly(*arrays):
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
+@lru_cache(maxsize=4)
+def _tension_tables(p, q):
+    """The non-uniform unit tensions ``Y_k`` (k ≥ 1; column 0 zero) on the degree-q surface
+    grid (n, ncoef) and their unit-sphere gradients ``∇_S Y_k`` (n, 3, ncoef), as
+    :meth:`bim.surface.Surface.surface_gradient` forms them (analysis on the grid's degree
+    q, then the gradient)."""
+    grid = get_grid(p, q + 1, 2 * q + 2)
+    dgrid = grid if q == p else get_grid(q, q + 1, 2 * q + 2)
+    eye = np.eye((p + 1) ** 2)
+    eye[0, 0] = 0.0
+    Z = grid.synthesis(eye)
+    return _readonly(Z, dgrid.gradient(dgrid.analysis(Z)))
+
+
+def tension_force_matrix(sg):
+    """:func:`tension_force_batch` of the identity (n_g, 3, ncoef): the tension forces of
+    the unit tension coefficients on ``sg.grid``."""
+    p, q = sg.degree, sg.upsample
+    if p > TABLE_MAX_DEGREE:
+        return tension_force_batch(sg, np.eye((p + 1) ** 2))
+    Z, grad = _tension_tables(p, q)
+    zbar = np.zeros((p + 1) ** 2)
+    zbar[0] = _Y00
+    normal = 2.0 * Z * sg.H[:, None] + 2.0 * zbar[None, :] * (sg.H + 1.0)[:, None]
+    return normal[:, None, :] * sg.N[:, :, None] + sg._project_tangent(grad)
+
+
+@lru_cache(maxsize=4)
+def _velocity_tables(p):
+    """Cartesian coefficients (3·(p + 2)², nv) and grid values on the degree-p grid
+    (nlat, nphi, 3, nv) of the unit VSH coefficient vectors (nv = 3·(p + 1)²)."""
+    nv = 3 * (p + 1) ** 2
+    eye = np.eye(nv)
+    cart = op.LayerOperators.velocity_cartesian_of(p, eye)
+    vals = op._vsh_synth(qd.sphere_grid(p), eye.reshape(3, -1, nv))
+    return _readonly(cart, vals)
+
+
+def double_matrix(ops):
+    """:func:`double_batch` of the identity (3·ncoef, 3·ncoef): the Galerkin matrix of D."""
+    p = ops.p
+    nv = 3 * (p + 1) ** 2
+    if p > TABLE_MAX_DEGREE:
+        return double_batch(ops, np.eye(nv))
+    cart, v = _velocity_tables(p)
+    vals = ops.double_values(None, cart=cart, grid_values=v)
+    grid = ops.grid
+    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, nv)
+
+
+@lru_cache(maxsize=4)
+def _constraint_tables(p, nlat, nphi):
+    """ê_θ and ê_φ derivatives (n, 3, nv) of the Cartesian components of the unit VSH
+    coefficient vectors on the ``nlat × nphi`` grid (as :func:`constraint_batch` forms
+    them: degree p + 1, exact)."""
+    nv = 3 * (p + 1) ** 2
+    vgrid = qd.sphere_grid(p, nlat, nphi)
+    g1 = get_grid(p + 1, nlat, nphi)
+    n = nlat * nphi
+    dtab, stab = g1._gradient_tables()
+    m = np.arange(g1.degree + 1, dtype=float)[:, None, None]
+    g_t = np.empty((n, 3, nv))
+    g_p = np.empty((n, 3, nv))
+    for s in range(0, nv, COLUMN_CHUNK):
+        Vs = np.eye(nv)[:, s:s + COLUMN_CHUNK]
+        c = Vs.shape[1]
+        vg = op._vsh_synth(vgrid, Vs.reshape(3, -1, c)).reshape(n, 3 * c)
+        flat, restore = g1._split_columns(g1.analysis(vg), g1.ncoef)
+        acos, asin = g1._coeffs_to_fourier(flat, dtab)
+        g_t[:, :, s:s + c] = restore(g1._fourier_to_grid(acos, asin)).reshape(n, 3, c)
+        bcos, bsin = g1._coeffs_to_fourier(flat, stab)
+        g_p[:, :, s:s + c] = restore(g1._fourier_to_grid(m * bsin, -m * bcos)).reshape(n, 3, c)
+    return _readonly(g_t, g_p)
+
+
+def constraint_matrix(sg, vgrid):
+    """:func:`constraint_batch` of the identity (ncoef, 3·ncoef)."""
+    p = vgrid.p
+    nv = 3 * (p + 1) ** 2
+    if p > TABLE_MAX_DEGREE:
+        return constraint_batch(sg, vgrid, np.eye(nv))
+    g1 = get_grid(p + 1, sg.grid.nlat, sg.grid.nphi)
+    Pw = (sg.J / sg.u)[:, None, None] * (np.eye(3)[None] - sg.N[:, :, None] * sg.N[:, None, :])
+    a_t = np.einsum("nij,nj->ni", Pw, g1._e_theta)
+    a_p = np.einsum("nij,nj->ni", Pw, g1._e_phi)
+    g_t, g_p = _constraint_tables(p, sg.grid.nlat, sg.grid.nphi)
+    div = np.einsum("ni,nic->nc", a_t, g_t) + np.einsum("ni,nic->nc", a_p, g_p)
+    return sg.grid.analysis(div)

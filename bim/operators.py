@@ -217,6 +217,10 @@ def auto_threads():
 #: it (p = 32: 66 of 66 per block, p = 64: 9 of 130)
 ASSEMBLY_CHUNK_BYTES = 16e6
 
+#: most target latitudes one serial assembly step takes at once (``None``: as many as fit
+#: :data:`ASSEMBLY_CHUNK_BYTES`; 1: one at a time, the reference the tests compare with)
+ASSEMBLY_GROUP = None
+
 #: smallest degree at which the GMRES layer products split their longitudes over threads
 PRODUCT_MIN_DEGREE = 24
 
@@ -460,27 +464,34 @@ class LayerOperators:
     def velocity_cartesian(self, V):
         """Cartesian coefficients (3·(p + 2)², B) (component-major, degree ≤ p + 1, exact)
         of the vector fields with VSH coefficient columns V (3·ncoef, B)."""
+        return self.velocity_cartesian_of(self.p, V)
+
+    @staticmethod
+    def velocity_cartesian_of(p, V):
+        """:meth:`velocity_cartesian` at degree p (shape independent)."""
         V = np.asarray(V)
         B = V.shape[1]
-        p = self.p
         vals = _vsh_synth(qd.sphere_grid(p, p + 2, 2 * p + 4), V.reshape(3, -1, B))
         dg = qd.sphere_grid(p + 1)
         g = vals.reshape(dg.nlat, dg.nphi, 3 * B) * dg.weights[:, :, None]
         c = _proj(dg, dg.PT, g)  # (ncoef_d, 3B)
         return np.transpose(c.reshape(-1, 3, B), (1, 0, 2)).reshape(-1, B)
 
-    def double_values(self, V):
+    def double_values(self, V, cart=None, grid_values=None):
         """Grid values (nlat, nphi, 3, B) of ``D[v]`` (local part included) from VSH
         coefficient columns V (3·ncoef, B): the stored kernels act on the Cartesian
-        coefficients of v (degree p + 1, :meth:`velocity_cartesian`)."""
+        coefficients of v (degree p + 1, :meth:`velocity_cartesian`). ``cart`` and
+        ``grid_values``: those coefficients and v on :attr:`grid`, when the caller has them
+        (then V may be None)."""
         if self.D_fun is None:
             raise ValueError("double layer was not assembled")
-        V = np.asarray(V)
-        B = V.shape[1]
-        ncoef = (self.p + 1) ** 2
-        vals = self._sym6_values(self.D_fun, self.velocity_cartesian(V), self.D_hi)
-        v = _vsh_synth(self.grid, V.reshape(3, ncoef, B))
-        return vals + np.einsum("ijab,ijbk->ijak", self.local, v)
+        if cart is None:
+            cart = self.velocity_cartesian(V)
+        if grid_values is None:
+            V = np.asarray(V)
+            grid_values = _vsh_synth(self.grid, V.reshape(3, (self.p + 1) ** 2, V.shape[1]))
+        vals = self._sym6_values(self.D_fun, cart, self.D_hi)
+        return vals + np.einsum("ijab,ijbk->ijak", self.local, grid_values)
 
     def single_from_coeffs(self, density_coeffs):
         """VSH coefficients (3, ncoef) of ``S[σ]`` from σ's Cartesian coefficients
@@ -540,6 +551,41 @@ def _inversion_signs(p):
     signs of the southern functionals (see :func:`assemble_layers`)."""
     l_of, m_of = degree_order(p)
     return (np.where((l_of + np.abs(m_of)) % 2 == 0, 1.0, -1.0),)
+
+
+def _wigner_lats(blocks, a, transpose):
+    """Per-latitude Wigner rotations of a batch: ``blocks`` a list over m latitudes of
+    per-degree matrices (:func:`bim.quadrature.apply_wigner`). ``a`` (ncoef, B): every
+    latitude's blocks applied to all of a, result (ncoef, m·B) (latitude-major columns);
+    ``a`` (ncoef, ..., m, B'): latitude i's blocks applied to ``a[..., i, :]``, same shape.
+    One stacked product per degree for all latitudes."""
+    m = len(blocks)
+    if a.ndim == 2 and m == 1:
+        return qd.apply_wigner(blocks[0], a, transpose)
+    if np.iscomplexobj(a):  # real blocks on the real view (real and imaginary columns)
+        ac = np.ascontiguousarray(a)
+        out = _wigner_lats(blocks, ac.view(float), transpose)
+        return np.ascontiguousarray(out).view(ac.dtype)
+    shared = a.ndim == 2
+    if shared:
+        a = a.reshape(a.shape[0], 1, a.shape[1])
+    n0 = a.shape[0]
+    lead = a.shape[1:-2] if not shared else ()
+    B = a.shape[-1]
+    # (m, ncoef, rest·B): latitude-major stacks for the batched products
+    x = a.reshape(n0, 1, B) if shared else np.moveaxis(
+        a.reshape(n0, -1, m, B), 2, 0).reshape(m, n0, -1)
+    out = np.empty((m, n0, x.shape[-1]))
+    for l in range(len(blocks[0])):
+        s = slice(l * l, (l + 1) * (l + 1))
+        D = np.stack([b[l] for b in blocks])
+        if transpose:
+            D = np.swapaxes(D, 1, 2)
+        np.matmul(D, x[:, s] if not shared else x[s, 0][None], out=out[:, s])
+    if shared:  # (m, ncoef, B) -> (ncoef, m·B)
+        return np.ascontiguousarray(np.moveaxis(out, 0, 1)).reshape(n0, m * B)
+    out = out.reshape((m, n0) + lead + (B,))
+    return np.moveaxis(out, 0, -2)
 
 
 def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
@@ -618,36 +664,50 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
 
     ncols = 12 if double else 6  # kernel columns per target: S (and D) components
     budget = ASSEMBLY_CHUNK_BYTES / (2 if big else 1)
-    chunk = max(1, min(nphi, int(budget // (nq * ncols * np.dtype(dtype).itemsize))))
+    fit = int(budget // (nq * ncols * np.dtype(dtype).itemsize))  # targets per buffer
+    nthreads = assembly_threads(p, len(lats))
+    # serial: consecutive latitudes grouped into batches of targets that fit the buffer;
+    # threads: one latitude at a time (the workers balance themselves)
+    group = max(1, min(len(lats), fit // nphi)) if nthreads == 1 else 1
+    if ASSEMBLY_GROUP is not None:
+        group = max(1, min(group, int(ASSEMBLY_GROUP)))
+    chunk = max(1, min(group * nphi, fit))
 
     def work(queue):
-        """Assemble target latitudes taken from ``queue`` until it is empty (one worker: its
-        own kernel buffers; a worker slowed by other processes simply takes fewer)."""
+        """Assemble groups of target latitudes taken from ``queue`` until it is empty (one
+        worker: its own kernel buffers; a worker slowed by other processes simply takes
+        fewer). A group of several (consecutive) latitudes is one batch of targets: one
+        synthesis, one kernel call and one adjoint transform for all of them (small p,
+        where the per-call costs dominate)."""
         tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
         WT = np.empty((rg.nphi, rg.nlat, ncols * chunk), dtype=dtype)
         KS = np.empty((nq, 6, chunk) if double else (1, 6, 1), dtype=dtype)
         while True:
             try:
-                j = queue.popleft()  # atomic under the GIL
+                G = queue.popleft()  # atomic under the GIL
             except IndexError:
                 break
             t1 = time.perf_counter()
-            blocks = ([b[0] for b in qd.wigner_y(pd, base.theta[j])] if wig is None
-                      else wig[j])
-            Q = np.ascontiguousarray(Qz @ _ry(base.theta[j]))  # (nphi, 3, 3): e_z -> targets
-            c = qd.apply_wigner(blocks[:p + 1], a_z, transpose=True)  # shape at the targets
-            rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, nphi)
-            g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, nphi)
-            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, nphi)
+            m = len(G)
+            j0 = G[0]
+            blocks = [([b[0] for b in qd.wigner_y(pd, base.theta[j])] if wig is None
+                       else wig[j]) for j in G]
+            # (m·nphi, 3, 3): e_z -> targets, target t = (j - j0)·nphi + k
+            Q = np.ascontiguousarray(np.concatenate([Qz @ _ry(base.theta[j]) for j in G]))
+            c = _wigner_lats([b[:p + 1] for b in blocks], a_z, transpose=True)  # shape at
+            rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, m * nphi)  # the targets
+            g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, m * nphi)
+            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, m * nphi)
+            rho_t = rho_b[j0:j0 + m, :, 0].reshape(-1)
             t2 = time.perf_counter()
-            for k0 in range(0, nphi, chunk):  # blocks of target longitudes (bounded buffers)
-                ks = slice(k0, min(nphi, k0 + chunk))
+            for k0 in range(0, m * nphi, chunk):  # blocks of targets (bounded buffers)
+                ks = slice(k0, min(m * nphi, k0 + chunk))
                 nb = ks.stop - ks.start
                 wt = WT[..., :ncols * nb] if nb < chunk else WT
                 ksb = KS[..., :nb] if double else KS
                 t3 = time.perf_counter()
                 layer_weights_t_serial(
-                    np.ascontiguousarray(rho_b[j, ks, 0]), np.ascontiguousarray(rho[:, ks]),
+                    np.ascontiguousarray(rho_t[ks]), np.ascontiguousarray(rho[:, ks]),
                     np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wd,
                     Q[ks].astype(dtype), frame, rg.nphi, double, wt, ksb)
                 t4 = time.perf_counter()
@@ -655,28 +715,38 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 # rotation back to the original frame: functionals on the density (and
                 # velocity) Cartesian coefficients, degree p + 1
                 h = _proj_layers_t(rg, wt, ncols * nb, 0)[0]
-                h = qd.apply_wigner(blocks, h, transpose=False)
-                # one 2-D transpose (rows (c, k)), then contiguous row copies: 10x faster
-                # than storing the 3-D transpose into the strided destination
-                hT = np.ascontiguousarray(h.T).reshape(ncols, nb, ncoef_d)
-                Sfun[ks, j] = np.swapaxes(hT[:6, :, :nlo], 0, 1)  # Rz(φ_k): on the input
+                if m == 1:
+                    h = qd.apply_wigner(blocks[0], h, transpose=False)
+                    # one 2-D transpose (rows (c, k)), then contiguous row copies: 10x
+                    # faster than storing the 3-D transpose into the strided destination
+                    hT = np.ascontiguousarray(h.T).reshape(ncols, 1, nb, ncoef_d)
+                    rows, tk = slice(j0, j0 + 1), ks
+                else:  # whole latitudes (chunk >= m·nphi): per-latitude Wigner blocks
+                    h = _wigner_lats(blocks, h.reshape(ncoef_d, ncols, m, nphi), False)
+                    hT = np.ascontiguousarray(h.reshape(ncoef_d, -1).T).reshape(
+                        ncols, m, nphi, ncoef_d)
+                    rows, tk = slice(j0, j0 + m), slice(0, nphi)
+                hT = np.moveaxis(hT, 2, 0)  # (k, c, j, n) view
+                Sfun[tk, rows] = np.swapaxes(hT[:, :6, :, :nlo], 1, 2)  # Rz(φ_k): on input
                 if Shi is not None:
-                    Shi[ks, j] = np.swapaxes(hT[:6, :, nlo:], 0, 1)
+                    Shi[tk, rows] = np.swapaxes(hT[:, :6, :, nlo:], 1, 2)
                 if double:
-                    Dfun[ks, j] = np.swapaxes(hT[6:, :, :nlo], 0, 1)
+                    Dfun[tk, rows] = np.swapaxes(hT[:, 6:, :, :nlo], 1, 2)
                     if Dhi is not None:
-                        Dhi[ks, j] = np.swapaxes(hT[6:, :, nlo:], 0, 1)
+                        Dhi[tk, rows] = np.swapaxes(hT[:, 6:, :, nlo:], 1, 2)
                     Ks = np.moveaxis(ksb.sum(axis=0)[_SYM9], 0, 1).reshape(nb, 3, 3)
-                    local[j, ks] = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks])
-                                    - 0.5 * np.eye(3))
+                    loc = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks]) - 0.5 * np.eye(3))
+                    if m == 1:
+                        local[j0, ks] = loc
+                    else:
+                        local[j0:j0 + m] = loc.reshape(m, nphi, 3, 3)
                 t5 = time.perf_counter()
                 tim["kernel"] += t4 - t3
                 tim["adjoint"] += t5 - t4
             tim["geometry"] += t2 - t1
         return tim
 
-    nthreads = assembly_threads(p, len(lats))
-    queue = deque(lats)
+    queue = deque(tuple(lats[i:i + group]) for i in range(0, len(lats), group))
     if nthreads == 1:
         parts = [work(queue)]
     else:  # numpy and the kernel drop the GIL; latitudes handed out one at a time
@@ -684,6 +754,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             parts = list(ex.map(work, [queue] * nthreads))
     tim = {key: sum(t[key] for t in parts) for key in parts[0]}  # thread-seconds
     tim["threads"] = nthreads
+    tim["groups"] = len(range(0, len(lats), group))
     if use_sym and double:  # the local part of the southern targets (see Notes)
         half = nlat // 2
         south = np.arange(nlat - 1, nlat - 1 - half, -1)

@@ -21,8 +21,8 @@ is not computed and only the tension is solved for (Schur complement, ``C S T z 
 
 Reuse. At fixed (surface, λ) the solve is linear in (κ, Z̄, G): :func:`prepare` holds the
 assembled operators, the geometry grid surface, the single layers of the κ = 1 bending
-force and of a unit uniform tension, and (method "direct") one LU per tension mode, built
-on first use; ``solve(..., prepared=P)`` then only forms the right-hand side and solves.
+force and of a unit uniform tension, and (method "direct") one LU per tension mode, each
+built on first use; ``solve(..., prepared=P)`` then only forms the right-hand side and solves.
 
 Mean-tension scaling. The uniform tension acts through ``2 Z̄ (H + 1) N`` (bim.force), which
 is O(δ) on a near-sphere of deformation δ while Z̄ = O(1/δ) (the free tension keeps the area
@@ -52,10 +52,12 @@ from .force import bending_force, tension_force
 from .sh import degree_order
 from .surface import Surface
 
-__all__ = ["solve", "prepare", "Prepared", "system_matrix", "Solution", "ConvergenceWarning",
+__all__ = ["solve", "solve_complex_steps", "prepare", "Prepared", "system_matrix", "Solution",
+           "ConvergenceWarning",
            "FLOW_TRACE_TOL", "GMRES_TOL", "DIRECT_MAX_DEGREE",
            "DIRECT_MAX_DEGREE_SINGLE", "VOLUME_DEFECT_WARN",
-           "SPECTRAL_TAIL_WARN", "LAM_ACCURACY_LIMIT", "memory_estimate"]
+           "SPECTRAL_TAIL_WARN", "LAM_ACCURACY_LIMIT", "memory_estimate",
+           "COMPLEX_STEP_MAX"]
 
 #: |tr G| allowed relative to the Frobenius norm of the velocity gradient.
 FLOW_TRACE_TOL = 1e-12
@@ -254,12 +256,17 @@ class Prepared:
     schur: np.ndarray
     c_N: object = None
     phi_N: object = None
-    v_zbar: object = None
+    _v_zbar: object = None
     _v_bend: object = None
     zbar_scale: float = 1.0
     near_sphere: bool = False
     _lu: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+
+    @property
+    def v_zbar(self):
+        """VSH coefficients (3, ncoef) of the single layer of the uniform unit tension."""
+        return _v_zbar(self)
 
     def matches(self, surf, lam):
         """True when this preparation belongs to ``surf`` and ``lam``."""
@@ -415,8 +422,6 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
         NJw = (sg.N * (sg.J * sg.grid.weights)[:, None]).reshape(grid.nlat, grid.nphi, 3, 1)
         P.phi_N = op._vsh_proj(grid, NJw)[..., 0] / sg.area()
         P.c_N = op.vsh_analysis(grid, sg.N)
-    # uniform unit tension Z̄ = 1: force 2(H + 1)N (uniform-tension trick, bim.force)
-    P.v_zbar = _single(P, tension_force(sg, np.zeros(sg.grid.n), tension_mean=1.0))
     # the mean tension acts through 2 Z̄ (H + 1) N = O(δ) on a near-sphere, where Z̄ ~ 1/δ:
     # its unknown is scaled by s = rms(H + 1) so that the column is O(1) (s = 0: exact sphere)
     rms = float(np.sqrt(np.sum(sg.grid.weights * np.abs(sg.H + 1.0) ** 2) / (4 * np.pi)))
@@ -440,6 +445,17 @@ def _v_bend(P):
         P._v_bend = _single(P, bending_force(P.sg))
         P.timings["forces"] += time.perf_counter() - t
     return P._v_bend
+
+
+def _v_zbar(P):
+    """Single layer of the uniform unit tension Z̄ = 1, force 2(H + 1)N (uniform-tension
+    trick, bim.force); computed once, on first use (prescribed-tension solves)."""
+    if P._v_zbar is None:
+        t = time.perf_counter()
+        sg = P.sg
+        P._v_zbar = _single(P, tension_force(sg, np.zeros(sg.grid.n), tension_mean=1.0))
+        P.timings["forces"] += time.perf_counter() - t
+    return P._v_zbar
 
 
 def _tforce(P, z):
@@ -524,6 +540,8 @@ def _full_ops(P, free):
 def _single_tension_matrix(P):
     """VSH coefficients (3·ncoef, ncoef) of S[T z] for the unit tension coefficients."""
     ncoef = (P.degree + 1) ** 2
+    if P.degree <= dn.TABLE_MAX_DEGREE:  # the tension forces from cached tables
+        return dn.single_batch(P.ops, dn.density_batch(P.dgrid, dn.tension_force_matrix(P.sg)))
     cols = []
     for s in range(0, ncoef, dn.COLUMN_CHUNK):
         eye = np.eye(ncoef)[:, s:s + dn.COLUMN_CHUNK]
@@ -543,16 +561,16 @@ def system_matrix(P, free):
     ST = _single_tension_matrix(P)
     if P.shortcut:
         rows = _rows(P, free)
-        return dn.constraint_batch(P.sg, P.grid, ST[:, rows])[rows]
+        return dn.constraint_batch(P.sg, P.grid, ST[:, rows])[rows]  # not the identity
     lam = P.lam
     Avv = (1.0 + lam) * np.eye(nv, dtype=ST.dtype)
     if lam != 1.0:
-        Avv = Avv - 2.0 * (1.0 - lam) * dn.double_batch(P.ops, np.eye(nv))
+        Avv = Avv - 2.0 * (1.0 - lam) * dn.double_matrix(P.ops)
         Avv = Avv + (1.0 - lam) * np.outer(P.c_N.reshape(-1), P.phi_N.reshape(-1))
     A = np.zeros((nv + ncoef, nv + ncoef), dtype=np.result_type(Avv, ST))
     A[:nv, :nv] = Avv
     A[:nv, nv:] = -2.0 * ST
-    A[nv:, :nv] = dn.constraint_batch(P.sg, P.grid, np.eye(nv))
+    A[nv:, :nv] = dn.constraint_matrix(P.sg, P.grid)
     dummy = [ncoef, 2 * ncoef]  # l = 0 entries of Ψ and Φ: identity rows, zero columns
     A[:, dummy] = 0.0
     A[dummy, :] = 0.0
@@ -594,14 +612,17 @@ def _lu_solve(lu, b):
     return scipy.linalg.lu_solve(lu, b, check_finite=False)
 
 
-def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter):
-    """x and the residual history: dense LU (method "direct") or GMRES."""
+def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter, residual=True):
+    """x and the residual history: dense LU (method "direct") or GMRES. ``residual=False``:
+    the LU solve's residual is not measured (history empty)."""
     if P.method == "direct":
         lu = _factor(P, free)
         if lu is not None:
             x = _lu_solve(lu, b)
             if free:
                 x[_zbar_index(P)] /= P.zbar_scale
+            if not residual:
+                return x, [], "direct"
             nb = np.linalg.norm(b)
             return x, [float(np.linalg.norm(apply_A(x) - b) / nb) if nb > 0 else 0.0], "direct"
     x, hist = _gmres(apply_A, apply_M, b, tol, maxiter)
@@ -671,8 +692,7 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
     dtype = complex if cplx else float
     v_rhs, z_fixed = _right_hand_side(P, G, kappa, tension_mean, dtype, bool(skip_zero_terms))
     t2 = time.perf_counter()
-    step = _solve_schur if P.shortcut else _solve_saddle
-    v, z, hist, used, res = step(P, free, v_rhs, z_fixed, dtype, tol, maxiter)
+    v, z, hist, used, res = _solve_system(P, free, v_rhs, z_fixed, dtype, tol, maxiter)
     t3 = time.perf_counter()
     for msg in _solver_messages(used, hist, tol, res):
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
@@ -689,6 +709,106 @@ def solve(surf, lam=1.0, kappa=1.0, flow=None, tension_mean=None, quad_degree=No
                     iterations=0 if used == "direct" else len(hist),
                     residual_history=hist, degree=P.degree, quad_degree=P.quad_degree, lam=lam,
                     timings=timings, volume_defect=vol_defect, spectral_tail=tail)
+
+
+#: largest ``step · max|direction|`` of :func:`solve_complex_steps`: the linearised solve
+#: drops terms of relative size (step · |direction|)², below rounding up to this
+COMPLEX_STEP_MAX = 1e-8
+
+
+@limit_blas_threads
+def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=None,
+                        tol=GMRES_TOL, maxiter=300, method="auto", symmetry="auto"):
+    """The solutions of the complex-step shapes ``c + i·step·d_j`` (complex-step
+    derivatives), through one real preparation of the base shape.
+
+    Equal to rounding to ``[solve(Surface(c + 1j*step*d, p), lam, kappa, flow,
+    tension_mean) for d in directions]`` for a step small enough that its square is below
+    rounding (``step·max|d| <=`` :data:`COMPLEX_STEP_MAX`; ``Im`` of the result divided by
+    the step is then the derivative along d, exact to rounding). With ``A = A0 + i h A1``,
+    ``b = b0 + i h b1`` the system of the shape c + i h d and ``A0 x0 = b0`` the real solve
+    at c, the solution is ``x0 + i h x1`` with ``A0 x1 = b1 − A1 x0`` up to O(h²): the
+    operator of the complex shape is applied (matrix-free) to the real x0 only, and every
+    direction reuses the base shape's linear solver (one dense LU for ``method="direct"``,
+    else real GMRES with the base preconditioner). The base solve is not repeated per
+    direction and no complex matrix is built.
+
+    Parameters
+    ----------
+    surf : Surface, real: the base shape c (degree p)
+    lam, kappa, flow, tension_mean, tol, maxiter, symmetry : as in :func:`solve` (κ and the
+        mean tension real)
+    directions : (K, ncoef) real coefficient directions d_j
+    step : float, h > 0
+    method : {"auto", "direct", "gmres"}; "auto": dense LU for ``p <=``
+        :data:`DIRECT_MAX_DEGREE` (one factorisation serves all K directions)
+
+    Returns
+    -------
+    (base, steps): the :class:`Solution` of the base shape and a list of K complex
+    :class:`Solution` (``residual`` and ``residual_history`` are those of the base solve;
+    the resolution warnings are not issued for the complex-step solutions, whose real
+    and imaginary parts differ by the scale of the step).
+    """
+    lam, G = _check_inputs(surf, lam, kappa, flow, tension_mean)
+    _check_method(method)
+    if surf.is_complex or np.iscomplexobj(kappa) or np.iscomplexobj(tension_mean):
+        raise ValueError("solve_complex_steps needs a real base shape, kappa and tension_mean")
+    p = surf.degree
+    ncoef = (p + 1) ** 2
+    D = np.asarray(directions)
+    if D.ndim != 2 or D.shape[1] != ncoef or np.iscomplexobj(D) \
+            or not np.all(np.isfinite(D)):
+        raise ValueError(f"directions must be real and finite, of shape (K, {ncoef})")
+    step = float(step)
+    if not (step > 0.0 and step * np.abs(D).max(initial=0.0) <= COMPLEX_STEP_MAX):
+        raise ValueError(f"step must be > 0 with step * max|direction| <= "
+                         f"{COMPLEX_STEP_MAX:g} (the linearisation drops O(step²)), got "
+                         f"{step!r}")
+    if method == "auto":
+        method = "direct" if p <= DIRECT_MAX_DEGREE else "gmres"
+    t0 = time.perf_counter()
+    P0 = prepare(surf, lam, method=method, symmetry=symmetry)
+    free = tension_mean is None
+    v_rhs, z_fixed = _right_hand_side(P0, G, kappa, tension_mean, float, True)
+    A0, M0, b0, finish0 = _system(P0, free, v_rhs, z_fixed, float)
+    x0, hist, used = _linear_solve(P0, free, A0, M0, b0, tol, maxiter)
+    if used == "direct":
+        res = hist[0]
+    else:
+        nb = np.linalg.norm(b0)
+        res = np.linalg.norm(A0(x0) - b0) / nb if nb > 0 else 0.0
+    for msg in _solver_messages(used, hist, tol, res):
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+    v0, z0 = finish0(x0)
+    vel, dfdt, vol_defect, tail, Z = _outputs(P0, surf, v0, z0)
+    t1 = time.perf_counter()
+    common = dict(residual=float(res), iterations=0 if used == "direct" else len(hist),
+                  residual_history=hist, degree=p, quad_degree=P0.quad_degree, lam=lam)
+    base = Solution(points=surf.grid.points.copy(), weights=surf.grid.weights.copy(),
+                    dfdt=dfdt, velocity=vel, tension=Z, tension_coeffs=z0,
+                    velocity_vsh=v0, tension_mean=z0[0] * _Y00, volume_defect=vol_defect,
+                    spectral_tail=tail, timings=dict(total=t1 - t0, method=used), **common)
+    out = []
+    for d in D:
+        t2 = time.perf_counter()
+        s = Surface(surf.coeffs + 1j * step * d, p, upsample=surf.upsample)
+        P = prepare(s, lam, P0.quad_degree, P0.geometry_degree, "gmres",
+                    symmetry=symmetry)  # operators of the complex shape; no matrix
+        v_rhs, z_fixed = _right_hand_side(P, G, kappa, tension_mean, complex, True)
+        A, _, b, finish = _system(P, free, v_rhs, z_fixed, complex)
+        r = b - A(x0)  # Re r = b0 − A0 x0 (rounding), Im r = h (b1 − A1 x0)
+        x1, _, _ = _linear_solve(P0, free, A0, M0, np.ascontiguousarray(r.imag), tol,
+                                 maxiter, residual=False)
+        v, z = finish(x0 + 1j * x1)
+        vel, dfdt, vol_defect, tail, Z = _outputs(P, s, v, z)
+        out.append(Solution(points=base.points, weights=base.weights, dfdt=dfdt,
+                            velocity=vel, tension=Z, tension_coeffs=z, velocity_vsh=v,
+                            tension_mean=z[0] * _Y00, volume_defect=vol_defect,
+                            spectral_tail=tail,
+                            timings=dict(total=time.perf_counter() - t2, method=used),
+                            **common))
+    return base, out
 
 
 # ------------------------------------------------------------------ steps of solve
@@ -739,43 +859,56 @@ def _right_hand_side(P, G, kappa, tension_mean, dtype, skip):
     if tension_mean is not None:
         z_fixed[0] = tension_mean / _Y00
         if not skip or tension_mean != 0:
-            v_rhs = v_rhs + tension_mean * P.v_zbar
+            v_rhs = v_rhs + tension_mean * _v_zbar(P)
     return v_rhs, z_fixed
 
 
-def _solve_schur(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
-    """λ = 1 shortcut: the tension from the Schur complement, then v. Returns (v, z,
-    residual history, solver used, final relative residual)."""
+def _system(P, free, v_rhs, z_fixed, dtype):
+    """The linear system of one solve: ``(apply_A, apply_M, b, finish)``, ``finish(x)``
+    giving (v, z) from its solution x. λ = 1 shortcut (``P.shortcut``): the tension Schur
+    complement, then ``v = v_rhs + S[T z]``; otherwise the saddle-point system on [v, z]."""
     ncoef = (P.degree + 1) ** 2
-    rows = _rows(P, free)
-    apply_A, apply_M = _schur_ops(P, free)
-    b = -_constraint(P, v_rhs)[rows]
-    b = b.astype(np.result_type(b, dtype))
-    zsol, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
-    z = z_fixed.copy()
-    z[rows] += zsol
-    dz = np.zeros(ncoef, dtype=zsol.dtype)
-    dz[rows] = zsol
-    v = v_rhs + _single(P, _tforce(P, dz))
-    nb = np.linalg.norm(b)
-    res = np.linalg.norm(apply_A(zsol) - b) / nb if nb > 0 else 0.0
-    return v, z, hist, used, res
+    if P.shortcut:
+        rows = _rows(P, free)
+        apply_A, apply_M = _schur_ops(P, free)
+        b = -_constraint(P, v_rhs)[rows]
+        b = b.astype(np.result_type(b, dtype))
 
+        def finish(zsol):
+            z = z_fixed.astype(np.result_type(z_fixed, zsol))
+            z[rows] += zsol
+            dz = np.zeros(ncoef, dtype=zsol.dtype)
+            dz[rows] = zsol
+            return v_rhs + _single(P, _tforce(P, dz)), z
 
-def _solve_saddle(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
-    """The full saddle-point system on [v, z]; returns as :func:`_solve_schur`."""
-    ncoef = (P.degree + 1) ** 2
+        return apply_A, apply_M, b, finish
     apply_A, apply_M = _full_ops(P, free)
     bv = 2.0 * v_rhs
     bv[1:, 0] = 0.0
     b = np.concatenate([bv.reshape(-1), np.zeros(ncoef)]).astype(np.result_type(bv, dtype))
+
+    def finish(x):
+        v = x[:3 * ncoef].reshape(3, ncoef).copy()
+        v[1:, 0] = 0.0
+        z = z_fixed + x[3 * ncoef:]
+        if not free:
+            z[0] = z_fixed[0]
+        return v, z
+
+    return apply_A, apply_M, b, finish
+
+
+def _solve_system(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
+    """Solve the system of :func:`_system`; returns (v, z, residual history, solver used,
+    final relative residual)."""
+    apply_A, apply_M, b, finish = _system(P, free, v_rhs, z_fixed, dtype)
     x, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
-    res = np.linalg.norm(apply_A(x) - b) / np.linalg.norm(b) if np.any(b) else 0.0
-    v = x[:3 * ncoef].reshape(3, ncoef).copy()
-    v[1:, 0] = 0.0
-    z = z_fixed + x[3 * ncoef:]
-    if not free:
-        z[0] = z_fixed[0]
+    if used == "direct":  # _linear_solve measured it, the same way
+        res = hist[0]
+    else:
+        nb = np.linalg.norm(b)
+        res = np.linalg.norm(apply_A(x) - b) / nb if nb > 0 else 0.0
+    v, z = finish(x)
     return v, z, hist, used, res
 
 
