@@ -184,3 +184,33 @@ def test_branch_scan_follows_the_same_state_as_tank_treading():
     sig = bim.spectrum(tt, [0]).eigenvalues[0]
     assert abs(complex(*row["eigenvalues"][0]) - sig) < 1e-10 * abs(sig)
     assert row["re_over_kappa_bar"] == pytest.approx(sig.real / kb, rel=1e-8)
+
+
+def _synthetic_scan(re_of_lam, lams, kappa_bar=1e-3, degree=6, delta=0.02, im=0.5):
+    return {"delta": delta, "kappa_bar": kappa_bar, "degree": degree,
+            "rows": [{"lam": x, "tail": 1e-5, "eigenvalues": [[re_of_lam(x), im]]}
+                     for x in lams]}
+
+
+def test_scan_crossing_finds_the_first_loss_of_stability_with_its_interpolation_error():
+    """Re σ = (λ − 3)(λ + 1)/100 crosses 0 at λ = 3 (and is negative before): the linear
+    interpolation between the rows at 2.5 and 3.5 misses by a known amount, which the
+    quadratic through three rows (exact for this Re σ) reports as the error."""
+    scan = _synthetic_scan(lambda x: (x - 3.0) * (x + 1.0) / 100, [1.5, 2.5, 3.5, 4.5])
+    c = full.scan_crossing(scan)
+    lin = 2.5 + 1.0 * 0.0875 / (0.0875 + 0.1125)  # Re σ(2.5) = −0.0875, Re σ(3.5) = 0.1125
+    assert c["lambda_c"] == pytest.approx(lin, abs=1e-12)
+    assert c["interpolation_error"] == pytest.approx(abs(lin - 3.0), abs=1e-9)
+    assert c["kind"] == "hopf" and c["bracket"] == [2.5, 3.5]
+    assert full.scan_crossing(_synthetic_scan(lambda x: -1.0, [1.0, 2.0, 3.0])) is None
+
+
+def test_lambda_cinf_from_scans_takes_the_smallest_kappa_bar_and_highest_degree():
+    scans = [_synthetic_scan(lambda x, s=s: x - s, [0.0, 10.0, 20.0], kappa_bar=kb, degree=p)
+             for kb, p, s in ((1e-3, 6, 5.0), (1e-3, 8, 5.5), (5e-4, 6, 5.2), (5e-4, 8, 5.75))]
+    (row,) = full.lambda_cinf_from_scans(scans)
+    assert (row["kappa_bar"], row["degree"]) == (5e-4, 8)
+    assert row["lambda_c"] == pytest.approx(5.75)
+    assert row["kappa_error"] == pytest.approx(0.25)  # from κ̄ = 1e-3 at p = 8
+    assert row["degree_error"] == pytest.approx(0.55)  # from p = 6 at κ̄ = 5e-4
+    assert row["error"] == pytest.approx(np.hypot(0.25, 0.55))

@@ -43,7 +43,8 @@ import numpy as np
 
 __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "check_resolved", "preflight", "KAPPA_BAR_CA0", "full_tt_angle", "reduced_tt_angle",
-           "full_lambda_c_kappa", "full_branch_scan",
+           "full_lambda_c_kappa", "full_branch_scan", "scan_crossing",
+           "lambda_cinf_from_scans",
            "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
            "closed_form_slopes", "lambda_c_study", "angle_study", "study_markdown",
            "plot_lambda_c_full", "plot_angles", "QUICK_STUDY", "FULL_STUDY"]
@@ -485,6 +486,76 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
     else:
         for n in names:
             out[f"{n}_error_window"] = None
+    return out
+
+
+def scan_crossing(scan):
+    """The first loss of stability along a :func:`full_branch_scan`: the λ where the leading
+    Re σ first changes sign from negative to positive (linear interpolation), with an
+    interpolation error (the change when the quadratic through the three nearest rows is used
+    instead), the kind (``"hopf"`` when the leading eigenvalue there is complex) and the
+    frequency. ``None`` when Re σ does not become positive on the scan."""
+    rows = [r for r in scan["rows"] if r.get("eigenvalues")]
+    for i in range(1, len(rows)):
+        a, b = rows[i - 1], rows[i]
+        ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
+        if ra < 0 <= rb:
+            lin = a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb)
+            j = min(max(i - 1, 1), len(rows) - 2) if len(rows) >= 3 else None
+            err = None
+            if j is not None:
+                x = [rows[k]["lam"] for k in (j - 1, j, j + 1)]
+                y = [rows[k]["eigenvalues"][0][0] for k in (j - 1, j, j + 1)]
+                roots = np.roots(np.polyfit(x, y, 2))
+                roots = roots[np.isreal(roots)].real
+                near = roots[(roots >= a["lam"]) & (roots <= b["lam"])]
+                err = float(abs(near[0] - lin)) if near.size else None
+            im = 0.5 * (abs(a["eigenvalues"][0][1]) + abs(b["eigenvalues"][0][1]))
+            return {"lambda_c": float(lin), "interpolation_error": err,
+                    "kind": "hopf" if im > 0 else "fold", "frequency": float(im),
+                    "bracket": [a["lam"], b["lam"]], "tail": max(a["tail"], b["tail"]),
+                    "re_over_kappa_bar_slope": float((rb - ra) / (b["lam"] - a["lam"])
+                                                     / scan["kappa_bar"])}
+    return None
+
+
+def lambda_cinf_from_scans(scans) -> list:
+    """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
+    at the smallest κ̄ and highest degree, with its errors: ``kappa_error`` (change from the
+    next larger κ̄, same degree), ``degree_error`` (change from the next lower degree, same
+    κ̄), ``interpolation_error``; ``error`` combines them in quadrature. Each row also
+    lists every (κ̄, p) crossing."""
+    by_delta = {}
+    for sc in scans:
+        by_delta.setdefault(float(sc["delta"]), []).append(sc)
+    out = []
+    for d in sorted(by_delta):
+        pts = {}
+        for sc in by_delta[d]:
+            c = scan_crossing(sc)
+            pts[(float(sc["kappa_bar"]), int(sc["degree"]))] = c
+        found = {k: v for k, v in pts.items() if v is not None}
+        row = {"delta": d, "crossings": [[k[0], k[1], None if v is None else v["lambda_c"]]
+                                         for k, v in sorted(pts.items())]}
+        if not found:
+            out.append(dict(row, lambda_c=None))
+            continue
+        kbs = sorted({k[0] for k in found})
+        ps = sorted({k[1] for k in found})
+        kb, p = kbs[0], ps[-1]
+        if (kb, p) not in found:
+            out.append(dict(row, lambda_c=None))
+            continue
+        best = found[(kb, p)]
+        k_err = next((abs(best["lambda_c"] - found[(k, p)]["lambda_c"]) for k in kbs[1:]
+                      if (k, p) in found), None)
+        p_err = next((abs(best["lambda_c"] - found[(kb, q)]["lambda_c"]) for q in ps[-2::-1]
+                      if (kb, q) in found), None)
+        out.append(dict(row, lambda_c=best["lambda_c"], kappa_bar=kb, degree=p,
+                        kind=best["kind"], frequency=best["frequency"], tail=best["tail"],
+                        kappa_error=k_err, degree_error=p_err,
+                        interpolation_error=best["interpolation_error"],
+                        error=_combine(k_err, p_err, best["interpolation_error"])))
     return out
 
 
