@@ -60,6 +60,9 @@ def main(argv=None):
     ap.add_argument("--deltas", type=float, nargs="+", default=[0.01, 0.02, 0.05])
     ap.add_argument("--kappa-bars", type=float, nargs="+", default=[2e-3, 5e-4])
     ap.add_argument("--degrees", type=int, nargs="+", default=[6, 8])
+    ap.add_argument("--kappa-error-deltas", type=float, nargs="*", default=[0.01],
+                    help="the κ̄ after the first are scanned only at these Δ and at the lowest "
+                         "degree (Re σ/κ̄ does not depend on κ̄ there: the κ̄ error)")
     ap.add_argument("--n", type=int, default=17, help="λ points per scan")
     ap.add_argument("--lo", type=float, default=0.6, help="first λ / reduced λ_c∞")
     ap.add_argument("--hi", type=float, default=1.4, help="last λ / reduced λ_c∞")
@@ -75,7 +78,9 @@ def main(argv=None):
     for d in args.deltas:
         lams = np.linspace(args.lo, args.hi, args.n) * reduced[str(d)]
         for p in args.degrees:
-            for kb in args.kappa_bars:
+            for i, kb in enumerate(args.kappa_bars):
+                if i > 0 and (p != min(args.degrees) or d not in args.kappa_error_deltas):
+                    continue
                 inputs.append({"delta": d, "kappa_bar": kb, "degree": p,
                                "lams": [float(x) for x in lams], "classes": [0]})
     with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:

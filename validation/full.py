@@ -522,9 +522,10 @@ def scan_crossing(scan):
 def lambda_cinf_from_scans(scans) -> list:
     """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
     at the smallest κ̄ and highest degree, with its errors: ``kappa_error`` (change from the
-    next larger κ̄, same degree), ``degree_error`` (change from the next lower degree, same
-    κ̄), ``interpolation_error``; ``error`` combines them in quadrature. Each row also
-    lists every (κ̄, p) crossing."""
+    next larger κ̄, same degree, or else between the two smallest κ̄ at the highest degree
+    that has two; ``kappa_error_from`` says which), ``degree_error`` (change from the next
+    lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in quadrature.
+    Each row also lists every (κ̄, p) crossing."""
     by_delta = {}
     for sc in scans:
         by_delta.setdefault(float(sc["delta"]), []).append(sc)
@@ -549,11 +550,19 @@ def lambda_cinf_from_scans(scans) -> list:
         best = found[(kb, p)]
         k_err = next((abs(best["lambda_c"] - found[(k, p)]["lambda_c"]) for k in kbs[1:]
                       if (k, p) in found), None)
+        k_from = "same degree" if k_err is not None else None
+        if k_err is None:  # the κ̄ change at this Δ at another degree
+            for q in ps[::-1]:
+                ks = sorted(k for k, qq in found if qq == q)
+                if len(ks) >= 2:
+                    k_err = abs(found[(ks[0], q)]["lambda_c"] - found[(ks[1], q)]["lambda_c"])
+                    k_from = f"p = {q}"
+                    break
         p_err = next((abs(best["lambda_c"] - found[(kb, q)]["lambda_c"]) for q in ps[-2::-1]
                       if (kb, q) in found), None)
         out.append(dict(row, lambda_c=best["lambda_c"], kappa_bar=kb, degree=p,
                         kind=best["kind"], frequency=best["frequency"], tail=best["tail"],
-                        kappa_error=k_err, degree_error=p_err,
+                        kappa_error=k_err, kappa_error_from=k_from, degree_error=p_err,
                         interpolation_error=best["interpolation_error"],
                         error=_combine(k_err, p_err, best["interpolation_error"])))
     return out

@@ -1,0 +1,255 @@
+"""The issue-9 verdict assembled from the stored full-equation studies (no new full solves).
+
+Reads, from ``data/``: ``full_lambda_c0.json`` (scripts/full_lambda_c0.py), ``full_cainf.json``
+(scripts/full_cainf.py), ``full_angles.json`` (scripts/full_study.py --part angles),
+``full_resolution.json`` (scripts/full_resolution.py) and, when present, ``full_fig1.json``
+(scripts/full_fig1.py). Computes the reduced model's λ_c at the same Δ and its small-Δ
+asymptotic fit (reduced.tables.fit_small_delta on reduced.tables.SMALL_DELTAS, a few minutes),
+fits ``s/ε + o + c·ε`` to the full λ_c0 and λ_c∞, and writes
+
+- ``data/full_summary.json`` (everything below, with the sources' commands),
+- ``docs/img/full_lambda_c.png`` (λ_c against Δ^(−1/2): full, reduced, printed),
+- the Markdown tables on stdout (the README's and FINDINGS' headline is pasted from them).
+
+    python scripts/full_summary.py
+"""
+
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+DATA = os.path.join(ROOT, "data")
+
+
+def _load(name):
+    path = os.path.join(DATA, name)
+    if not os.path.exists(path):
+        return None
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def _fmt(v, spec=".3f"):
+    return "—" if v is None else format(v, spec)
+
+
+def _fixed_slope(deltas, values, errors, slope):
+    """o and c of ``λ − s/ε = o + c·ε`` (weighted), with the propagated error of o."""
+    e = np.sqrt(np.asarray(deltas, float))
+    y = np.asarray(values, float) - slope / e
+    w = 1.0 / np.asarray(errors, float)
+    A = np.stack([np.ones_like(e), e], axis=1)
+    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
+    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
+    return float(coef[0]), float(coef[1]), float(np.sqrt(cov[0, 0]))
+
+
+def main(argv=None):
+    from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
+    from validation.full import closed_form_slopes, fit_inverse_eps, lambda_cinf_from_scans
+    from validation.tasks import lambda_c_point
+
+    c0, ci = _load("full_lambda_c0.json"), _load("full_cainf.json")
+    angles, res, fig1 = (_load("full_angles.json"), _load("full_resolution.json"),
+                         _load("full_fig1.json"))
+    slopes, paper = closed_form_slopes(), paper_tables()
+    out = {"sources": {}, "script": "scripts/full_summary.py",
+           "command": "python scripts/full_summary.py"}
+    lines = []
+    # ---------------------------------------------------------------- λ_c0 and λ_c∞ per Δ
+    parts = {}
+    if c0 is not None:
+        out["sources"]["lambda_c0"] = c0["command"]
+        parts["lambda_c0"] = [{"delta": b["delta"], "lambda_c": b["lambda_c0"],
+                               "error": math.hypot(b["error"], b.get("degree_error") or 0.0),
+                               "degree": b["degree"], "tail": b["tail"], "kind": "fold"}
+                              for b in c0.get("best", [])]
+    if ci is not None:
+        out["sources"]["lambda_cinf"] = ci["command"]
+        rows = lambda_cinf_from_scans(ci["scans"])
+        parts["lambda_cinf"] = [{"delta": r["delta"], "lambda_c": r["lambda_c"],
+                                 "error": r["error"], "degree": r["degree"],
+                                 "tail": r["tail"], "kind": r["kind"],
+                                 "kappa_error": r["kappa_error"],
+                                 "degree_error": r["degree_error"],
+                                 "interpolation_error": r["interpolation_error"],
+                                 "crossings": r["crossings"]}
+                                for r in rows if r["lambda_c"] is not None]
+    red_asym = {}
+    for key, ca in (("lambda_c0", 0.0), ("lambda_cinf", math.inf)):
+        pts = parts.get(key, [])
+        for p in pts:
+            p["reduced"] = lambda_c_point(p["delta"], ca)[0]
+            p["gap"] = p["lambda_c"] - p["reduced"]
+        small = [lambda_c_point(d, ca)[0] for d in SMALL_DELTAS]
+        red_asym[key] = fit_small_delta(SMALL_DELTAS, small)["three_term"]
+    out["per_delta"] = parts
+    out["reduced_small_delta_fit"] = red_asym
+    # ---------------------------------------------------------------- fits
+    fits = {}
+    for key in ("lambda_c0", "lambda_cinf"):
+        pts = parts.get(key, [])
+        if len(pts) < 3:
+            fits[key] = None
+            continue
+        d = [p["delta"] for p in pts]
+        v = [p["lambda_c"] for p in pts]
+        err = [max(p["error"] or 0.0, 1e-6) for p in pts]
+        free = fit_inverse_eps(d, v, err)
+        o, c, oe = _fixed_slope(d, v, err, slopes[key])
+        red_same = fit_inverse_eps(d, [p["reduced"] for p in pts])
+        ro, rc, _ = _fixed_slope(d, [p["reduced"] for p in pts], [1.0] * len(d), slopes[key])
+        fits[key] = {"free": {k: free[k] for k in ("slope", "offset", "eps_coeff",
+                                                   "slope_error_points", "offset_error_points",
+                                                   "slope_error_residual",
+                                                   "offset_error_residual")},
+                     "fixed_slope": {"slope": slopes[key], "offset": o, "eps_coeff": c,
+                                     "offset_error": oe},
+                     "reduced_same_delta": {"free_slope": red_same["slope"],
+                                            "free_offset": red_same["offset"],
+                                            "fixed_slope_offset": ro},
+                     "deltas": d}
+        f = fits[key]
+        fp = paper[key]["Present"]
+        ra = red_asym[key]
+        f["offset_distance_sigma"] = {
+            "printed": abs(fp["offset"] - o) / oe,
+            "reduced_small_delta": abs(ra["offset"] - o) / oe}
+        f["slope_within_error"] = bool(abs(free["slope"] - slopes[key]) <=
+                                       2.0 * free["slope_error_points"])
+    out["fits"] = fits
+    # ---------------------------------------------------------------- Markdown
+    lines += ["| quantity | full equations (this project) | reduced model (paper's "
+              "coefficients) | printed (Tables 1, 2) |", "|---|---|---|---|"]
+    for key, name in (("lambda_c0", "λ_c0 (Ca → 0)"), ("lambda_cinf", "λ_c∞ (Ca → ∞)")):
+        f, ra, fp = fits.get(key), red_asym[key], paper[key]["Present"]
+        if f is None:
+            lines.append(f"| {name} | fewer than 3 Δ stored | | |")
+            continue
+        fr = f["free"]
+        lines.append(f"| {name} slope (free fit) | {fr['slope']:.3f} ± "
+                     f"{fr['slope_error_points']:.2g} (closed form {slopes[key]:.4f}) | "
+                     f"{ra['slope']:.4f} | {fp['slope']} |")
+        fx = f["fixed_slope"]
+        lines.append(f"| {name} offset, slope fixed at the closed form | "
+                     f"**{fx['offset']:.3f} ± {fx['offset_error']:.2g}**"
+                     f" | {ra['offset']:.3f} | {fp['offset']} |")
+    lines += ["", "Per Δ (full: the best-resolved degree; error = extrapolation in κ̄ + "
+              "location + degree, in quadrature):", "",
+              "| limit | Δ | full λ_c | ± | p | tail | reduced | full − reduced | kind |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for key, name in (("lambda_c0", "Ca → 0"), ("lambda_cinf", "Ca → ∞")):
+        for p in parts.get(key, []):
+            lines.append(f"| {name} | {p['delta']:g} | {p['lambda_c']:.3f} | "
+                         f"{_fmt(p['error'], '.2g')} | {p['degree']} | {p['tail']:.1e} | "
+                         f"{p['reduced']:.3f} | {p['gap']:+.3f} | {p['kind']} |")
+    for key in ("lambda_c0", "lambda_cinf"):
+        f = fits.get(key)
+        if f is None:
+            continue
+        ds = f["offset_distance_sigma"]
+        fx = f["fixed_slope"]
+        ra = red_asym[key]
+        fp = paper[key]["Present"]
+        verdict = []
+        for nm, val, sig in (("printed", fp["offset"], ds["printed"]),
+                             ("reduced model's", ra["offset"], ds["reduced_small_delta"])):
+            verdict.append(f"the {nm} offset {val:.3f} lies {sig:.1f} standard errors "
+                           f"{'within' if sig <= 2 else 'away'}")
+        out.setdefault("verdict", {})[key] = (
+            f"{key}: full-equation offset {fx['offset']:.3f} ± {fx['offset_error']:.2g} "
+            f"(slope fixed); " + "; ".join(verdict) + " (2 standard errors: supported)")
+        lines += ["", out["verdict"][key]]
+    # ---------------------------------------------------------------- resolution, angles
+    if res is not None:
+        out["sources"]["resolution"] = res["command"]
+        lines += ["", f"Resolution (two top degrees ≤ {res['tail_tol']:.0e} of the "
+                      "deformation's L2 norm; the state at 0.9 × the reduced λ_c):", "",
+                  "| case | Δ | κ̄ | λ | tails by degree | resolved at |",
+                  "|---|---|---|---|---|---|"]
+        for r in res["rows"]:
+            tails = ", ".join(f"p={it['degree']}: {_fmt(it['tail'], '.1e')}"
+                              for it in r["ladder"])
+            lines.append(f"| {r['case']} | {r['delta']:g} | {r['kappa_bar']:.3g} | "
+                         f"{r['lam']:.3g} | {tails} | {r['resolved_degree'] or '—'} |")
+    if angles is not None:
+        out["sources"]["angles"] = angles["command"]
+        an = angles["angles"]
+        lines += ["", f"TT angle: full − reduced against Δ (p = {an['degree']}), fitted "
+                      "exponents (theory 1.5):", "",
+                  "| λ | Ca | Δ range | exponent, f2 axes | exponent, volume axis |",
+                  "|---|---|---|---|---|"]
+        out["angle_exponents"] = []
+        for c in an["convergence"]:
+            dd = [r["delta"] for r in c["rows"]]
+            lines.append(f"| {c['lam']:g} | {c['ca']:g} | {min(dd):g}–{max(dd):g} | "
+                         f"{_fmt(c['exponent_f2'])} | {_fmt(c['exponent_volume'])} |")
+            out["angle_exponents"].append({k: c[k] for k in ("lam", "ca", "exponent_f2",
+                                                             "exponent_volume")})
+    # ---------------------------------------------------------------- cost
+    cost = []
+    for name, src, key in (("λ_c0", c0, "wall_seconds"), ("λ_c∞ scans", ci, "wall_seconds"),
+                           ("TT angles", angles, "wall_seconds"),
+                           ("resolution", res, "seconds"), ("Fig. 1", fig1, "wall_seconds")):
+        if src is not None and src.get(key) is not None:
+            cost.append({"part": name, "wall_seconds": float(src[key])})
+    out["cost"] = cost
+    if cost:
+        lines += ["", "Cost (wall seconds on this 2-core machine, as stored by each study):", "",
+                  "| part | wall s |", "|---|---|"]
+        lines += [f"| {c['part']} | {c['wall_seconds']:.0f} |" for c in cost]
+        lines.append(f"| total | {sum(c['wall_seconds'] for c in cost):.0f} |")
+    with open(os.path.join(DATA, "full_summary.json"), "w") as fh:
+        json.dump(out, fh, indent=1, default=float)
+    plot(os.path.join(ROOT, "docs", "img", "full_lambda_c.png"), parts, fits, red_asym, paper)
+    print("\n".join(lines))
+    return 0
+
+
+def plot(path, parts, fits, red_asym, paper):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, key, title in ((axes[0], "lambda_c0", "Ca → 0 (Table 1)"),
+                           (axes[1], "lambda_cinf", "Ca → ∞ (Table 2)")):
+        pts = parts.get(key, [])
+        if pts:
+            x = np.array([p["delta"] for p in pts]) ** -0.5
+            ax.errorbar(x, [p["lambda_c"] for p in pts], yerr=[p["error"] or 0 for p in pts],
+                        fmt="o", label="full equations")
+            ax.plot(x, [p["reduced"] for p in pts], "s", mfc="none", label="reduced model")
+            xmax = 1.1 * x.max()
+        else:
+            xmax = 12.0
+        xs = np.linspace(1.0, xmax, 100)
+        pp = paper[key]["Present"]
+        ax.plot(xs, pp["slope"] * xs + pp["offset"], "k--", lw=0.8,
+                label=f"printed {pp['slope']}/ε + {pp['offset']}")
+        ra = red_asym[key]
+        ax.plot(xs, ra["slope"] * xs + ra["offset"], "C1:", lw=0.8,
+                label=f"reduced small-Δ fit {ra['slope']:.3f}/ε {ra['offset']:+.2f}")
+        f = fits.get(key)
+        if f is not None:
+            fx = f["fixed_slope"]
+            ax.plot(xs, fx["slope"] * xs + fx["offset"], "C0-", lw=0.8,
+                    label=f"full {fx['slope']:.3f}/ε {fx['offset']:+.2f} (slope fixed)")
+        ax.set_xlabel(r"$\Delta^{-1/2}$")
+        ax.set_ylabel(r"$\lambda_c$")
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
