@@ -211,9 +211,11 @@ def cmd_run(args):
     grid = QUICK_GRID if args.quick else args.grid
     sw = sweeper_from_args(args)
     with sw:
+        full = args.full or ("quick" if args.with_full else ("none" if args.quick
+                                                               else "short"))
         res = run_headline(out, lams=tuple(args.lams), degree=args.degree,
                            progress=not args.quiet, sweeper=sw, quick=args.quick,
-                           with_full=args.with_full)
+                           full=None if full == "none" else full)
         data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
     tab = res["tables"]
     _write_table(out, "tables", rt.tables_markdown(tab), tab)
@@ -225,9 +227,10 @@ def cmd_run(args):
     seconds = time.perf_counter() - t0
     with open(os.path.join(out, "errata.md")) as fh:
         report = fh.read()
-    if res.get("full_study") is not None:
-        with open(os.path.join(out, "full_study.md")) as fh:
-            report += "\n" + fh.read()
+    for name, key in (("full_study.md", "full_study"), ("full_short.md", "full_short")):
+        if res.get(key) is not None:
+            with open(os.path.join(out, name)) as fh:
+                report += "\n" + fh.read()
     summary = {"seconds": seconds, "out": out, "lams": args.lams, "degree": args.degree,
                "quick": args.quick,
                "refuted": sorted({n for c in res["comparisons"].values()
@@ -252,6 +255,16 @@ def cmd_run(args):
         summary["full_study"]["angle_exponents"] = [
             {k: c[k] for k in ("lam", "ca", "exponent_f2", "exponent_volume")}
             for c in fs["angles"]["convergence"]]
+    fsh = res.get("full_short")
+    if fsh is not None:
+        summary["full_short"] = {
+            "angle_exponents": [{k: c[k] for k in ("lam", "ca", "exponent_f2",
+                                                   "exponent_volume")}
+                                for c in fsh["angles"]["convergence"]],
+            "lambda_c": [{"delta": p["delta"], "kappa_bar": p["kappa_bar"],
+                          "limit": p["limit"], "full": p["full"]["lambda_c"],
+                          "kind": p["full"].get("kind"), "reduced": p["reduced"],
+                          "gap": p["gap"]} for p in fsh["lambda_c"]]}
     _emit(summary, args.json, report + f"\n(main job done in {seconds:.0f} s; files under {out}/)")
     return 0
 
@@ -556,11 +569,14 @@ def build_parser():
     s.add_argument("--quick", action="store_true",
                    help="quick tables (3 excess areas), one short convergence study, a 3 x 3 "
                         "phase diagram; the extraction is unchanged")
+    s.add_argument("--full", choices=("short", "quick", "none"), default=None,
+                   help="the full-equation part: 'short' (default; validation.full.SHORT_STUDY: "
+                        "TT angles at 4 small excess areas and lambda_c at one kappa_bar near "
+                        "each limit at 2 excess areas, p = 6, a few minutes), 'quick' "
+                        "(validation.full.QUICK_STUDY, lambda_c extrapolated to both limits, "
+                        "about an hour) or 'none'; --quick implies 'none'")
     s.add_argument("--with-full", action="store_true",
-                   help="also the short full-equation study (validation.full.QUICK_STUDY: TT "
-                        "angles, lambda_c at 3 excess areas, p = 6); off by default: measured "
-                        "at 140-245 s per lambda_c task on this loaded machine, it does not "
-                        "fit make run's 10 minutes yet")
+                   help="the same as --full quick (kept for earlier scripts)")
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("coefficients", parents=[common],

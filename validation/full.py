@@ -46,7 +46,8 @@ __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "full_lambda_c_kappa", "full_branch_scan", "scan_crossing",
            "lambda_cinf_from_scans",
            "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
-           "closed_form_slopes", "lambda_c_study", "angle_study", "study_markdown",
+           "closed_form_slopes", "lambda_c_study", "angle_study", "SHORT_STUDY",
+           "short_study", "short_study_markdown", "study_markdown",
            "plot_lambda_c_full", "plot_angles", "QUICK_STUDY", "FULL_STUDY"]
 
 #: largest fraction of the deformation's L2 norm (degree 0 excluded) in the two top degrees of
@@ -964,6 +965,95 @@ def plot_angles(path, an):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+#: the short full-equation part of ``make run`` (``python -m validation run``), sized for its
+#: 10-minute budget on 2 cores: (a) the TT angle at four small Δ (p = 6, λ = 1, Ca = 10) and
+#: its exponent; (b) λ_c at Δ = 0.02 and 0.05 (p = 6, the TT block) at one κ̄ near each limit,
+#: κ̄ = 100 for Ca → 0 (within 0.03 of the extrapolated limit at these Δ, stored study) and
+#: κ̄ = 2e-3 for Ca → ∞ (Re σ/κ̄ does not depend on κ̄ there: κ̄ = 5e-4 moves λ_c by 3e-3),
+#: each beside the reduced model at the same κ̄; the stored full study is quoted beside it
+SHORT_STUDY = {"angle_deltas": (0.005, 0.01, 0.02, 0.05), "angle_lams": (1.0,),
+               "angle_cas": (10.0,), "angle_degree": 6,
+               "lc_points": ((0.02, 100.0), (0.05, 100.0), (0.02, 2e-3), (0.05, 2e-3)),
+               "lc_degree": 6}
+
+
+def short_study(sweeper=None, settings=None) -> dict:
+    """The short full-equation study of ``make run`` (:data:`SHORT_STUDY`).
+
+    Returns
+    -------
+    dict with ``angles`` (:func:`angle_study`), ``lambda_c`` (per point: the inputs, the full
+    result of :func:`full_lambda_c_kappa`, ``reduced`` λ_c at the same κ̄ and its kind,
+    ``gap``), ``settings``, ``seconds``.
+    """
+    from reduced.stability import lambda_c_at_kappa
+
+    st = dict(SHORT_STUDY if settings is None else settings)
+    t0 = time.perf_counter()
+    an = angle_study(sweeper, deltas=st["angle_deltas"], lams=st["angle_lams"],
+                     cas=st["angle_cas"], degree=st["angle_degree"])
+    pts = []
+    inputs = []
+    for d, kb in st["lc_points"]:
+        red = lambda_c_at_kappa(float(d), float(kb))
+        pts.append({"delta": float(d), "kappa_bar": float(kb),
+                    "limit": "ca0" if kb >= 1.0 else "cainf",
+                    "reduced": float(red.lambda_c), "reduced_kind": red.kind})
+        inputs.append({"delta": float(d), "kappa_bar": float(kb),
+                       "degree": int(st["lc_degree"]),
+                       "lam_start": max(1.0, 0.5 * float(red.lambda_c)), "classes": [0],
+                       "rtol": 1e-5, "record_failure": True, "check": False})
+    found = _map(sweeper, full_lambda_c_kappa, inputs, "full lambda_c (short)")
+    for p, f in zip(pts, found, strict=True):
+        p["full"] = f
+        p["gap"] = None if f["lambda_c"] is None else f["lambda_c"] - p["reduced"]
+    return {"angles": an, "lambda_c": pts,
+            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+            "seconds": time.perf_counter() - t0}
+
+
+def short_study_markdown(result, stored=None) -> str:
+    """The short study as Markdown; ``stored`` (data/full_summary.json, optional) is quoted
+    beside it, labelled as stored with the command that remakes it."""
+    an = result["angles"]
+    lines = ["# Full equations in this run (short study) beside the reduced model", "",
+             f"TT inclination at λ = 1, Ca = 10, p = {an['degree']} (full: f2 axes; the theory "
+             "says full − reduced = O(Δ^1.5)):", "",
+             "| Δ | full (f2 axes) | reduced | full − reduced | tail |", "|---|---|---|---|---|"]
+    for c in an["convergence"]:
+        for r in c["rows"]:
+            lines.append(f"| {r['delta']:g} | {_fmt(r['full_f2'], '.7f')} | "
+                         f"{_fmt(r['reduced'], '.7f')} | {_fmt(r['diff_f2'], '.2e')} | "
+                         f"{_fmt(r['tail'], '.1e')} |")
+        lines += ["", f"Fitted exponent of |full − reduced| in Δ: "
+                      f"{_fmt(c['exponent_f2'], '.3f')} (f2 axes), "
+                      f"{_fmt(c['exponent_volume'], '.3f')} (volume axis); theory 1.5 "
+                      f"(p = {an['degree']} is below the resolved degree: the stored study "
+                      "uses p = 8).", ""]
+    lines += [f"λ_c at one κ̄ near each limit (p = {result['settings']['lc_degree']}, TT block; "
+              "not extrapolated):", "",
+              "| limit | Δ | κ̄ | full λ_c | ± (location) | kind | reduced, same κ̄ | "
+              "full − reduced | task s |", "|---|---|---|---|---|---|---|---|---|"]
+    for p in result["lambda_c"]:
+        f = p["full"]
+        if f["lambda_c"] is None:
+            lines.append(f"| {p['limit']} | {p['delta']:g} | {p['kappa_bar']:g} | failed: "
+                         f"{f['failure']} | | | {p['reduced']:.4f} | | {f['seconds']:.0f} |")
+            continue
+        lines.append(f"| {p['limit']} | {p['delta']:g} | {p['kappa_bar']:g} | "
+                     f"{f['lambda_c']:.4f} | {f['error_estimate']:.1e} | {f['kind']} | "
+                     f"{p['reduced']:.4f} | {p['gap']:+.4f} | {f['seconds']:.0f} |")
+    if stored:
+        lines += ["", f"Stored full study (not recomputed here; `{stored['command']}` from the "
+                      "stored studies, each with its own command in data/):", ""]
+        for key in ("lambda_c0", "lambda_cinf"):
+            v = stored.get("verdict", {}).get(key)
+            if v:
+                lines.append(f"- stored: {v}")
+    lines.append("")
+    return "\n".join(lines)
 
 
 def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:

@@ -493,7 +493,8 @@ def _values_of(coefficients: dict) -> dict:
 
 def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_states=2,
                  flag_tol=FLAG_REL_TOL, convergence_lams=(1.0, 4.0), convergence_degree=12,
-                 with_tables=True, progress=True, quick=False, sweeper=None, with_full=False):
+                 with_tables=True, progress=True, quick=False, sweeper=None, with_full=False,
+                 full=None):
     """Run the headline job and write ``errata.md`` / ``errata.json`` and plots under ``out``.
 
     Parameters
@@ -508,10 +509,14 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     sweeper : validation.sweep.Sweeper, optional
         Runs the extractions (one task per λ) and the table points as its tasks; by default
         they run here one after another.
+    full : {None, "short", "quick"}
+        Also a full-equation study beside the reduced model: ``"short"``
+        (:func:`validation.full.short_study`, sized for ``make run``; written to
+        ``full_short.md``, returned as ``"full_short"``) or ``"quick"``
+        (:func:`validation.full.run_study` with ``QUICK_STUDY``, λ_c extrapolated to both
+        limits at three Δ, about an hour; ``full_study.md``, ``"full_study"``).
     with_full : bool
-        Also the short full-equation study (:func:`validation.full.run_study` with
-        ``QUICK_STUDY``: TT angles and λ_c from the full equations beside the reduced model),
-        written to ``full_study.md`` and returned as ``"full_study"``.
+        The same as ``full="quick"`` (kept for earlier scripts).
 
     Returns
     -------
@@ -577,11 +582,26 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
             add_corrected_tables(tables_result, numerators, progress=progress,
                                  source=f"this run's numerators (lambda = {list(lams)}, "
                                         f"p = {degree})")
-    full_study = None
-    if with_full:
+    full_study = full_short = None
+    full = "quick" if with_full and full is None else full
+    if full not in (None, "short", "quick"):
+        raise ValueError(f"full must be None, 'short' or 'quick', got {full!r}")
+    if full == "quick":
         from .full import run_study
 
         full_study = run_study(out, sweeper)
+    elif full == "short":
+        from .full import short_study, short_study_markdown
+
+        full_short = short_study(sweeper)
+        stored_path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                   "data", "full_summary.json")
+        stored = None
+        if os.path.exists(stored_path):
+            with open(stored_path) as fh:
+                stored = json.load(fh)
+        with open(os.path.join(out, "full_short.md"), "w") as fh:
+            fh.write(short_study_markdown(full_short, stored))
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
                 "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
     md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,
@@ -590,7 +610,7 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         fh.write(md)
     result = {"settings": settings, "comparisons": comparisons, "numerators": numerators,
               "checks": checks, "stored_reference": stored_cmp, "convergence": conv,
-              "tables": tables_result, "full_study": full_study,
+              "tables": tables_result, "full_study": full_study, "full_short": full_short,
               "seconds": time.perf_counter() - t0}
     with open(os.path.join(out, "errata.json"), "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)
