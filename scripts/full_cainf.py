@@ -37,17 +37,38 @@ def plot(path, result):
         for s in (s for s in scans if s["delta"] == d):
             lam = [r["lam"] for r in s["rows"]]
             y = [r["re_over_kappa_bar"] for r in s["rows"]]
-            ax.plot(lam, y, marker=".", label=f"κ̄={s['kappa_bar']:g}, p={s['degree']}")
+            ax.plot(lam, y, marker=".", label=f"full κ̄={s['kappa_bar']:g}, p={s['degree']}")
+        for s in (s for s in result.get("reduced_scans", []) if s["delta"] == d):
+            ax.plot([r["lam"] for r in s["rows"]], [r["re_over_kappa_bar"] for r in s["rows"]],
+                    "k--", lw=0.8, label=f"reduced κ̄={s['kappa_bar']:g}")
         red = result["reduced"][str(d)]
         ax.axvline(red, color="k", ls="--", lw=0.8, label=f"reduced λ_c∞ = {red:.2f}")
         ax.axhline(0.0, color="gray", lw=0.5)
         ax.set_xlabel("λ")
         ax.set_ylabel("leading Re σ / κ̄")
+        ax.set_ylim(-0.05, 0.03)
         ax.set_title(f"Δ = {d:g}")
         ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def replot(args):
+    from validation.full import reduced_branch_scan
+
+    with open(args.data) as fh:
+        result = json.load(fh)
+    result["reduced_scans"] = []
+    for d in sorted({s["delta"] for s in result["scans"]}):
+        sc = min((s for s in result["scans"] if s["delta"] == d), key=lambda s: s["kappa_bar"])
+        result["reduced_scans"].append(reduced_branch_scan(d, sc["kappa_bar"], sc["lams"]))
+    result["replot_command"] = "python scripts/full_cainf.py --replot"
+    with open(args.data, "w") as fh:
+        json.dump(result, fh, indent=1)
+    plot(os.path.join(args.out, "full_cainf.png"), result)
+    print(f"wrote {args.data} and {args.out}/full_cainf.png", file=sys.stderr)
+    return 0
 
 
 def main(argv=None):
@@ -71,7 +92,12 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
     ap.add_argument("--serial", action="store_true")
     ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--replot", action="store_true",
+                    help="no full solves: read --data, add the reduced model's Re σ/κ̄ along "
+                         "the same λ (validation.full.reduced_branch_scan) and replot")
     args = ap.parse_args(argv)
+    if args.replot:
+        return replot(args)
     t0 = time.perf_counter()
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
     inputs = []

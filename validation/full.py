@@ -43,7 +43,7 @@ import numpy as np
 
 __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "check_resolved", "preflight", "KAPPA_BAR_CA0", "full_tt_angle", "reduced_tt_angle",
-           "full_lambda_c_kappa", "full_branch_scan", "scan_crossing",
+           "full_lambda_c_kappa", "full_branch_scan", "reduced_branch_scan", "scan_crossing",
            "lambda_cinf_from_scans",
            "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
            "closed_form_slopes", "lambda_c_study", "angle_study", "SHORT_STUDY",
@@ -373,6 +373,32 @@ def extrapolate_limit(limit, kappa_bars, lambda_cs):
     else:
         raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
     return float(best), float(abs(best - other))
+
+
+def reduced_branch_scan(delta, kappa_bar, lams) -> dict:
+    """The reduced model's counterpart of :func:`full_branch_scan`: its TT fixed point followed
+    over ``lams`` (each λ from the state of the one below) and the leading eigenvalue of its
+    spectrum, as ``rows`` with ``lam``, ``inclination``, ``z0``, ``eigenvalues`` ([re, im] of
+    the two of largest real part) and ``re_over_kappa_bar``; a λ without a fixed point ends
+    the scan."""
+    from reduced.coefficients import CoefficientSet
+    from reduced.dynamics import tt_angle
+    from reduced.model import ReducedModel
+    from reduced.stability import tt_spectrum, tt_state
+
+    delta, kb = float(delta), float(kappa_bar)
+    rows, guess = [], None
+    for lam in (float(x) for x in lams):
+        fp = tt_state(delta, lam, kb, guess=guess)
+        if not fp.converged:
+            break
+        guess = fp.c
+        ev = tt_spectrum(ReducedModel(delta, coeffs=CoefficientSet.paper(lam), kappa_bar=kb),
+                         fp.c)[0]
+        rows.append({"lam": lam, "inclination": float(tt_angle(fp.c)), "z0": float(fp.z0),
+                     "eigenvalues": [[float(z.real), float(z.imag)] for z in ev[:2]],
+                     "re_over_kappa_bar": float(ev[0].real) / kb})
+    return {"delta": delta, "kappa_bar": kb, "rows": rows}
 
 
 def _lam_start(delta, ca):
