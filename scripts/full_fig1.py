@@ -42,6 +42,37 @@ def _task_seconds(result):
     return rows
 
 
+def _border_from_store(store_dir, settings):
+    """The newest stored result of each border task, whatever the code version it was keyed
+    with, and the code versions used (the border is expensive; an edit elsewhere in bim/ or
+    validation/full.py changes every key)."""
+    from validation.fig1 import border_inputs
+    from validation.store import ResultStore, canonical_inputs
+
+    store = ResultStore(store_dir)
+    want = [canonical_inputs(kw) for kw in border_inputs(settings)]
+    best = [None] * len(want)
+    for k in store.keys():
+        try:
+            value, prov = store.read(k)
+        except Exception:  # noqa: BLE001 - a corrupt entry is skipped
+            continue
+        if prov.get("fn") != "validation.full.full_lambda_c_kappa":
+            continue
+        inp = canonical_inputs(prov.get("inputs", {}))
+        for i, w in enumerate(want):
+            if inp == w and (best[i] is None or prov["stored"] > best[i][1]["stored"]):
+                best[i] = (value, prov)
+    missing = [w for w, b in zip(want, best, strict=True) if b is None]
+    if missing:
+        raise SystemExit(f"--border-from-store: {len(missing)} border tasks are not in "
+                         f"{store_dir}, e.g. {missing[0]}")
+    return ([b[0] for b in best],
+            sorted({b[1]["code_version"] for b in best}),
+            [{"degree": b[1]["degree"], "kappa_bar": b[1]["inputs"]["kappa_bar"],
+              "code_version": b[1]["code_version"], "stored": b[1]["stored"]} for b in best])
+
+
 def main(argv=None):
     from validation.fig1 import FIG1_STUDY, QUICK_FIG1, run_fig1
     from validation.output import to_jsonable
@@ -58,6 +89,9 @@ def main(argv=None):
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--fresh", action="store_true", help="ignore the store")
+    ap.add_argument("--border-from-store", action="store_true",
+                    help="take the full border's lambda_c results from the store whatever "
+                         "code version keyed them (the newest of each; recorded in the JSON)")
     ap.add_argument("--from-data", action="store_true",
                     help="compute nothing: write the table and the plot from the stored JSON")
     args = ap.parse_args(argv)
@@ -75,18 +109,28 @@ def main(argv=None):
         print(f"wrote {args.out}/full_fig1.md and {args.out}/full_fig1.png from {data}",
               file=sys.stderr)
         return 0
+    settings = QUICK_FIG1 if args.quick else FIG1_STUDY
+    reused = None
+    lc_results = None
+    if args.border_from_store:
+        lc_results, versions, entries = _border_from_store(args.store, settings)
+        reused = {"code_versions": versions, "entries": entries}
     t0 = time.perf_counter()
     with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
                  workers=args.workers, fresh=args.fresh) as sw:
-        result = run_fig1(sw, QUICK_FIG1 if args.quick else FIG1_STUDY, out=args.out,
-                          progress_log=lambda m: print(m, file=sys.stderr, flush=True))
+        result = run_fig1(sw, settings, out=args.out,
+                          progress_log=lambda m: print(m, file=sys.stderr, flush=True),
+                          lambda_c_results=lc_results)
         stats = dict(sw.stats)
     result["wall_seconds"] = time.perf_counter() - t0
     result["sweep"] = {"engine": sw.engine, "store": os.path.relpath(args.store, ROOT), **stats}
     result["task_seconds"] = _task_seconds(result)
+    if reused is not None:
+        result["border_from_store"] = reused
     result["command"] = ("python scripts/full_fig1.py" + (" --quick" if args.quick else "")
                          + (" --serial" if args.serial else "")
-                         + (f" --workers {args.workers}" if args.workers else ""))
+                         + (f" --workers {args.workers}" if args.workers else "")
+                         + (" --border-from-store" if args.border_from_store else ""))
     result["script"] = "scripts/full_fig1.py"
     result["machine"] = {"cores": os.cpu_count(), "processor": platform.machine(),
                          "python": platform.python_version(),

@@ -39,8 +39,8 @@ import numpy as np
 
 __all__ = ["DELTA", "FIG1_STUDY", "QUICK_FIG1", "ANGLE_STEADY_TOL", "inplane_max_direction",
            "classify_motion", "reduced_to_full", "reduced_start", "full_evolution_point",
-           "block_check", "border_study", "evolution_study", "run_fig1", "fig1_markdown",
-           "plot_fig1"]
+           "block_check", "border_inputs", "border_study", "evolution_study", "run_fig1",
+           "fig1_markdown", "plot_fig1"]
 
 #: the paper's Fig. 1
 DELTA = 0.43
@@ -343,17 +343,21 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
             "seconds_per_unit": secs / t_reached if t_reached > 0 else None}
 
 
-def block_check(delta, ca, lam, degree=8) -> dict:
+def block_check(delta, ca, lam, degree=8, lam_start=4.0, n_steps=6) -> dict:
     """The spectrum of the TT state at (Δ, λ, Ca) in all four symmetry classes.
 
     Run at a λ just below the border found in class 0: if another class has a leading
-    eigenvalue with Re σ > 0 there, the class-0 border is not the TT border.
+    eigenvalue with Re σ > 0 there, the class-0 border is not the TT border. The state is
+    reached along the branch as :func:`bim.critical_lambda` reaches it: from ``lam_start``
+    in ``n_steps`` geometric steps, each TT solve started from the previous state. A branch
+    that cannot be followed is a result (``failure``), not an exception.
 
     Returns
     -------
     dict
         ``leading`` {class: [re, im]}, ``leading_class``, ``neutral`` (translation
-        eigenvalues, [re, im] pairs), ``tail``, ``inclination``, the inputs, ``seconds``.
+        eigenvalues, [re, im] pairs), ``tail``, ``inclination``, the inputs, ``seconds``
+        (or ``failure`` and ``seconds``).
     """
     import bim
 
@@ -361,7 +365,16 @@ def block_check(delta, ca, lam, degree=8) -> dict:
     from .full import shape_tail
 
     t0 = time.perf_counter()
-    tt = bim.tank_treading(delta, lam, 1.0 / ca, int(degree))
+    lams = float(lam_start) * (lam / float(lam_start)) ** (np.arange(1, int(n_steps) + 1)
+                                                          / int(n_steps))
+    try:
+        tt = bim.tank_treading(delta, float(lam_start), 1.0 / ca, int(degree))
+        for lm in lams:
+            tt = bim.tank_treading(delta, float(lm), 1.0 / ca, int(degree),
+                                   guess=tt.surface.coeffs)
+    except (RuntimeError, ValueError) as exc:
+        return {"delta": delta, "ca": ca, "lam": lam, "degree": int(degree),
+                "failure": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - t0}
     sp = bim.spectrum(tt)
     lead = {}
     for b in sorted(set(int(x) for x in sp.blocks)):
@@ -387,7 +400,20 @@ def _map(sweeper, fn, inputs, desc):
     return sweeper.map(fn, inputs, desc=desc)
 
 
-def border_study(sweeper=None, settings=None) -> dict:
+def border_inputs(settings=None) -> list:
+    """The inputs of the full border's :func:`validation.full.full_lambda_c_kappa` tasks:
+    every Ca at ``degree``, then every Ca at ``check_degree``."""
+    st = dict(FIG1_STUDY if settings is None else settings)
+    delta, eps = float(st["delta"]), math.sqrt(float(st["delta"]))
+    degrees = [int(st["degree"])] + ([int(st["check_degree"])]
+                                     if int(st["check_degree"]) != int(st["degree"]) else [])
+    return [{"delta": delta, "kappa_bar": eps / float(ca), "degree": p,
+             "lam_start": float(st["lam_start"]), "classes": [int(c) for c in st["classes"]],
+             "rtol": float(st["rtol"]), "check": False, "record_failure": True}
+            for p in degrees for ca in st["cas"]]
+
+
+def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     """The full border (at ``degree`` and ``check_degree``) and the reduced one at each Ca;
     the reduced border on ``reduced_cas`` too; :func:`block_check` at ``block_check_cas``.
 
@@ -395,7 +421,9 @@ def border_study(sweeper=None, settings=None) -> dict:
     -------
     dict with ``rows`` (per Ca: ``full`` (at ``degree``), ``check`` (at ``check_degree``),
     ``reduced``, ``degree_error``, ``full_minus_reduced``), ``reduced_curve``,
-    ``block_checks``, ``seconds``.
+    ``block_checks``, ``seconds``. ``lambda_c_results``: the full λ_c tasks' results, given
+    (in the order of :func:`border_inputs`) instead of computed (e.g. read from a store
+    written by an earlier code version).
     """
     from .full import TAIL_TOL, full_lambda_c_kappa
     from .tasks import phase_border
@@ -407,13 +435,11 @@ def border_study(sweeper=None, settings=None) -> dict:
     degrees = [int(st["degree"])] + ([int(st["check_degree"])]
                                      if int(st["check_degree"]) != int(st["degree"]) else [])
 
-    def task(ca, p):
-        return {"delta": delta, "kappa_bar": eps / ca, "degree": p,
-                "lam_start": float(st["lam_start"]), "classes": [int(c) for c in st["classes"]],
-                "rtol": float(st["rtol"]), "check": False, "record_failure": True}
-
-    inputs = [task(ca, p) for p in degrees for ca in cas]
-    res = _map(sweeper, full_lambda_c_kappa, inputs, f"full border delta={delta:g}")
+    inputs = border_inputs(st)
+    res = (_map(sweeper, full_lambda_c_kappa, inputs, f"full border delta={delta:g}")
+           if lambda_c_results is None else list(lambda_c_results))
+    if len(res) != len(inputs):
+        raise ValueError(f"{len(res)} lambda_c results given for {len(inputs)} tasks")
     by = {(r["degree"], round(eps / r["kappa_bar"], 12)): r for r in res}
     rcas = sorted(set(cas) | {float(c) for c in st["reduced_cas"]})
     red = _map(sweeper, phase_border, [{"delta": delta, "ca": c} for c in rcas],
@@ -469,7 +495,8 @@ def evolution_study(sweeper=None, settings=None) -> dict:
             "seconds": time.perf_counter() - t0}
 
 
-def run_fig1(sweeper=None, settings=None, out=None, progress_log=None) -> dict:
+def run_fig1(sweeper=None, settings=None, out=None, progress_log=None,
+             lambda_c_results=None) -> dict:
     """The whole study (:func:`border_study`, :func:`evolution_study`) with ``settings``
     (default :data:`FIG1_STUDY`); with ``out``, writes ``full_fig1.md`` and ``full_fig1.png``
     there. Returns the result (plain data)."""
@@ -480,7 +507,7 @@ def run_fig1(sweeper=None, settings=None, out=None, progress_log=None) -> dict:
     t0 = time.perf_counter()
     say(f"full equations: TT border at Delta = {st['delta']}, Ca = "
         f"{[round(c, 4) for c in st['cas']]}, p = {st['degree']} and {st['check_degree']}")
-    border = border_study(sweeper, st)
+    border = border_study(sweeper, st, lambda_c_results)
     say(f"full equations: evolution at {len(st['points'])} points, p = {st['evolve_degree']}")
     evo = evolution_study(sweeper, st)
     result = {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
@@ -532,6 +559,10 @@ def fig1_markdown(result) -> str:
                   "| Ca | λ | p | class 0 | class 1 | class 2 | class 3 | leading class | "
                   "seconds |", "|---|---|---|---|---|---|---|---|---|"]
         for c in b["block_checks"]:
+            if c.get("failure"):
+                lines.append(f"| {c['ca']:.4g} | {c['lam']:.4f} | {c['degree']} | not computed: "
+                             f"{c['failure']} |")
+                continue
             cells = []
             for k in ("0", "1", "2", "3"):
                 v = c["leading"].get(k)
@@ -542,8 +573,9 @@ def fig1_markdown(result) -> str:
               "reduced model's state, classified by the in-plane direction ψ of the maximum of "
               "f (TB: passes through ±π/2; VB: oscillates about 0).", "",
               "| Ca | λ | reduced | full | start | p | run (strain units) | window | ψ range "
-              "(full) | passes (full) | last half-swings | status | steps / RHS | seconds | "
-              "s / unit |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "(full) | passes (full) | half-swings: first, last (n) | status | steps / RHS | "
+              "seconds | s / unit |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for pt in e["points"]:
         r, f = pt["reduced"], pt["full"]
         cl = f["classification"]
@@ -556,7 +588,7 @@ def fig1_markdown(result) -> str:
             + (f"{win[0]:g}–{win[1]:g}" if win else "—") + " | "
             + (f"{rng[0]:+.3f} … {rng[1]:+.3f}" if rng else "—") + " | "
             + f"{len(cl.get('passes', []))} | "
-            + (", ".join(f"{s:.3f}" for s in sw[-3:]) or "—") + " | "
+            + (f"{sw[0]:.3f}, {sw[-1]:.3f} ({len(sw)})" if sw else "—") + " | "
             + (f["status"] if f["error"] is None else f"{f['status']}: {f['error']}")
             + f" | {f['steps']} / {f['rhs_calls']} | {f['seconds']:.0f} | "
               f"{_fmt(f['seconds_per_unit'], '.2f')} |")
