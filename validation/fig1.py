@@ -617,7 +617,7 @@ def plot_fig1(path, result):
 
     plt = _pyplot()
     b, e = result["border"], result["evolution"]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.8))
     ax = axes[0]
     rc = sorted((r for r in b["reduced_curve"] if r["lambda_c"] is not None),
                 key=lambda r: r["ca"])
@@ -647,7 +647,7 @@ def plot_fig1(path, result):
     ax.set_xlabel("Ca")
     ax.set_ylabel(r"$\lambda$")
     ax.set_title(f"Fig. 1 at $\\Delta$ = {b['delta']:g}: full equations and reduced model")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3)
     ax = axes[1]
     for i, pt in enumerate(e["points"]):
         f, fo = pt["full"], pt["reduced"]["follow"]
@@ -658,7 +658,7 @@ def plot_fig1(path, result):
     ax.set_xlabel("t (strain units)")
     ax.set_ylabel(r"$\psi$: direction of max f in the shear plane (rad)")
     ax.set_title("full (solid), reduced from the same start (dashed)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
