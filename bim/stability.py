@@ -53,8 +53,12 @@ BLOCK_NAMES = {0: "inversion-even, z-even (TT)", 1: "inversion-even, z-odd",
 HOPF_IMAG_TOL = 1e-6
 #: relative accuracy to which :func:`critical_lambda` locates λ_c
 LAMBDA_RTOL = 1e-4
-#: smallest continuation step in log λ
-MIN_LOG_STEP = 0.01
+#: smallest continuation step in log λ; a corrector that lands off the predictor is refused
+#: down to this step. At small κ̄ the TT inclination collapses to ≈ 0 within 0.4 % of λ
+#: (Δ = 0.01, κ̄ = 5e-4: ψ from 0.018 to 1e-4 between λ = 35.07 and 35.22, p = 6); with a
+#: floor of 0.01 the march accepted a jump there and reported a spurious λ_c (Δ = 0.02:
+#: 25.46 at three κ̄, where the branch followed in steps down to 1e-3 has Re σ < 0 until 36.5)
+MIN_LOG_STEP = 1e-3
 #: relative half-width of the bracket placed around the coarse degree's λ_c at the final
 #: degree
 FINE_BRACKET = 0.01

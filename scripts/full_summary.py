@@ -49,6 +49,13 @@ def _fixed_slope(deltas, values, errors, slope):
     return float(coef[0]), float(coef[1]), float(np.sqrt(cov[0, 0]))
 
 
+def _slope(x, y, mask):
+    """Least-squares slope of log y against log x over ``mask`` (None below two points)."""
+    if mask.sum() < 2:
+        return None
+    return float(np.polyfit(np.log(x[mask]), np.log(y[mask]), 1)[0])
+
+
 def main(argv=None):
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
     from validation.full import closed_form_slopes, fit_inverse_eps, lambda_cinf_from_scans
@@ -180,17 +187,30 @@ def main(argv=None):
     if angles is not None:
         out["sources"]["angles"] = angles["command"]
         an = angles["angles"]
-        lines += ["", f"TT angle: full − reduced against Δ (p = {an['degree']}), fitted "
-                      "exponents (theory 1.5):", "",
-                  "| λ | Ca | Δ range | exponent, f2 axes | exponent, volume axis |",
-                  "|---|---|---|---|---|"]
+        lines += ["", f"TT angle: full − reduced against Δ (p = {an['degree']}); exponents "
+                      "fitted over all Δ, over Δ ≤ 0.05, and between the two smallest Δ "
+                      "(theory 1.5); largest tail at Δ ≤ 0.05:", "",
+                  "| λ | Ca | Δ range | f2 axes, all | f2, Δ ≤ 0.05 | f2, two smallest Δ | "
+                  "volume axis, Δ ≤ 0.05 | tail |", "|---|---|---|---|---|---|---|---|"]
         out["angle_exponents"] = []
         for c in an["convergence"]:
-            dd = [r["delta"] for r in c["rows"]]
-            lines.append(f"| {c['lam']:g} | {c['ca']:g} | {min(dd):g}–{max(dd):g} | "
-                         f"{_fmt(c['exponent_f2'])} | {_fmt(c['exponent_volume'])} |")
-            out["angle_exponents"].append({k: c[k] for k in ("lam", "ca", "exponent_f2",
-                                                             "exponent_volume")})
+            ok = [r for r in c["rows"] if r["diff_f2"] is not None]
+            d = np.array([r["delta"] for r in ok])
+            f2 = np.abs([r["diff_f2"] for r in ok])
+            vol = np.abs([r["diff_volume"] for r in ok])
+            s = d <= 0.05
+            two = np.argsort(d)[:2]
+            local = float(np.log(f2[two[1]] / f2[two[0]]) / np.log(d[two[1]] / d[two[0]]))
+            row = {"lam": c["lam"], "ca": c["ca"], "exponent_f2": c["exponent_f2"],
+                   "exponent_f2_small": _slope(d, f2, s), "exponent_volume_small":
+                   _slope(d, vol, s),
+                   "exponent_f2_local": local,
+                   "tail_small": max(r["tail"] for r in ok if r["delta"] <= 0.05)}
+            out["angle_exponents"].append(row)
+            lines.append(f"| {c['lam']:g} | {c['ca']:g} | {d.min():g}–{d.max():g} | "
+                         f"{_fmt(c['exponent_f2'])} | {_fmt(row['exponent_f2_small'])} | "
+                         f"{local:.3f} | {_fmt(row['exponent_volume_small'])} | "
+                         f"{row['tail_small']:.1e} |")
     # ---------------------------------------------------------------- cost
     cost = []
     for name, src, key in (("λ_c0", c0, "wall_seconds"), ("λ_c∞ scans", ci, "wall_seconds"),
