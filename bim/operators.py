@@ -75,8 +75,8 @@ def _real_apply(fn, x, *args):
     return fn(*args, np.asarray(x, dtype=float))
 
 
-def _synth(grid, table, a):
-    return _real_apply(lambda g, t, y: qd.synth(g, t, y), a, grid, table)
+def _synth(grid, table, a, few=None):
+    return _real_apply(lambda g, t, y: qd.synth(g, t, y, few), a, grid, table)
 
 
 def _proj(grid, tableT, g):
@@ -695,9 +695,12 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             # (m·nphi, 3, 3): e_z -> targets, target t = (j - j0)·nphi + k
             Q = np.ascontiguousarray(np.concatenate([Qz @ _ry(base.theta[j]) for j in G]))
             c = _wigner_lats([b[:p + 1] for b in blocks], a_z, transpose=True)  # shape at
-            rho = 1.0 + _synth(rg_f, rg_f.P, c).reshape(nq, m * nphi)  # the targets
-            g_t = _synth(rg_f, rg_f.dP, c).reshape(nq, m * nphi)
-            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner]).reshape(nq, m * nphi)
+            # the targets; the loop steps of the transforms whatever the group, so that
+            # grouped, threaded and one-latitude assemblies give the same numbers
+            few = False
+            rho = 1.0 + _synth(rg_f, rg_f.P, c, few).reshape(nq, m * nphi)
+            g_t = _synth(rg_f, rg_f.dP, c, few).reshape(nq, m * nphi)
+            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner], few).reshape(nq, m * nphi)
             rho_t = rho_b[j0:j0 + m, :, 0].reshape(-1)
             t2 = time.perf_counter()
             for k0 in range(0, m * nphi, chunk):  # blocks of targets (bounded buffers)

@@ -181,10 +181,22 @@ def _gather(p):
     return flat[vcos], kcos[vcos], flat[vsin], ksin[vsin]
 
 
-def synth(grid, table, a):
+#: largest number of columns for which the transforms below take each of their two steps
+#: as one (batched) matrix product: the Legendre step over all (m, l), the zero rows l < m
+#: included, and the Fourier step over all latitudes at once. For few columns (the GMRES
+#: products, the geometry of one shape) this halves the per-call cost (p = 6..32, 3-56
+#: columns: 2x faster); for many columns the loops below, which skip the zero rows and
+#: stay in cache, are faster. Same numbers to rounding (tests/test_bim_speed_steps.py).
+FEW_COLUMNS = 64
+
+
+def synth(grid, table, a, few=None):
     """Sum ``Σ_k a_k T_k(θ) trig_k(φ)`` on the grid, T one of grid.P/dP/Ps.
 
-    ``a`` is (ncoef, B) real; returns (nlat, nphi, B).
+    ``a`` is (ncoef, B) real; returns (nlat, nphi, B). ``few``: take the one-product steps
+    (True) or the loops (False); default ``B <=`` :data:`FEW_COLUMNS` (a caller that
+    batches blocks of columns passes the choice of one block, so that the batch gives the
+    same numbers as the blocks one by one).
     """
     p = grid.p
     rc, kc, rs, ks = _gather(p)
@@ -193,6 +205,12 @@ def synth(grid, table, a):
     both[rc, :B] = a[kc]
     both[rs, B:] = a[ks]
     both = both.reshape(p + 1, p + 1, 2 * B)
+    if (B <= FEW_COLUMNS) if few is None else few:  # the tables vanish for l < m: one
+        # product over all (m, l)
+        res = np.matmul(table, both)  # (m, nlat, 2B)
+        four = np.concatenate([res[:, :, :B], res[:, :, B:]], axis=0).reshape(2 * (p + 1), -1)
+        out = (_dft(p, grid.nphi)[1] @ four).reshape(grid.nphi, grid.nlat, B)
+        return np.ascontiguousarray(np.swapaxes(out, 0, 1))
     res = np.empty((p + 1, grid.nlat, 2 * B))
     for m in range(p + 1):  # coefficients with l < m are zero
         np.matmul(table[m, :, m:], both[m, m:], out=res[m])
@@ -212,6 +230,10 @@ def _fourier(grid, g):
     p = grid.p
     B = g.shape[2]
     E = _dft(p, grid.nphi)[0]
+    if B <= FEW_COLUMNS:  # one product over all latitudes (see FEW_COLUMNS)
+        gt = np.ascontiguousarray(np.swapaxes(g, 0, 1)).reshape(grid.nphi, -1)
+        four = (E @ gt).reshape(2, p + 1, grid.nlat, B)
+        return np.concatenate([four[0], four[1]], axis=2)
     four = np.empty((grid.nlat, 2 * (p + 1), B))
     for i in range(grid.nlat):  # explicit loop: matmul broadcasting a 2-D operand is slow
         np.matmul(E, g[i], out=four[i])
@@ -226,9 +248,12 @@ def _legendre(grid, tableT, both):
     p = grid.p
     rc, kc, rs, ks = _gather(p)
     B = both.shape[2] // 2
-    res = np.empty((p + 1, p + 1, 2 * B))
-    for m in range(p + 1):  # rows l < m of the tables vanish and are never gathered
-        np.matmul(tableT[m, m:], both[m], out=res[m, m:])
+    if B <= FEW_COLUMNS:  # one product over all (m, l) (see FEW_COLUMNS)
+        res = np.matmul(tableT, both)
+    else:
+        res = np.empty((p + 1, p + 1, 2 * B))
+        for m in range(p + 1):  # rows l < m of the tables vanish and are never gathered
+            np.matmul(tableT[m, m:], both[m], out=res[m, m:])
     res = res.reshape((p + 1) * (p + 1), 2 * B)  # (m*l, 2B)
     out = np.empty(((p + 1) ** 2, B))
     out[kc] = res[rc, :B]

@@ -172,6 +172,40 @@ def resample(coeffs, p_new):
     return out
 
 
+#: longitudes up to which the grid transforms do their φ step as one real matrix product
+#: with a cached cos/sin table instead of an FFT (the solver's grids: p = 6 has 14 and 26
+#: longitudes, where one small product beats pocketfft's per-call cost and its complex
+#: temporaries; the same numbers to rounding, tests/test_bim_speed_steps.py)
+DFT_MAX_NPHI = 130
+
+
+@functools.lru_cache(maxsize=64)
+def _trig_table(p, nphi):
+    """``(E, T)``: E (2(p+1), nphi) rows ``cos mφ_j`` then ``sin mφ_j`` (m = 0..p), and its
+    transpose T (contiguous); read-only."""
+    # cos and sin of 2π r / nphi for the residues r = m·j mod nphi, with the symmetries of
+    # the angles exact (r + nphi/2: negated; nphi − r: cos equal, sin negated), so that a
+    # function with a symmetry has exactly symmetric products (an even shape's analysis
+    # keeps its odd-degree part at rounding, below bim.operators.CENTRO_SYMMETRY_TOL)
+    r = np.arange(nphi)
+    ang = 2.0 * np.pi * r / nphi
+    cs, sn = np.cos(ang), np.sin(ang)
+    refl = (nphi - r) % nphi
+    low = r <= nphi // 2
+    cs = np.where(low, cs, cs[refl])
+    sn = np.where(low, sn, -sn[refl])
+    if nphi % 2 == 0:
+        h = nphi // 2
+        cs[h:] = -cs[:h]
+        sn[h:] = -sn[:h]
+    res = (np.arange(p + 1)[:, None] * r[None, :]) % nphi
+    E = np.concatenate([cs[res], sn[res]], axis=0)
+    T = np.ascontiguousarray(E.T)
+    E.setflags(write=False)
+    T.setflags(write=False)
+    return E, T
+
+
 @functools.lru_cache(maxsize=16)
 def get_grid(degree, nlat=None, nphi=None):
     """Shared (cached) ``SHGrid(degree, nlat, nphi)``; its public arrays are read-only."""
@@ -310,6 +344,11 @@ class SHGrid:
         """
         p, nphi = self.degree, self.nphi
         c = acos.shape[2]
+        if nphi <= DFT_MAX_NPHI:  # one real matrix product (see DFT_MAX_NPHI)
+            T = _trig_table(p, nphi)[1]  # (nphi, 2(p+1))
+            both = np.concatenate([acos, asin], axis=0).reshape(2 * (p + 1), -1)
+            vals = (T @ both).reshape(nphi, self.nlat, c)
+            return np.ascontiguousarray(np.swapaxes(vals, 0, 1)).reshape(self.n, c)
         spec = np.zeros((self.nlat, nphi // 2 + 1, c), dtype=complex)
         spec[:, : p + 1, :] = np.transpose(acos - 1j * asin, (1, 0, 2))
         # irfft convention: bins 0 and nphi/2 (Nyquist, only on a synthesis-only grid)
@@ -348,9 +387,15 @@ class SHGrid:
             raise RuntimeError("this grid only synthesises (degree beyond its analysis limit)")
         flat, restore = self._split_columns(values, self.n)
         p, c = self.degree, flat.shape[1]
-        spec = np.fft.rfft(flat.reshape(self.nlat, self.nphi, c), axis=1)[:, : p + 1, :]
-        tcos = np.transpose(spec.real, (1, 0, 2))  # (m, i, c):  Σ_j v cos(mφ_j)
-        tsin = np.transpose(-spec.imag, (1, 0, 2))  # Σ_j v sin(mφ_j)
+        if self.nphi <= DFT_MAX_NPHI:  # one real matrix product (see DFT_MAX_NPHI)
+            E = _trig_table(p, self.nphi)[0]  # (2(p+1), nphi): cos mφ_j, then sin mφ_j
+            g = np.ascontiguousarray(np.swapaxes(flat.reshape(self.nlat, self.nphi, c), 0, 1))
+            t = (E @ g.reshape(self.nphi, -1)).reshape(2, p + 1, self.nlat, c)
+            tcos, tsin = t[0], t[1]  # (m, i, c): Σ_j v cos(mφ_j), Σ_j v sin(mφ_j)
+        else:
+            spec = np.fft.rfft(flat.reshape(self.nlat, self.nphi, c), axis=1)[:, : p + 1, :]
+            tcos = np.transpose(spec.real, (1, 0, 2))  # (m, i, c):  Σ_j v cos(mφ_j)
+            tsin = np.transpose(-spec.imag, (1, 0, 2))  # Σ_j v sin(mφ_j)
         res = np.matmul(self._plm_analysis, np.concatenate([tcos, tsin], axis=2))  # (m, l, 2c)
         out = np.empty((self.ncoef, c))
         out[self._k_cos[self._valid_cos]] = res[:, :, :c][self._valid_cos]

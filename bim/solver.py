@@ -40,6 +40,7 @@ import os
 import time
 import warnings
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg
@@ -167,8 +168,17 @@ def _gmres(apply_A, apply_M, b, tol, maxiter):
 
 
 # ------------------------------------------------------------------ solver
+@lru_cache(maxsize=64)
 def _tension_blocks(lam, p):
-    """Unit-sphere inverse blocks for (v_r, v_Ψ, z) per degree, and the Φ scalars."""
+    """Unit-sphere inverse blocks for (v_r, v_Ψ, z) per degree, and the Φ scalars (cached,
+    read-only: a λ_c search prepares thousands of shapes at a few (λ, p))."""
+    out = _tension_blocks_uncached(lam, p)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def _tension_blocks_uncached(lam, p):
     inv3 = np.zeros((p + 1, 3, 3))
     tor = np.zeros(p + 1)
     schur = np.zeros(p + 1)
@@ -261,6 +271,7 @@ class Prepared:
     zbar_scale: float = 1.0
     near_sphere: bool = False
     _lu: dict = field(default_factory=dict)
+    _matrix: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
     @property
@@ -601,6 +612,7 @@ def _factor(P, free):
         # an exactly singular system (the sphere's free mean tension: any Z̄ solves it,
         # its column vanishes) is left to GMRES, which picks the Krylov solution
         P._lu[free] = None if piv.min() <= SINGULAR_PIVOT_RATIO * piv.max() else lu
+        P._matrix[free] = A  # the residual of an LU solve, without a matrix-free product
         P.timings["factor"] += time.perf_counter() - t
     return P._lu[free]
 
@@ -623,8 +635,14 @@ def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter, residual=True):
                 x[_zbar_index(P)] /= P.zbar_scale
             if not residual:
                 return x, [], "direct"
+            # the residual with the dense matrix (equal to the matrix-free operator to
+            # rounding, tests/test_bim_prepared.py), on the scaled unknowns it was built for
+            xs = x.copy()
+            if free:
+                xs[_zbar_index(P)] *= P.zbar_scale
             nb = np.linalg.norm(b)
-            return x, [float(np.linalg.norm(apply_A(x) - b) / nb) if nb > 0 else 0.0], "direct"
+            res = np.linalg.norm(P._matrix[free] @ xs - b) / nb if nb > 0 else 0.0
+            return x, [float(res)], "direct"
     x, hist = _gmres(apply_A, apply_M, b, tol, maxiter)
     return x, hist, "gmres"
 
@@ -782,6 +800,7 @@ def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=N
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
     v0, z0 = finish0(x0)
     vel, dfdt, vol_defect, tail, Z = _outputs(P0, surf, v0, z0)
+    base_terms = None if P0.shortcut else _saddle_base_terms(P0, x0)
     t1 = time.perf_counter()
     common = dict(residual=float(res), iterations=0 if used == "direct" else len(hist),
                   residual_history=hist, degree=p, quad_degree=P0.quad_degree, lam=lam)
@@ -795,9 +814,12 @@ def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=N
         s = Surface(surf.coeffs + 1j * step * d, p, upsample=surf.upsample)
         P = prepare(s, lam, P0.quad_degree, P0.geometry_degree, "gmres",
                     symmetry=symmetry)  # operators of the complex shape; no matrix
-        v_rhs, z_fixed = _right_hand_side(P, G, kappa, tension_mean, complex, True)
-        A, _, b, finish = _system(P, free, v_rhs, z_fixed, complex)
-        r = b - A(x0)  # Re r = b0 − A0 x0 (rounding), Im r = h (b1 − A1 x0)
+        if P.shortcut:
+            v_rhs, z_fixed = _right_hand_side(P, G, kappa, tension_mean, complex, True)
+            A, _, b, finish = _system(P, free, v_rhs, z_fixed, complex)
+            r = b - A(x0)  # Re r = b0 − A0 x0 (rounding), Im r = h (b1 − A1 x0)
+        else:
+            r, finish = _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base_terms)
         x1, _, _ = _linear_solve(P0, free, A0, M0, np.ascontiguousarray(r.imag), tol,
                                  maxiter, residual=False)
         v, z = finish(x0 + 1j * x1)
@@ -809,6 +831,74 @@ def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=N
                             timings=dict(total=time.perf_counter() - t2, method=used),
                             **common))
     return base, out
+
+
+def _saddle_base_terms(P0, x0):
+    """The pieces of the saddle-point operator applied to the base solution x0 that do not
+    depend on the shape (for :func:`_saddle_step_residual`): v0 and z0, v0's Cartesian
+    coefficients and grid values, the unit-sphere derivatives of its Cartesian components,
+    the non-uniform tension on the geometry grid and its unit-sphere gradient."""
+    ncoef = (P0.degree + 1) ** 2
+    v0 = x0[:3 * ncoef].reshape(3, ncoef).copy()
+    v0[1:, 0] = 0.0
+    z0 = x0[3 * ncoef:]
+    sg = P0.sg
+    dg = sg._dgrid
+    vg = op.vsh_synthesis(P0.grid, v0)
+    d = np.swapaxes(dg.gradient(dg.analysis(vg)), 1, 2)  # (n, i, j), as surface_divergence
+    zc = z0.copy()
+    zc[0] = 0.0
+    Z = sg.grid.synthesis(zc)
+    return dict(v0=v0, z0=z0, cart=P0.ops.velocity_cartesian(v0.reshape(-1, 1)),
+                vgrid=op._vsh_synth(P0.ops.grid, v0.reshape(3, ncoef, 1)), d=d,
+                tr=np.trace(d, axis1=1, axis2=2), Z=Z, gradZ=dg.gradient(dg.analysis(Z)),
+                zbar=z0[0] * _Y00, dummy=(x0[ncoef], x0[2 * ncoef]))
+
+
+def _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base):
+    """``b − A x0`` of the saddle-point system of the (complex-step) shape of ``P`` at the
+    base solution x0, and the ``finish`` of :func:`_system`: the same terms as
+    ``_system(P, ...)`` and its ``apply_A(x0)``, with the shape-independent pieces from
+    :func:`_saddle_base_terms` and one single layer for the sum of the bending force, the
+    tension force of z0 and the prescribed uniform tension (S is linear)."""
+    ncoef = (P.degree + 1) ** 2
+    lam = P.lam
+    sg = P.sg
+    v0 = base["v0"]
+    # the forces whose single layer enters: κ f_b + T z0 (+ Z̄ 2(H + 1) N, prescribed)
+    normal = 2.0 * base["Z"] * sg.H + 2.0 * base["zbar"] * (sg.H + 1.0)
+    F = normal[:, None] * sg.N + sg._project_tangent(base["gradZ"])
+    if kappa != 0:
+        F = F + kappa * bending_force(sg)
+    z_fixed = np.zeros(ncoef, dtype=complex)
+    if tension_mean is not None:
+        z_fixed[0] = tension_mean / _Y00
+        if tension_mean != 0:
+            F = F + tension_mean * tension_force(sg, np.zeros(sg.grid.n), tension_mean=1.0)
+    rv = 2.0 * _single(P, F)
+    if np.any(G != 0):
+        rv = rv + 2.0 * op.vsh_analysis(P.grid, sg.R @ G.T)
+    rv = rv - (1.0 + lam) * v0
+    if lam != 1.0:
+        Dv = op.vsh_analysis(P.ops.grid, P.ops.double_values(
+            None, cart=base["cart"], grid_values=base["vgrid"]).reshape(-1, 3))
+        rv = rv + 2.0 * (1.0 - lam) * Dv - (1.0 - lam) * P.c_N * np.sum(P.phi_N * v0)
+    rv[1:, 0] = -base["dummy"][0], -base["dummy"][1]
+    d, N = base["d"], sg.N
+    div = (base["tr"] - np.einsum("ki,kij,kj->k", N, d, N)) / sg.u
+    rz = -sg.grid.analysis(sg.J * div)
+    if not free:
+        rz[0] = -base["z0"][0]
+
+    def finish(x):
+        v = x[:3 * ncoef].reshape(3, ncoef).copy()
+        v[1:, 0] = 0.0
+        z = z_fixed + x[3 * ncoef:]
+        if not free:
+            z[0] = z_fixed[0]
+        return v, z
+
+    return np.concatenate([rv.reshape(-1), rz]), finish
 
 
 # ------------------------------------------------------------------ steps of solve

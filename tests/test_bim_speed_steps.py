@@ -12,6 +12,8 @@ import pytest
 import bim
 from bim import dense as dn
 from bim import operators as op
+from bim import quadrature as qd
+from bim import sh
 from bim import solver as sv
 from bim.rates import dfdt_coeffs
 from bim.sh import degree_order
@@ -20,14 +22,16 @@ from bim.steady import COMPLEX_STEP, complex_step_block
 STRAIN = np.array([[0.3, 0.1, 0.0], [0.1, -0.5, 0.2], [0.0, 0.2, 0.2]])
 # the linearised complex step (x0 + i h x1, A0 x1 = b1 - A1 x0) against the complex LU solve
 # of the same system: both exact to rounding for h = 1e-20, they differ by the rounding of
-# two different factorisations (condition numbers 3e4-8e4 for p = 2..8); measured <= 5.1e-14
-# (p = 5, even, the tension derivative)
-LINEARISED_STEP_TOL = 1e-13
+# two different factorisations (condition numbers 3e4-8e4 for p = 2..8); measured <= 1.2e-13
+# (p = 5, even, the tension derivative; ∂t f and v <= 4e-14)
+LINEARISED_STEP_TOL = 4e-13
 # the same at p = 1, whose system is ill-conditioned (condition 3.4e7: a degree-1 shape is a
-# displaced sphere): measured 4.0e-12 (the real part of the tension, LU against LU)
+# displaced sphere): measured <= 4.0e-12 (the real part of the tension, LU against LU)
 LINEARISED_STEP_DEGREE1_TOL = 2e-11
-# the same with GMRES (tolerance 1e-13) on both sides: measured <= 4e-13
-LINEARISED_STEP_GMRES_TOL = 5e-12
+# the same with GMRES (tolerance 1e-13) on both sides, p = 10: measured 5.1e-12 (the tension
+# derivative; against the complex LU solve the linearised GMRES differs by 1.6e-12, the
+# complex GMRES by 6.6e-12: the GMRES tolerance times the condition, 2.5e3)
+LINEARISED_STEP_GMRES_TOL = 2e-11
 # the cached-table dense matrices against the batched maps of the identity: the same
 # operations column by column, measured bitwise equal
 DENSE_TABLE_TOL = 1e-15
@@ -178,5 +182,73 @@ def test_grouped_assembly_equals_one_latitude(p, kind, restore_group):
     op.ASSEMBLY_GROUP = None
     B = op.assemble_layers(a, p)
     assert A.timings["groups"] == A.n_stored and (p < 2 or B.timings["groups"] < A.n_stored)
-    for x, y in ((B.S_fun, A.S_fun), (B.D_fun, A.D_fun), (B.local, A.local)):
+    for x, y in ((B.S_fun, A.S_fun), (B.D_fun, A.D_fun)):
         assert _max_rel(x, y) <= GROUPED_ASSEMBLY_TOL
+    # the local part −Σ K N J W − I/2 is a quadrature residual (~1e-10): against its terms (½)
+    assert np.abs(B.local - A.local).max() <= 0.5 * GROUPED_ASSEMBLY_TOL
+
+
+# the φ step of the grid transforms as a matrix product against the FFT: rounding of two
+# summation orders, measured <= 1.2e-15 of the largest value (every degree and grid below)
+DFT_TRANSFORM_TOL = 1e-14
+
+
+@pytest.fixture
+def restore_dft():
+    old = sh.DFT_MAX_NPHI
+    yield
+    sh.DFT_MAX_NPHI = old
+
+
+@pytest.mark.parametrize("p", range(0, 14))
+@pytest.mark.parametrize("cplx", [False, True])
+def test_dft_transforms_equal_fft(p, cplx, restore_dft):
+    rng = np.random.default_rng(p)
+    grids = [sh.SHGrid(p), sh.SHGrid(p, 2 * p + 1, 4 * p + 2)]
+    for g in grids:
+        a = rng.standard_normal((g.ncoef, 3))
+        if cplx:
+            a = a + 1j * rng.standard_normal((g.ncoef, 3))
+        vals = g.synthesis(a)
+        res = []
+        for lim in (sh.DFT_MAX_NPHI, 0):
+            sh.DFT_MAX_NPHI = lim
+            res.append((g.synthesis(a), g.analysis(vals), g.gradient(a)))
+        for x, y in zip(*res, strict=True):
+            assert _max_rel(x, y) <= DFT_TRANSFORM_TOL
+    ext = sh.SHGrid._synthesis_only(p + 1, p + 1, 2 * p + 2)  # with the Nyquist bin
+    a = rng.standard_normal((ext.ncoef, 2))
+    sh.DFT_MAX_NPHI = 130
+    x = ext.synthesis(a)
+    sh.DFT_MAX_NPHI = 0
+    assert _max_rel(x, ext.synthesis(a)) <= DFT_TRANSFORM_TOL
+
+
+# bim.quadrature's one-product steps for few columns against its loops: rounding of two
+# summation orders, measured <= 5e-16 of the largest value (p <= 12)
+FEW_COLUMNS_TOL = 1e-14
+
+
+@pytest.fixture
+def restore_few():
+    old = qd.FEW_COLUMNS
+    yield
+    qd.FEW_COLUMNS = old
+
+
+@pytest.mark.parametrize("p", range(1, 17))
+def test_few_column_transforms_equal_loops(p, restore_few):
+    rng = np.random.default_rng(p)
+    for nlat, nphi in ((p + 1, 2 * p + 2), (p + 2, 2 * p + 4), (2 * p + 1, 4 * p + 2)):
+        g = qd.sphere_grid(p, nlat, nphi)
+        for B in (1, 3, 12):
+            a = rng.standard_normal(((p + 1) ** 2, B))
+            G = rng.standard_normal((nlat, nphi, 3, B))
+            res = []
+            for lim in (64, 0):
+                qd.FEW_COLUMNS = lim
+                res.append([qd.synth(g, t, a) for t in (g.P, g.dP, g.Ps)]
+                           + [qd.proj(g, t, G[:, :, 0]) for t in (g.PT, g.dPT, g.PsT)]
+                           + [qd.vsh_proj(g, G), qd.vsh_synth(g, a, a, a)])
+            for x, y in zip(*res, strict=True):
+                assert _max_rel(x, y) <= FEW_COLUMNS_TOL
