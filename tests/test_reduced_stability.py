@@ -15,7 +15,11 @@ from reduced.stability import (
 )
 from reduced.tables import lambda_c
 
-CA0_CONVERGENCE_TOL = 1e-6  # extrapolated λ_c0 vs the run at κ̄ = 1e5 (Δ = 0.2; measured 2e-8)
+# extrapolated λ_c0 vs the run at κ̄ = 1e5 (Δ = 0.2): each fold is located by bisection to
+# reduced.stability.LAMBDA_TOL = 1e-6, so two locations differ by up to 2e-6 plus the
+# extrapolation's own error (measured 2e-8 on one machine, 1.5e-6 on another: the bisection
+# ends on a different side)
+CA0_CONVERGENCE_TOL = 3e-6
 # extrapolated λ_c∞ vs the run at κ̄ = 1.25e-4 (Δ = 0.2), which itself lies ~2e-6 above the limit
 CAINF_EXTRAP_TOL = 5e-6
 FIXED_POINT_TOL = 1e-6  # time integration (rtol 1e-10) settles on the Newton fixed point
