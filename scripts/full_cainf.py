@@ -54,6 +54,39 @@ def plot(path, result):
     plt.close(fig)
 
 
+def critical(args, argv):
+    from validation.full import full_lambda_c_kappa
+    from validation.output import to_jsonable
+    from validation.sweep import Sweeper
+    from validation.tasks import lambda_c_point
+
+    t0 = time.perf_counter()
+    reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
+    inputs = []
+    for d in args.deltas:
+        for p in args.degrees:
+            for i, kb in enumerate(args.kappa_bars):
+                if i > 0 and (p != min(args.degrees) or d not in args.kappa_error_deltas):
+                    continue
+                inputs.append({"delta": d, "kappa_bar": kb, "degree": p,
+                               "lam_start": max(1.0, 0.5 * reduced[str(d)]), "classes": [0],
+                               "rtol": 1e-5, "record_failure": True, "check": False})
+    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
+        points = sw.map(full_lambda_c_kappa, inputs, desc="Ca -> inf critical_lambda")
+        stats = dict(sw.stats)
+    result = {"points": points, "reduced": reduced, "settings": vars(args),
+              "wall_seconds": time.perf_counter() - t0, "sweep": stats,
+              "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
+              "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
+    with open(args.data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    for pt in points:
+        print(f"Δ={pt['delta']:g} κ̄={pt['kappa_bar']:g} p={pt['degree']}: "
+              f"{pt['lambda_c']} {pt.get('kind')} {pt['seconds']:.0f} s", file=sys.stderr)
+    print(f"wrote {args.data}", file=sys.stderr)
+    return 0
+
+
 def replot(args):
     from validation.full import reduced_branch_scan
 
@@ -88,14 +121,24 @@ def main(argv=None):
     ap.add_argument("--lo", type=float, default=0.6, help="first λ / reduced λ_c∞")
     ap.add_argument("--hi", type=float, default=1.4, help="last λ / reduced λ_c∞")
     ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_cainf_store"))
-    ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_cainf.json"))
+    ap.add_argument("--data", default=None,
+                    help="default data/full_cainf.json (data/full_cainf_critical.json with "
+                         "--critical)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
     ap.add_argument("--serial", action="store_true")
     ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--critical", action="store_true",
+                    help="instead of scans, bim.critical_lambda at each (Δ, κ̄, p) "
+                         "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "
+                         "default --data data/full_cainf_critical.json")
     ap.add_argument("--replot", action="store_true",
                     help="no full solves: read --data, add the reduced model's Re σ/κ̄ along "
                          "the same λ (validation.full.reduced_branch_scan) and replot")
     args = ap.parse_args(argv)
+    args.data = args.data or os.path.join(ROOT, "data", "full_cainf_critical.json"
+                                          if args.critical else "full_cainf.json")
+    if args.critical:
+        return critical(args, argv)
     if args.replot:
         return replot(args)
     t0 = time.perf_counter()

@@ -62,6 +62,7 @@ def main(argv=None):
     from validation.tasks import lambda_c_point
 
     c0, ci = _load("full_lambda_c0.json"), _load("full_cainf.json")
+    cic = _load("full_cainf_critical.json")
     angles, res, fig1 = (_load("full_angles.json"), _load("full_resolution.json"),
                          _load("full_fig1.json"))
     slopes, paper = closed_form_slopes(), paper_tables()
@@ -76,9 +77,10 @@ def main(argv=None):
                                "error": math.hypot(b["error"], b.get("degree_error") or 0.0),
                                "degree": b["degree"], "tail": b["tail"], "kind": "fold"}
                               for b in c0.get("best", [])]
-    if ci is not None:
-        out["sources"]["lambda_cinf"] = ci["command"]
-        rows = lambda_cinf_from_scans(ci["scans"])
+    if ci is not None or cic is not None:
+        out["sources"]["lambda_cinf"] = [x["command"] for x in (ci, cic) if x is not None]
+        rows = lambda_cinf_from_scans([] if ci is None else ci["scans"],
+                                      [] if cic is None else cic["points"])
         parts["lambda_cinf"] = [{"delta": r["delta"], "lambda_c": r["lambda_c"],
                                  "error": r["error"], "degree": r["degree"],
                                  "tail": r["tail"], "kind": r["kind"],
@@ -214,6 +216,7 @@ def main(argv=None):
     # ---------------------------------------------------------------- cost
     cost = []
     for name, src, key in (("λ_c0", c0, "wall_seconds"), ("λ_c∞ scans", ci, "wall_seconds"),
+                           ("λ_c∞ critical_lambda", cic, "wall_seconds"),
                            ("TT angles", angles, "wall_seconds"),
                            ("resolution", res, "seconds"), ("Fig. 1", fig1, "wall_seconds")):
         if src is not None and src.get(key) is not None:

@@ -254,8 +254,11 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
 
     The first λ is entered by :func:`bim.tank_treading` (branch following); each next one by
     Newton from the linear extrapolation of the last two states, the step halved (the
-    intermediate λ recorded too) when Newton fails, down to :data:`BRANCH_SCAN_MIN_STEP` of λ,
-    where the branch is declared ended (``ended``).
+    intermediate λ recorded too) when Newton fails or lands more than
+    :data:`bim.steady.BRANCH_JUMP` steps from the predictor (measured: at Δ = 0.05,
+    κ̄ = 2e-3, p = 6 a step of 2.1 across the inclination collapse near λ = 16.5 landed on
+    another steady state, with a real eigenvalue +7.5e-3), down to
+    :data:`BRANCH_SCAN_MIN_STEP` of λ, where the branch is declared ended (``ended``).
 
     Returns
     -------
@@ -268,6 +271,7 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
         ``ended``, ``seconds``.
     """
     import bim
+    from bim.steady import BRANCH_JUMP
 
     delta = _check_delta(delta)
     eps = math.sqrt(delta)
@@ -292,6 +296,13 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
             guess = states[-1][1]
         try:
             tt = bim.tank_treading(delta, lam, kappa, p, guess=guess)
+            if len(states) >= 2:  # the corrector must stay near the predictor (one branch)
+                c = tt.surface.coeffs
+                jump = (np.linalg.norm(c - guess)
+                        / max(np.linalg.norm(c - states[-1][1]), 1e-300))
+                if jump > BRANCH_JUMP:
+                    raise bim.NoSteadyState(f"corrector {jump:.2f} steps from the predictor "
+                                            f"at λ = {lam:g}")
         except bim.NoSteadyState as exc:
             gap = lam - states[-1][0] if states else 0.0
             if states and gap > BRANCH_SCAN_MIN_STEP * lam:  # refine towards the target
@@ -546,21 +557,32 @@ def scan_crossing(scan):
     return None
 
 
-def lambda_cinf_from_scans(scans) -> list:
+def lambda_cinf_from_scans(scans, points=()) -> list:
     """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
     at the smallest κ̄ and highest degree, with its errors: ``kappa_error`` (change from the
     next larger κ̄, same degree, or else between the two smallest κ̄ at the highest degree
     that has two; ``kappa_error_from`` says which), ``degree_error`` (change from the next
     lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in quadrature.
-    Each row also lists every (κ̄, p) crossing."""
+    Each row also lists every (κ̄, p) crossing. ``points``: :func:`full_lambda_c_kappa`
+    results (``bim.critical_lambda``) used like scan crossings, their location error as the
+    interpolation error."""
     by_delta = {}
     for sc in scans:
         by_delta.setdefault(float(sc["delta"]), []).append(sc)
+    for pt in points:
+        by_delta.setdefault(float(pt["delta"]), []).append(pt)
     out = []
     for d in sorted(by_delta):
         pts = {}
         for sc in by_delta[d]:
-            c = scan_crossing(sc)
+            if "rows" in sc:
+                c = scan_crossing(sc)
+            elif sc.get("lambda_c") is None:
+                c = None
+            else:
+                c = {"lambda_c": sc["lambda_c"], "interpolation_error": sc["error_estimate"],
+                     "kind": sc["kind"], "frequency": abs(sc["eigenvalue"][1]),
+                     "tail": sc["tail"]}
             pts[(float(sc["kappa_bar"]), int(sc["degree"]))] = c
         found = {k: v for k, v in pts.items() if v is not None}
         row = {"delta": d, "crossings": [[k[0], k[1], None if v is None else v["lambda_c"]]
