@@ -205,7 +205,7 @@ def test_scan_crossing_finds_the_first_loss_of_stability_with_its_interpolation_
     assert full.scan_crossing(_synthetic_scan(lambda x: -1.0, [1.0, 2.0, 3.0])) is None
 
 
-def test_lambda_cinf_from_scans_takes_the_smallest_kappa_bar_and_highest_degree():
+def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_bar():
     scans = [_synthetic_scan(lambda x, s=s: x - s, [0.0, 10.0, 20.0], kappa_bar=kb, degree=p)
              for kb, p, s in ((1e-3, 6, 5.0), (1e-3, 8, 5.5), (5e-4, 6, 5.2), (5e-4, 8, 5.75))]
     (row,) = full.lambda_cinf_from_scans(scans)
@@ -214,3 +214,10 @@ def test_lambda_cinf_from_scans_takes_the_smallest_kappa_bar_and_highest_degree(
     assert row["kappa_error"] == pytest.approx(0.25)  # from κ̄ = 1e-3 at p = 8
     assert row["degree_error"] == pytest.approx(0.55)  # from p = 6 at κ̄ = 5e-4
     assert row["error"] == pytest.approx(np.hypot(0.25, 0.55))
+    # the second κ̄ only at the lower degree (as scripts/full_cainf.py runs it): the value at
+    # p = 8, its κ̄ error from p = 6
+    (row,) = full.lambda_cinf_from_scans(scans[:3])
+    assert (row["kappa_bar"], row["degree"]) == (1e-3, 8)
+    assert row["lambda_c"] == pytest.approx(5.5)
+    assert row["kappa_error"] == pytest.approx(0.2) and row["kappa_error_from"] == "p = 6"
+    assert row["degree_error"] == pytest.approx(0.5)

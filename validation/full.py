@@ -559,7 +559,7 @@ def scan_crossing(scan):
 
 def lambda_cinf_from_scans(scans, points=()) -> list:
     """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
-    at the smallest κ̄ and highest degree, with its errors: ``kappa_error`` (change from the
+    at the highest degree (its smallest κ̄ there), with its errors: ``kappa_error`` (change from the
     next larger κ̄, same degree, or else between the two smallest κ̄ at the highest degree
     that has two; ``kappa_error_from`` says which), ``degree_error`` (change from the next
     lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in quadrature.
@@ -590,12 +590,10 @@ def lambda_cinf_from_scans(scans, points=()) -> list:
         if not found:
             out.append(dict(row, lambda_c=None))
             continue
-        kbs = sorted({k[0] for k in found})
         ps = sorted({k[1] for k in found})
-        kb, p = kbs[0], ps[-1]
-        if (kb, p) not in found:
-            out.append(dict(row, lambda_c=None))
-            continue
+        p = ps[-1]
+        kbs = sorted(k for k, q in found if q == p)
+        kb = kbs[0]
         best = found[(kb, p)]
         k_err = next((abs(best["lambda_c"] - found[(k, p)]["lambda_c"]) for k in kbs[1:]
                       if (k, p) in found), None)
