@@ -173,14 +173,21 @@ def main(argv=None):
         fx = f["fixed_slope"]
         ra = red_asym[key]
         fp = paper[key]["Present"]
-        verdict = []
+        threshold = 2.0  # standard errors within which an offset counts as supported
+        verdict, supported = [], []
         for nm, val, sig in (("printed", fp["offset"], ds["printed"]),
                              ("reduced model's", ra["offset"], ds["reduced_small_delta"])):
-            verdict.append(f"the {nm} offset {val:.3f} lies {sig:.1f} standard errors "
-                           f"{'within' if sig <= 2 else 'away'}")
+            ok = sig <= threshold
+            verdict.append(f"the {nm} offset {val:.3f} is {sig:.1f} standard errors away "
+                           f"({'supported' if ok else 'not supported'})")
+            if ok:
+                supported.append(nm)
         out.setdefault("verdict", {})[key] = (
             f"{key}: full-equation offset {fx['offset']:.3f} ± {fx['offset_error']:.2g} "
-            f"(slope fixed); " + "; ".join(verdict) + " (2 standard errors: supported)")
+            f"(slope fixed at {fx['slope']:.4f}); " + "; ".join(verdict)
+            + f" (threshold {threshold:g} standard errors): the full equations support "
+            + (" and ".join(f"the {n} offset" for n in supported) if supported else
+               "neither offset") + ".")
         lines += ["", out["verdict"][key]]
     # ---------------------------------------------------------------- resolution, angles
     if res is not None:
