@@ -54,32 +54,44 @@ def plot(path, result):
     plt.close(fig)
 
 
-def critical(args, argv):
-    from validation.full import full_lambda_c_kappa
+def _grid(args):
+    """(Δ, p, κ̄) of the tasks: every Δ and degree at the first κ̄; the other κ̄ only at the
+    lowest degree and the Δ of ``--kappa-error-deltas``."""
+    for d in args.deltas:
+        for p in args.degrees:
+            for i, kb in enumerate(args.kappa_bars):
+                if i == 0 or (p == min(args.degrees) and d in args.kappa_error_deltas):
+                    yield {"delta": d, "kappa_bar": kb, "degree": p}
+
+
+def _run(args, argv, fn, inputs, key, reduced, t0, desc):
+    """Run the tasks through the sweep layer and write ``args.data``."""
     from validation.output import to_jsonable
     from validation.sweep import Sweeper
+
+    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
+        found = sw.map(fn, inputs, desc=desc)
+        stats = dict(sw.stats)
+    result = {key: found, "reduced": reduced, "settings": vars(args),
+              "wall_seconds": time.perf_counter() - t0, "sweep": stats,
+              "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
+              "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
+    os.makedirs(os.path.dirname(args.data), exist_ok=True)
+    with open(args.data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    return found, result
+
+
+def critical(args, argv):
+    from validation.full import full_lambda_c_kappa
     from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
-    inputs = []
-    for d in args.deltas:
-        for p in args.degrees:
-            for i, kb in enumerate(args.kappa_bars):
-                if i > 0 and (p != min(args.degrees) or d not in args.kappa_error_deltas):
-                    continue
-                inputs.append({"delta": d, "kappa_bar": kb, "degree": p,
-                               "lam_start": max(1.0, 0.5 * reduced[str(d)]), "classes": [0],
-                               "rtol": 1e-5, "record_failure": True, "check": False})
-    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
-        points = sw.map(full_lambda_c_kappa, inputs, desc="Ca -> inf critical_lambda")
-        stats = dict(sw.stats)
-    result = {"points": points, "reduced": reduced, "settings": vars(args),
-              "wall_seconds": time.perf_counter() - t0, "sweep": stats,
-              "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
-              "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
-    with open(args.data, "w") as fh:
-        json.dump(to_jsonable(result), fh, indent=1)
+    inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]), classes=[0],
+                   rtol=1e-5, record_failure=True, check=False) for kw in _grid(args)]
+    points, result = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
+                          "Ca -> inf critical_lambda")
     for pt in points:
         print(f"Δ={pt['delta']:g} κ̄={pt['kappa_bar']:g} p={pt['degree']}: "
               f"{pt['lambda_c']} {pt.get('kind')} {pt['seconds']:.0f} s", file=sys.stderr)
@@ -106,8 +118,6 @@ def replot(args):
 
 def main(argv=None):
     from validation.full import full_branch_scan
-    from validation.output import to_jsonable
-    from validation.sweep import Sweeper
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -143,25 +153,10 @@ def main(argv=None):
         return replot(args)
     t0 = time.perf_counter()
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
-    inputs = []
-    for d in args.deltas:
-        lams = np.linspace(args.lo, args.hi, args.n) * reduced[str(d)]
-        for p in args.degrees:
-            for i, kb in enumerate(args.kappa_bars):
-                if i > 0 and (p != min(args.degrees) or d not in args.kappa_error_deltas):
-                    continue
-                inputs.append({"delta": d, "kappa_bar": kb, "degree": p,
-                               "lams": [float(x) for x in lams], "classes": [0]})
-    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
-        scans = sw.map(full_branch_scan, inputs, desc="Ca -> inf branch scans")
-        stats = dict(sw.stats)
-    result = {"scans": scans, "reduced": reduced, "settings": vars(args),
-              "wall_seconds": time.perf_counter() - t0, "sweep": stats,
-              "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
-              "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
-    os.makedirs(os.path.dirname(args.data), exist_ok=True)
-    with open(args.data, "w") as fh:
-        json.dump(to_jsonable(result), fh, indent=1)
+    inputs = [dict(kw, lams=[float(x) for x in np.linspace(args.lo, args.hi, args.n)
+                             * reduced[str(kw["delta"])]], classes=[0]) for kw in _grid(args)]
+    scans, result = _run(args, argv, full_branch_scan, inputs, "scans", reduced, t0,
+                         "Ca -> inf branch scans")
     os.makedirs(args.out, exist_ok=True)
     plot(os.path.join(args.out, "full_cainf.png"), result)
     for s in scans:
