@@ -135,7 +135,10 @@ def test_worker_killed_mid_sweep(tmp_path):
 
 
 def _probe_cmd(store, marks, *extra):
-    return [sys.executable, "-m", "validation.sweep", "probe", "--n", "16", "--seconds", "0.4",
+    # 16 tasks of 1 s on 2 workers: after the 4th result the driver has about 6 s of work
+    # left, the window in which the SIGINT must land (with 0.4 s tasks, 2.4 s, the run
+    # finished before the signal once, at load ~6)
+    return [sys.executable, "-m", "validation.sweep", "probe", "--n", "16", "--seconds", "1.0",
             "--marker-dir", str(marks), "--store", str(store), "--workers", "2", "--quiet",
             *extra]
 
