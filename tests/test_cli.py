@@ -74,6 +74,7 @@ def test_lambda_c_rejects_excess_area_beyond_sphere(capsys):
     (["convergence", "--lam", "1", "--degree", "1"], "degree"),
     (["run", "--degree", "1"], "degree"),
     (["run", "--grid", "0"], "--grid"),
+    (["run", "--full", "all"], "--full"),
     (["figures", "--grid", "1"], "--grid"),
     (["bench", "--degrees", "8", "2"], "--degrees"),
 ])
