@@ -55,6 +55,8 @@ __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
 TAIL_TOL = 1e-4
 #: smallest λ step (relative) of :func:`full_branch_scan` before the branch is declared ended
 BRANCH_SCAN_MIN_STEP = 1e-3
+#: relative λ step below which :func:`full_branch_scan` predicts by the last state alone
+BRANCH_SCAN_SHORT_STEP = 1e-2
 _FULL_DEPS = ("bim", "reduced", "validation.full")
 _REDUCED_DEPS = ("reduced", "validation.full")
 
@@ -289,14 +291,18 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     while todo and ended is None:
         lam = todo[0]
         guess = None
-        if len(states) >= 2:
+        # a linear predictor, except for steps refined below BRANCH_SCAN_SHORT_STEP of λ,
+        # which start from the last state: right after the collapse the last two states
+        # straddle its kink and extrapolating them points the wrong way
+        short = bool(states) and lam - states[-1][0] < BRANCH_SCAN_SHORT_STEP * lam
+        if len(states) >= 2 and not short:
             (l1, c1), (l2, c2) = states[-2], states[-1]
             guess = c2 + (lam - l2) / (l2 - l1) * (c2 - c1)
         elif states:
             guess = states[-1][1]
         try:
             tt = bim.tank_treading(delta, lam, kappa, p, guess=guess)
-            if len(states) >= 2:  # the corrector must stay near the predictor (one branch)
+            if len(states) >= 2 and not short:  # the corrector must stay near the predictor
                 c = tt.surface.coeffs
                 jump = (np.linalg.norm(c - guess)
                         / max(np.linalg.norm(c - states[-1][1]), 1e-300))
