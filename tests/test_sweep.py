@@ -135,20 +135,24 @@ def test_worker_killed_mid_sweep(tmp_path):
 
 
 def _probe_cmd(store, marks, *extra):
-    # 16 tasks of 1 s on 2 workers: after the 4th result the driver has about 6 s of work
-    # left, the window in which the SIGINT must land (with 0.4 s tasks, 2.4 s, the run
-    # finished before the signal once, at load ~6)
-    return [sys.executable, "-m", "validation.sweep", "probe", "--n", "16", "--seconds", "1.0",
+    return [sys.executable, "-m", "validation.sweep", "probe", "--n", "16", "--seconds", "0.4",
             "--marker-dir", str(marks), "--store", str(store), "--workers", "2", "--quiet",
             *extra]
+
+
+def _sigint_default():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_sigint_then_rerun_recomputes_no_finished_task(tmp_path):
     """Interrupt the driver (SIGINT), rerun: only the unfinished tasks are computed again."""
     store, marks = tmp_path / "s", tmp_path / "marks"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # a test run from a background job inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: the driver gets the default disposition, as from a terminal
     proc = subprocess.Popen(_probe_cmd(store, marks), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+                            stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
+                            preexec_fn=_sigint_default)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(ResultStore(store).keys()) < 4:
         time.sleep(0.05)
