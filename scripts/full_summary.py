@@ -39,14 +39,20 @@ def _fmt(v, spec=".3f"):
 
 
 def _fixed_slope(deltas, values, errors, slope):
-    """o and c of ``λ − s/ε = o + c·ε`` (weighted), with the propagated error of o."""
+    """``λ − s/ε = o + c·ε`` by least squares (unweighted), with the error of o: the point
+    errors propagated through the estimator, combined in quadrature with the model error
+    (the change of o when a c2·ε² term is added: the truncation of the fit itself).
+    Returns (o, c, error of o, model error of o)."""
     e = np.sqrt(np.asarray(deltas, float))
     y = np.asarray(values, float) - slope / e
-    w = 1.0 / np.asarray(errors, float)
     A = np.stack([np.ones_like(e), e], axis=1)
-    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
-    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
-    return float(coef[0]), float(coef[1]), float(np.sqrt(cov[0, 0]))
+    P = np.linalg.pinv(A)
+    o, c = P @ y
+    point = float(np.sqrt(np.sum((P[0] * np.asarray(errors, float)) ** 2)))
+    A3 = np.stack([np.ones_like(e), e, e * e], axis=1)
+    o3 = (np.linalg.pinv(A3) @ y)[0]
+    model = float(abs(o3 - o))
+    return float(o), float(c), float(np.hypot(point, model)), model
 
 
 def _slope(x, y, mask):
@@ -118,15 +124,15 @@ def main(argv=None):
         v = [p["lambda_c"] for p in pts]
         err = [max(p["error"] or 0.0, 1e-6) for p in pts]
         free = fit_inverse_eps(d, v, err)
-        o, c, oe = _fixed_slope(d, v, err, slopes[key])
+        o, c, oe, om = _fixed_slope(d, v, err, slopes[key])
         red_same = fit_inverse_eps(d, [p["reduced"] for p in pts])
-        ro, rc, _ = _fixed_slope(d, [p["reduced"] for p in pts], [1.0] * len(d), slopes[key])
+        ro = _fixed_slope(d, [p["reduced"] for p in pts], [0.0] * len(d), slopes[key])[0]
         fits[key] = {"free": {k: free[k] for k in ("slope", "offset", "eps_coeff",
                                                    "slope_error_points", "offset_error_points",
                                                    "slope_error_residual",
                                                    "offset_error_residual")},
                      "fixed_slope": {"slope": slopes[key], "offset": o, "eps_coeff": c,
-                                     "offset_error": oe},
+                                     "offset_error": oe, "offset_model_error": om},
                      "reduced_same_delta": {"free_slope": red_same["slope"],
                                             "free_offset": red_same["offset"],
                                             "fixed_slope_offset": ro},
