@@ -407,8 +407,8 @@ def _entry(excess_area, lam0, kappa0, pc, flow, solve, history, kw):
     """TT state at (Δ, λ0, κ0), degree pc: Newton from the leading-order shape up to
     :data:`DELTA_ENTRY`; above it, continuation in Δ from DELTA_ENTRY at the same (λ0, κ0)
     (λ0 ≤ direct_lambda(Δ) is in the direct range at every smaller Δ). The predictor is
-    linear in ε = √Δ (the deformation is O(ε)); a step is halved when the corrector fails or
-    lands far from the predictor."""
+    linear in ε = √Δ (the deformation is O(ε)); the step ratio is square-rooted when the
+    corrector fails or lands far from the predictor."""
     if excess_area <= DELTA_ENTRY:
         return solve(lam0, kappa0, pc, leading_order_shape(excess_area, lam0, pc, flow))
     d = DELTA_ENTRY

@@ -252,7 +252,7 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
 def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> dict:
     """The TT branch of the full equations at (Δ, κ̄) followed over ``lams`` (ascending), with
     the leading eigenvalues at each λ: the raw material of the Ca → ∞ question, where the
-    leading pair is within 1e-4 of the imaginary axis and λ_c is a sign change of Re σ.
+    leading pair is within 1e-3 of the imaginary axis and λ_c is a sign change of Re σ.
 
     The first λ is entered by :func:`bim.tank_treading` (branch following); each next one by
     Newton from the linear extrapolation of the last two states, the step halved (the
