@@ -855,6 +855,20 @@ def _saddle_base_terms(P0, x0):
                 zbar=z0[0] * _Y00, dummy=(x0[ncoef], x0[2 * ncoef]))
 
 
+def _saddle_finish(ncoef, z_fixed, free):
+    """``finish(x)`` of the saddle-point system on [v, z]: (v, z) from its solution x, the
+    rigid-translation rows of v zeroed and, with prescribed tension, its mean kept."""
+    def finish(x):
+        v = x[:3 * ncoef].reshape(3, ncoef).copy()
+        v[1:, 0] = 0.0
+        z = z_fixed + x[3 * ncoef:]
+        if not free:
+            z[0] = z_fixed[0]
+        return v, z
+
+    return finish
+
+
 def _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base):
     """``b − A x0`` of the saddle-point system of the (complex-step) shape of ``P`` at the
     base solution x0, and the ``finish`` of :func:`_system`: the same terms as
@@ -890,15 +904,7 @@ def _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base):
     if not free:
         rz[0] = -base["z0"][0]
 
-    def finish(x):
-        v = x[:3 * ncoef].reshape(3, ncoef).copy()
-        v[1:, 0] = 0.0
-        z = z_fixed + x[3 * ncoef:]
-        if not free:
-            z[0] = z_fixed[0]
-        return v, z
-
-    return np.concatenate([rv.reshape(-1), rz]), finish
+    return np.concatenate([rv.reshape(-1), rz]), _saddle_finish(ncoef, z_fixed, free)
 
 
 # ------------------------------------------------------------------ steps of solve
@@ -977,15 +983,7 @@ def _system(P, free, v_rhs, z_fixed, dtype):
     bv[1:, 0] = 0.0
     b = np.concatenate([bv.reshape(-1), np.zeros(ncoef)]).astype(np.result_type(bv, dtype))
 
-    def finish(x):
-        v = x[:3 * ncoef].reshape(3, ncoef).copy()
-        v[1:, 0] = 0.0
-        z = z_fixed + x[3 * ncoef:]
-        if not free:
-            z[0] = z_fixed[0]
-        return v, z
-
-    return apply_A, apply_M, b, finish
+    return apply_A, apply_M, b, _saddle_finish(ncoef, z_fixed, free)
 
 
 def _solve_system(P, free, v_rhs, z_fixed, dtype, tol, maxiter):

@@ -144,7 +144,7 @@ def main(argv=None):
                                                              eps_coeff=cs,
                                                              offset_error_residual=oerrs),
                                    deltas=[all_deltas[i] for i in small])
-    red = {d: lambda_c_point(d, 0.0)[0] for d in all_deltas}
+    red.update({r["delta"]: r["reduced"] for r in rows if r["delta"] not in red})  # stored rows
     red_fit = fixed_slope_fit(all_deltas, [red[d] for d in all_deltas], slope)
     out = dict(deltas=all_deltas, degrees=sorted({r["degree"] for r in rows}),
                kappa_bars=list(KAPPA_BAR_CA0), rows=rows, best=best, fits=fits,
