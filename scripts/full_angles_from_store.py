@@ -5,11 +5,18 @@ the reduced model's values are computed here (cheap). Used when the angle study 
 time; the full command remains ``python scripts/full_study.py --part angles``.
 
     python scripts/full_angles_from_store.py STORE [--data data/full_angles.json]
+    python scripts/full_angles_from_store.py --complete [--workers N]  # the missing curves
+
+``--complete``: the full-equation results already in ``--data`` (an earlier assembly) are
+used as they are, and the curves listed there as not computed are computed now through the
+sweep layer (store ``out/full_angles_store``, resumable); ``code_versions`` and
+``wall_seconds`` then cover both.
 """
 
 import argparse
 import glob
 import json
+import math
 import os
 import pickle
 import sys
@@ -48,17 +55,67 @@ class StoredOnly:
         return out
 
 
+class FromData(StoredOnly):
+    """The stand-in for ``--complete``: full-equation results read back from an earlier
+    assembly (``data``), the missing branch scans run by ``sweeper``."""
+
+    def __init__(self, data, sweeper):
+        self.found, self.versions, self.missing, self.sweeper = {}, {}, [], sweeper
+        self.computed = []
+        an = data["angles"]
+        for c in an["convergence"]:
+            for r in c["rows"]:
+                kw = {"delta": r["delta"], "lam": r["lam"], "ca": r["ca"],
+                      "degree": an["degree"], "check": False}
+                self.found[("validation.full.full_tt_angle", json.dumps(kw, sort_keys=True))] \
+                    = {"inclination": r["full"], "f2_inclination": r["full_f2"],
+                       "tail": r["tail"], "residual": r["residual"]}
+        self.curve_rows = {}
+        for r in an["curves"]:
+            if r["full"] is not None:
+                self.curve_rows[(r["delta"], r["ca"], r["lam"])] = {
+                    "lam": r["lam"], "inclination": r["full"], "f2_inclination": r["full_f2"],
+                    "tail": r["tail"], "residual": r["residual"]}
+        self.not_computed = [json.dumps(kw, sort_keys=True) for kw in data["not_computed"]]
+
+    def map(self, fn, inputs, desc=""):
+        name = f"{fn.__module__}.{fn.__qualname__}"
+        if not name.endswith("full_branch_scan"):
+            return super().map(fn, inputs, desc)
+        out, todo = [None] * len(inputs), []
+        for i, kw in enumerate(inputs):
+            if json.dumps(kw, sort_keys=True) in self.not_computed:
+                todo.append(i)
+                continue
+            ca = round(math.sqrt(kw["delta"]) / kw["kappa_bar"], 9)
+            rows = [self.curve_rows[k] for k in sorted(self.curve_rows)
+                    if k[0] == kw["delta"] and round(k[1], 9) == ca]
+            out[i] = dict(kw, rows=rows)
+        for i, res in zip(todo, self.sweeper.map(fn, [inputs[i] for i in todo], desc=desc),
+                          strict=True):
+            out[i] = res
+            self.computed.append(res)
+        return out
+
+
 def main(argv=None):
     from validation.full import FULL_STUDY, angle_study, plot_angles, study_markdown
     from validation.output import to_jsonable
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("store")
+    ap.add_argument("store", nargs="?", default=None)
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_angles.json"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
+    ap.add_argument("--complete", action="store_true",
+                    help="compute the curves --data lists as not computed (no STORE read)")
+    ap.add_argument("--workers", type=int, default=None)
     args = ap.parse_args(argv)
-    sw = StoredOnly(args.store)
+    if args.complete == (args.store is not None):
+        ap.error("give either STORE or --complete")
     st = FULL_STUDY
+    if args.complete:
+        return complete(args, st)
+    sw = StoredOnly(args.store)
     an = angle_study(sw, deltas=st["angle_deltas"], lams=st["angle_lams"], cas=st["angle_cas"],
                      degree=st["angle_degree"], curve_deltas=st["curve_deltas"],
                      curve_cas=st["curve_cas"], curve_n=st["curve_n"],
@@ -79,6 +136,51 @@ def main(argv=None):
         fh.write(study_markdown(result))
     plot_angles(os.path.join(args.out, "full_tt_angle.png"), an)
     print(f"wrote {args.data}: {len(sw.missing)} curve(s) not computed", file=sys.stderr)
+    return 0
+
+
+def complete(args, st):
+    """``--complete``: see the module docstring."""
+    import time
+
+    from validation.full import angle_study, plot_angles, study_markdown
+    from validation.output import to_jsonable
+    from validation.sweep import Sweeper
+
+    with open(args.data) as fh:
+        old = json.load(fh)
+    t0 = time.perf_counter()
+    with Sweeper(store=os.path.join(ROOT, "out", "full_angles_store"),
+                 workers=args.workers) as real:
+        sw = FromData(old, real)
+        an = angle_study(sw, deltas=st["angle_deltas"], lams=st["angle_lams"],
+                         cas=st["angle_cas"], degree=st["angle_degree"],
+                         curve_deltas=st["curve_deltas"], curve_cas=st["curve_cas"],
+                         curve_n=st["curve_n"], curve_degree=st.get("curve_degree"))
+        stats = dict(real.stats)
+    from validation.full import full_branch_scan
+    from validation.store import code_version
+    from validation.sweep import DEFAULT_DEPS
+
+    deps = getattr(full_branch_scan, "sweep_deps", DEFAULT_DEPS)
+    version = code_version(deps(None) if callable(deps) else deps)  # of the curves run now
+    result = dict(old, angles=an, not_computed=[],
+                  wall_seconds=old["wall_seconds"] + sum(r.get("seconds", 0.0)
+                                                         for r in sw.computed),
+                  code_versions=sorted(set(old["code_versions"]) | {version}),
+                  completed_by="python scripts/full_angles_from_store.py --complete",
+                  completed={"curves": [{k: r[k] for k in ("delta", "kappa_bar", "degree")}
+                                        for r in sw.computed],
+                             "wall_seconds": time.perf_counter() - t0, "sweep": stats},
+                  note=old.get("note", "") + "; the curves in 'completed' were computed by "
+                  "--complete and their own seconds added")
+    with open(args.data, "w") as fh:
+        json.dump(to_jsonable(result), fh, indent=1)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "full_angles.md"), "w") as fh:
+        fh.write(study_markdown(result))
+    plot_angles(os.path.join(args.out, "full_tt_angle.png"), an)
+    print(f"wrote {args.data}: {len(sw.computed)} curve(s) computed", file=sys.stderr)
     return 0
 
 

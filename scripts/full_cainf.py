@@ -10,6 +10,7 @@ Writes ``data/full_cainf.json`` and ``out/full_cainf.png``.
 
     python scripts/full_cainf.py [--deltas 0.01 0.02 0.05] [--kappa-bars 2e-3 5e-4]
                                  [--degrees 6 8] [--n 17] [--serial | --workers N]
+    python scripts/full_cainf.py --critical --deltas 0.2 --degrees 8 10 --merge  # add Δ
 """
 
 import argparse
@@ -87,11 +88,31 @@ def critical(args, argv):
     from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
+    old = None
+    if args.merge and os.path.exists(args.data):
+        with open(args.data) as fh:
+            old = json.load(fh)
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
     inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]), classes=[0],
                    rtol=1e-5, record_failure=True, check=False) for kw in _grid(args)]
     points, result = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
                           "Ca -> inf critical_lambda")
+    if old is not None:  # keep the stored points of the (Δ, κ̄, p) not computed now
+        def key(pt):
+            return float(pt["delta"]), float(pt["kappa_bar"]), int(pt["degree"])
+
+        new = {key(pt) for pt in points}
+        kept = [pt for pt in old["points"] if key(pt) not in new]
+        result = dict(result, points=kept + list(result["points"]),
+                      reduced=dict(old["reduced"], **result["reduced"]),
+                      wall_seconds=old.get("wall_seconds", 0.0) + result["wall_seconds"],
+                      command=[*np.atleast_1d(old["command"]).tolist(), result["command"]],
+                      settings=[*(old["settings"] if isinstance(old["settings"], list)
+                                  else [old["settings"]]), result["settings"]])
+        from validation.output import to_jsonable
+
+        with open(args.data, "w") as fh:
+            json.dump(to_jsonable(result), fh, indent=1)
     for pt in points:
         print(f"Δ={pt['delta']:g} κ̄={pt['kappa_bar']:g} p={pt['degree']}: "
               f"{pt['lambda_c']} {pt.get('kind')} {pt['seconds']:.0f} s", file=sys.stderr)
@@ -141,6 +162,9 @@ def main(argv=None):
                     help="instead of scans, bim.critical_lambda at each (Δ, κ̄, p) "
                          "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "
                          "default --data data/full_cainf_critical.json")
+    ap.add_argument("--merge", action="store_true",
+                    help="with --critical: keep the points of --data for the (Δ, κ̄, p) not "
+                         "computed in this run (wall_seconds summed, commands listed)")
     ap.add_argument("--replot", action="store_true",
                     help="no full solves: read --data, add the reduced model's Re σ/κ̄ along "
                          "the same λ (validation.full.reduced_branch_scan) and replot")

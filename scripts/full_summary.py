@@ -24,6 +24,9 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 DATA = os.path.join(ROOT, "data")
+#: largest Δ in the fits ``s/ε + o + c·ε`` (the issue's "small Δ"): larger Δ (the range
+#: where the full λ_c is still resolved) are tabulated and plotted, not fitted
+FIT_MAX_DELTA = 0.1
 
 
 def _load(name):
@@ -116,7 +119,7 @@ def main(argv=None):
     # ---------------------------------------------------------------- fits
     fits = {}
     for key in ("lambda_c0", "lambda_cinf"):
-        pts = parts.get(key, [])
+        pts = [p for p in parts.get(key, []) if p["delta"] <= FIT_MAX_DELTA]
         if len(pts) < 3:
             fits[key] = None
             continue
@@ -152,7 +155,7 @@ def main(argv=None):
     for key, name in (("lambda_c0", "λ_c0 (Ca → 0)"), ("lambda_cinf", "λ_c∞ (Ca → ∞)")):
         f, ra, fp = fits.get(key), red_asym[key], paper[key]["Present"]
         if f is None:
-            lines.append(f"| {name} | fewer than 3 Δ stored | | |")
+            lines.append(f"| {name} | fewer than 3 Δ ≤ {FIT_MAX_DELTA:g} stored | | |")
             continue
         fr = f["free"]
         lines.append(f"| {name} slope (free fit) | {fr['slope']:.3f} ± "
@@ -163,7 +166,7 @@ def main(argv=None):
                      f"**{fx['offset']:.3f} ± {fx['offset_error']:.2g}**"
                      f" | {ra['offset']:.3f} | {fp['offset']} |")
     lines += ["", "Per Δ (full: the best-resolved degree; error = extrapolation in κ̄ + "
-              "location + degree, in quadrature):", "",
+              f"location + degree, in quadrature; the fits use Δ ≤ {FIT_MAX_DELTA:g}):", "",
               "| limit | Δ | full λ_c | ± | p | tail | reduced | full − reduced | kind |",
               "|---|---|---|---|---|---|---|---|---|"]
     for key, name in (("lambda_c0", "Ca → 0"), ("lambda_cinf", "Ca → ∞")):
@@ -284,7 +287,8 @@ def plot(path, parts, fits, red_asym, paper):
         if f is not None:
             fx = f["fixed_slope"]
             ax.plot(xs, fx["slope"] * xs + fx["offset"], "C0-", lw=0.8,
-                    label=f"full {fx['slope']:.3f}/ε {fx['offset']:+.2f} (slope fixed)")
+                    label=f"full {fx['slope']:.3f}/ε {fx['offset']:+.2f} (slope fixed, "
+                          f"fit Δ ≤ {FIT_MAX_DELTA:g})")
         ax.set_xlabel(r"$\Delta^{-1/2}$")
         ax.set_ylabel(r"$\lambda_c$")
         ax.set_title(title)
