@@ -93,7 +93,8 @@ def critical(args, argv):
         with open(args.data) as fh:
             old = json.load(fh)
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
-    inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]), classes=[0],
+    classes = None if args.classes == ["all"] else [int(c) for c in args.classes]
+    inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]), classes=classes,
                    rtol=1e-5, record_failure=True, check=False) for kw in _grid(args)]
     points, result = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
                           "Ca -> inf critical_lambda")
@@ -162,6 +163,9 @@ def main(argv=None):
                     help="instead of scans, bim.critical_lambda at each (Δ, κ̄, p) "
                          "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "
                          "default --data data/full_cainf_critical.json")
+    ap.add_argument("--classes", nargs="+", default=["0"],
+                    help="with --critical: the symmetry classes monitored (default the TT "
+                         "block 0; 'all': the four, the first block to cross wins)")
     ap.add_argument("--merge", action="store_true",
                     help="with --critical: keep the points of --data for the (Δ, κ̄, p) not "
                          "computed in this run (wall_seconds summed, commands listed)")

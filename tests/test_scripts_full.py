@@ -1,0 +1,71 @@
+"""The study scripts' bookkeeping (no full solves): what they read back, what they recompute."""
+
+import importlib.util
+import math
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _script(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "scripts",
+                                                                     f"{name}.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+class _Recorder:
+    """A sweeper that answers every task with a marker and records the inputs."""
+
+    def __init__(self):
+        self.calls = []
+
+    def map(self, fn, inputs, desc=""):
+        self.calls += list(inputs)
+        return [dict(kw, rows=[{"lam": kw["lams"][0], "computed": True}]) for kw in inputs]
+
+
+def _assembly():
+    """An assembly with one stored curve (Δ = 0.05, Ca = 10) and one not computed."""
+    row = {"delta": 0.05, "ca": 10.0, "full": 0.7, "full_f2": 0.69, "tail": 1e-6,
+           "residual": 1e-11}
+    conv = {"delta": 0.01, "lam": 1.0, "ca": 10.0, "full": 0.75, "full_f2": 0.75,
+            "tail": 1e-8, "residual": 1e-12}
+    missing = {"delta": 0.42, "kappa_bar": math.sqrt(0.42) / 10.0, "degree": 12,
+               "lams": [0.0, 1.0], "classes": []}
+    return {"angles": {"degree": 8, "convergence": [{"rows": [conv]}],
+                       "curves": [dict(row, lam=0.0), dict(row, lam=2.0, full=0.6),
+                                  dict(row, lam=4.0, full=None)]},
+            "not_computed": [missing]}, missing
+
+
+def test_complete_reads_stored_curves_back_and_computes_only_the_missing_ones():
+    from validation.full import full_branch_scan, full_tt_angle
+
+    mod = _script("full_angles_from_store")
+    data, missing = _assembly()
+    rec = _Recorder()
+    sw = mod.FromData(data, rec)
+    stored = {"delta": 0.05, "kappa_bar": math.sqrt(0.05) / 10.0, "degree": 12,
+              "lams": [0.0, 2.0, 4.0], "classes": []}
+    out = sw.map(full_branch_scan, [stored, dict(missing)])
+    assert rec.calls == [missing]  # only the curve listed as not computed is run
+    assert [r["lam"] for r in out[0]["rows"]] == [0.0, 2.0]  # λ = 4 had no full value
+    assert [r["inclination"] for r in out[0]["rows"]] == [0.7, 0.6]
+    assert out[1]["rows"][0]["computed"] and sw.computed == [out[1]]
+    # the convergence tasks come back from the assembly, not from a solve
+    conv = sw.map(full_tt_angle, [{"delta": 0.01, "lam": 1.0, "ca": 10.0, "degree": 8,
+                                   "check": False}])
+    assert conv[0]["inclination"] == 0.75 and rec.calls == [missing]
+
+
+def test_complete_and_store_are_exclusive(tmp_path):
+    mod = _script("full_angles_from_store")
+    with pytest.raises(SystemExit):
+        mod.main(["--data", str(tmp_path / "x.json")])
+    with pytest.raises(SystemExit):
+        mod.main([str(tmp_path), "--complete"])
+
