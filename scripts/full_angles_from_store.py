@@ -101,21 +101,23 @@ class FromData(StoredOnly):
 def main(argv=None):
     from validation.full import FULL_STUDY, angle_study, plot_angles, study_markdown
     from validation.output import to_jsonable
+    from validation.sweep import add_sweep_arguments
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("store", nargs="?", default=None)
+    ap.add_argument("source", nargs="?", default=None, metavar="STORE",
+                    help="the store of an unfinished angle study to assemble from")
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_angles.json"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
     ap.add_argument("--complete", action="store_true",
                     help="compute the curves --data lists as not computed (no STORE read)")
-    ap.add_argument("--workers", type=int, default=None)
+    add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_angles_store"))
     args = ap.parse_args(argv)
-    if args.complete == (args.store is not None):
+    if args.complete == (args.source is not None):
         ap.error("give either STORE or --complete")
     st = FULL_STUDY
     if args.complete:
         return complete(args, st)
-    sw = StoredOnly(args.store)
+    sw = StoredOnly(args.source)
     an = angle_study(sw, deltas=st["angle_deltas"], lams=st["angle_lams"], cas=st["angle_cas"],
                      degree=st["angle_degree"], curve_deltas=st["curve_deltas"],
                      curve_cas=st["curve_cas"], curve_n=st["curve_n"],
@@ -145,13 +147,12 @@ def complete(args, st):
 
     from validation.full import angle_study, plot_angles, study_markdown
     from validation.output import to_jsonable
-    from validation.sweep import Sweeper
+    from validation.sweep import sweeper_from_args
 
     with open(args.data) as fh:
         old = json.load(fh)
     t0 = time.perf_counter()
-    with Sweeper(store=os.path.join(ROOT, "out", "full_angles_store"),
-                 workers=args.workers) as real:
+    with sweeper_from_args(args) as real:
         sw = FromData(old, real)
         an = angle_study(sw, deltas=st["angle_deltas"], lams=st["angle_lams"],
                          cas=st["angle_cas"], degree=st["angle_degree"],

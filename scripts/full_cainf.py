@@ -68,9 +68,9 @@ def _grid(args):
 def _run(args, argv, fn, inputs, key, reduced, t0, desc):
     """Run the tasks through the sweep layer and write ``args.data``."""
     from validation.output import to_jsonable
-    from validation.sweep import Sweeper
+    from validation.sweep import sweeper_from_args
 
-    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
+    with sweeper_from_args(args) as sw:
         found = sw.map(fn, inputs, desc=desc)
         stats = dict(sw.stats)
     result = {key: found, "reduced": reduced, "settings": vars(args),
@@ -140,6 +140,7 @@ def replot(args):
 
 def main(argv=None):
     from validation.full import full_branch_scan
+    from validation.sweep import add_sweep_arguments
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -152,13 +153,11 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=17, help="λ points per scan")
     ap.add_argument("--lo", type=float, default=0.6, help="first λ / reduced λ_c∞")
     ap.add_argument("--hi", type=float, default=1.4, help="last λ / reduced λ_c∞")
-    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_cainf_store"))
     ap.add_argument("--data", default=None,
                     help="default data/full_cainf.json (data/full_cainf_critical.json with "
                          "--critical)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
-    ap.add_argument("--serial", action="store_true")
-    ap.add_argument("--workers", type=int, default=None)
+    add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_cainf_store"))
     ap.add_argument("--critical", action="store_true",
                     help="instead of scans, bim.critical_lambda at each (Δ, κ̄, p) "
                          "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "

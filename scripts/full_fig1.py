@@ -76,19 +76,15 @@ def _border_from_store(store_dir, settings):
 def main(argv=None):
     from validation.fig1 import FIG1_STUDY, QUICK_FIG1, run_fig1
     from validation.output import to_jsonable
-    from validation.sweep import Sweeper
+    from validation.sweep import add_sweep_arguments, sweeper_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a smoke run (QUICK_FIG1)")
-    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_fig1_store"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
     ap.add_argument("--data", default=None,
                     help="JSON result (default data/full_fig1.json; with --quick "
                          "out/full_fig1_quick.json)")
-    ap.add_argument("--serial", action="store_true")
-    ap.add_argument("--scheduler", default=None)
-    ap.add_argument("--workers", type=int, default=None)
-    ap.add_argument("--fresh", action="store_true", help="ignore the store")
+    add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_fig1_store"))
     ap.add_argument("--border-from-store", action="store_true",
                     help="take the full border's lambda_c results from the store whatever "
                          "code version keyed them (the newest of each; recorded in the JSON)")
@@ -116,8 +112,7 @@ def main(argv=None):
         lc_results, versions, entries = _border_from_store(args.store, settings)
         reused = {"code_versions": versions, "entries": entries}
     t0 = time.perf_counter()
-    with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
-                 workers=args.workers, fresh=args.fresh) as sw:
+    with sweeper_from_args(args) as sw:
         result = run_fig1(sw, settings, out=args.out,
                           progress_log=lambda m: print(m, file=sys.stderr, flush=True),
                           lambda_c_results=lc_results)

@@ -57,18 +57,16 @@ def main(argv=None):
         fit_inverse_eps,
         full_lambda_c_kappa,
     )
-    from validation.sweep import Sweeper
+    from validation.sweep import add_sweep_arguments, sweeper_from_args
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_study_store"))
     ap.add_argument("--degrees", type=int, nargs="+", default=[6, 8])
-    ap.add_argument("--serial", action="store_true")
-    ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--deltas", type=float, nargs="+", default=list(DELTAS))
     ap.add_argument("--merge", action="store_true",
                     help="keep the stored rows of the (Δ, p) not computed in this run")
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_lambda_c0.json"))
+    add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_study_store"))
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     deltas = [float(d) for d in args.deltas]
@@ -81,7 +79,7 @@ def main(argv=None):
                                "lam_start": max(1.0, 0.5 * red[d]), "classes": [0],
                                "rtol": 1e-5, "record_failure": True, "check": False})
                 where.append((d, p))
-    with Sweeper(store=args.store, serial=args.serial, workers=args.workers) as sw:
+    with sweeper_from_args(args) as sw:
         found = sw.map(full_lambda_c_kappa, inputs, desc="full lambda_c0")
     groups = {}
     for w, r in zip(where, found, strict=True):

@@ -29,20 +29,17 @@ sys.path.insert(0, ROOT)
 def main(argv=None):
     from validation.full import FULL_STUDY, QUICK_STUDY, run_study
     from validation.output import to_jsonable
-    from validation.sweep import Sweeper
+    from validation.sweep import add_sweep_arguments, sweeper_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="the short version (as make run)")
-    ap.add_argument("--store", default=os.path.join(ROOT, "out", "full_study_store"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out"))
     ap.add_argument("--data", default=None,
                     help="JSON result (default data/full_study.json, "
                          "data/full_study_quick.json with --quick)")
     ap.add_argument("--part", choices=("all", "angles", "lambda_c"), default="all",
                     help="run only the TT-angle part (a) or only the lambda_c part (b)")
-    ap.add_argument("--serial", action="store_true")
-    ap.add_argument("--scheduler", default=None)
-    ap.add_argument("--workers", type=int, default=None)
+    add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_study_store"))
     args = ap.parse_args(argv)
     name = {"all": "full_study", "angles": "full_angles", "lambda_c": "full_lambda_c"}[args.part]
     data = args.data or os.path.join(ROOT, "data", f"{name}_quick.json" if args.quick
@@ -53,8 +50,7 @@ def main(argv=None):
     elif args.part == "lambda_c":
         settings.update(angle_deltas=(), curve_deltas=())
     t0 = time.perf_counter()
-    with Sweeper(store=args.store, serial=args.serial, scheduler=args.scheduler,
-                 workers=args.workers) as sw:
+    with sweeper_from_args(args) as sw:
         result = run_study(args.out, sw, settings,
                            progress_log=lambda m: print(m, file=sys.stderr, flush=True))
         stats = dict(sw.stats)

@@ -198,6 +198,43 @@ def main(argv=None):
             + (" and ".join(f"the {n} offset" for n in supported) if supported else
                "neither offset") + ".")
         lines += ["", out["verdict"][key]]
+    # ---------------------------------------------------------------- degree-4 truncation
+    deg4 = _load("full_cainf_degree4.json")
+    if deg4 is not None and parts.get("lambda_cinf"):
+        out["sources"]["lambda_cinf_degree4"] = deg4["command"]
+        best = {p["delta"]: p for p in parts["lambda_cinf"]}
+        rows4 = []
+        for pt in deg4["points"]:
+            b = best.get(float(pt["delta"]))
+            if pt.get("lambda_c") is None or b is None:
+                continue
+            rows4.append({"delta": float(pt["delta"]), "kappa_bar": pt["kappa_bar"],
+                          "degree4": pt["lambda_c"], "full": b["lambda_c"],
+                          "full_degree": b["degree"], "reduced": b["reduced"],
+                          "degree4_minus_full": pt["lambda_c"] - b["lambda_c"],
+                          "degree4_minus_reduced": pt["lambda_c"] - b["reduced"]})
+        out["lambda_cinf_degree4"] = rows4
+        if rows4:
+            lines += ["", "Ca → ∞ with the shape truncated at degree 4 (the reduced model's "
+                          "harmonics, full hydrodynamics; `bim.critical_lambda` at p = 4, "
+                          f"κ̄ = {rows4[0]['kappa_bar']:g}):", "",
+                      "| Δ | p = 4 | full (best p) | reduced | p = 4 − full | p = 4 − reduced |",
+                      "|---|---|---|---|---|---|"]
+            for r in rows4:
+                lines.append(f"| {r['delta']:g} | {r['degree4']:.3f} | {r['full']:.3f} "
+                             f"(p = {r['full_degree']}) | {r['reduced']:.3f} | "
+                             f"{r['degree4_minus_full']:+.3f} | "
+                             f"{r['degree4_minus_reduced']:+.3f} |")
+            d_full = max(abs(r["degree4_minus_full"]) for r in rows4)
+            d_red = min(abs(r["degree4_minus_reduced"]) for r in rows4)
+            where = ("in the degree-2 and degree-4 dynamics, not in the higher harmonics the "
+                     "reduced model leaves out" if d_full < d_red else
+                     "not settled by the degree-4 truncation")
+            out["verdict"]["lambda_cinf_degree4"] = (
+                f"Truncated at degree 4 the full equations move λ_c∞ by at most {d_full:.3f} "
+                f"from the best-resolved value, and stay at least {d_red:.3f} from the reduced "
+                f"model: the gap lies {where}.")
+            lines += ["", out["verdict"]["lambda_cinf_degree4"]]
     # ---------------------------------------------------------------- resolution, angles
     if res is not None:
         out["sources"]["resolution"] = res["command"]
