@@ -92,3 +92,73 @@ def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_doubl
     """
     for q in range(rho.shape[0]):
         _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)
+
+
+@njit(cache=True, nogil=True)
+def store_rotated(h, col0, k0, j0, c, s, partner, lo, hi):
+    """Store adjoint-transformed functionals, rotated to act on the unrotated input.
+
+    ``h`` (ncols, m, nk, K): functionals of the targets (latitude j0 + j, longitude k0 + k)
+    on coefficients rotated by ``Rz(φ_k)``; columns ``col0 .. col0 + 5`` are the six
+    components stored here. The functional on the unrotated coefficients a is
+    ``F'[n] = F[n] c[k, n] + F[partner(n)] s[k, partner(n)]`` (``a_k[n] = c[k, n] a[n] +
+    s[k, n] a[partner(n)]``, partner an involution within each (l, |m|) pair). The leading
+    ``lo.shape[3]`` coefficient columns go to ``lo`` (nphi, nst, 6, nlo), the others to
+    ``hi`` (mixed storage; a dummy of last dimension 0 otherwise).
+    """
+    m, nk, K = h.shape[1], h.shape[2], h.shape[3]
+    nlo = lo.shape[3]
+    for comp in range(6):
+        for j in range(m):
+            for k in range(nk):
+                kk = k0 + k
+                for n in range(K):
+                    q = partner[n]
+                    val = h[col0 + comp, j, k, n] * c[kk, n] + h[col0 + comp, j, k, q] * s[kk, q]
+                    if n < nlo:
+                        lo[kk, j0 + j, comp, n] = val
+                    else:
+                        hi[kk, j0 + j, comp, n - nlo] = val
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def sym6_apply(F, X, t0, t1, out, accumulate):
+    """Grid values of the stored symmetric layer functionals applied to Cartesian
+    coefficients, for the targets ``t0 <= t < t1``.
+
+    ``F`` (T, 6, K): per target the six components (xx, yy, zz, xy, xz, yz) of the
+    symmetric kernel functional on K coefficients; ``X`` (R, 3, B, K): R input sets of B
+    columns of the Cartesian components' coefficients. ``out`` (T, R, 3, B):
+    ``out[t, r, i, b] = Σ_c Σ_n F[t, (ic), n] X[r, c, b, n]`` (added to ``out`` with
+    ``accumulate``). One pass over F (the memory traffic of a product); the summation
+    order is free (fastmath), so the results agree with a BLAS product to rounding.
+    """
+    R, B, K = X.shape[0], X.shape[2], X.shape[3]
+    for t in range(t0, t1):
+        for r in range(R):
+            for b in range(B):
+                a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = 0.0 * F[t, 0, 0]
+                for n in range(K):
+                    x0 = X[r, 0, b, n]
+                    x1 = X[r, 1, b, n]
+                    x2 = X[r, 2, b, n]
+                    f3 = F[t, 3, n]
+                    f4 = F[t, 4, n]
+                    f5 = F[t, 5, n]
+                    a00 += F[t, 0, n] * x0
+                    a10 += F[t, 1, n] * x1
+                    a20 += F[t, 2, n] * x2
+                    a30 += f3 * x0
+                    a31 += f3 * x1
+                    a40 += f4 * x0
+                    a42 += f4 * x2
+                    a51 += f5 * x1
+                    a52 += f5 * x2
+                if accumulate:
+                    out[t, r, 0, b] += a00 + a31 + a42
+                    out[t, r, 1, b] += a30 + a10 + a52
+                    out[t, r, 2, b] += a40 + a51 + a20
+                else:
+                    out[t, r, 0, b] = a00 + a31 + a42
+                    out[t, r, 1, b] = a30 + a10 + a52
+                    out[t, r, 2, b] = a40 + a51 + a20

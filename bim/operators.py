@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import quadrature as qd
-from ._kernels import layer_weights_t_serial
+from ._kernels import layer_weights_t_serial, store_rotated, sym6_apply
 from .sh import degree_order
 
 __all__ = ["LayerOperators", "assemble_layers", "is_centro_symmetric", "CENTRO_SYMMETRY_TOL",
@@ -365,7 +365,7 @@ class LayerOperators:
         D = self._joined(self.D_fun, self.D_hi)
         if not self.sym:
             return S, D
-        par = _inversion_signs(self.p + 1)[0]
+        par = _lon_signs(self.p + 1)
         S, D = [None if F is None else
                 np.stack([self._full_lon(F, k, par) for k in range(self.grid.nphi)])
                 for F in (S, D)]
@@ -385,31 +385,33 @@ class LayerOperators:
                 u[:, :half, :, B:], 0, 1)
         return out
 
-    def _with_inverted(self, rot, signs, axis):
-        """Stack the input of the inverted targets, ``signs ⊙ rot[k + nphi/2]``, to the input
-        rot (nphi, ...) of the stored ones along ``axis`` (symmetric storage only)."""
-        if not self.sym:
-            return rot
-        shape = [1] * rot.ndim
-        shape[2 if axis == 1 else 1] = -1
-        return np.concatenate([rot, rot[self._partner_lon()] * signs.reshape(shape)],
-                              axis=axis)
+    def _products(self, fun, X, hi=None):
+        """``Σ_c F_ic X_c`` at the stored targets: (nphi·nst, R, 3, B) from the stored
+        functionals ``fun`` (nphi, nst, 6, nlo) (``hi``: the single-precision high-degree
+        columns of mixed storage) and R input sets X (R, 3, B, K) of Cartesian
+        coefficients, by :func:`bim._kernels.sym6_apply` (one pass over the functionals;
+        the targets split over :func:`product_threads` threads)."""
+        nt = fun.shape[0] * fun.shape[1]
+        R, _, B, _ = X.shape
+        F = fun.reshape(nt, 6, fun.shape[-1])
+        out = np.empty((nt, R, 3, B), dtype=np.result_type(fun, X))
+        nlo = fun.shape[-1]
+        Xlo = np.ascontiguousarray(X[..., :nlo])
+        Xhi = None if hi is None else np.ascontiguousarray(X[..., nlo:])
+        Fhi = None if hi is None else hi.reshape(nt, 6, hi.shape[-1])
 
-    def _matmul_lon(self, A, X):
-        """``A[k] @ X[k]`` over the longitudes k, split in blocks over :data:`THREADS`."""
-        out = np.empty((A.shape[0], A.shape[1], X.shape[2]), dtype=np.result_type(A, X))
-        nthreads = product_threads(self.p, A.shape[0])
+        def part(t0, t1):
+            sym6_apply(F, Xlo, t0, t1, out, False)
+            if Fhi is not None:
+                sym6_apply(Fhi, Xhi, t0, t1, out, True)
+
+        nthreads = product_threads(self.p, fun.shape[0])
         if nthreads == 1:
-            np.matmul(A, X, out=out)
+            part(0, nt)
             return out
-        cuts = np.linspace(0, A.shape[0], nthreads + 1).astype(int)
-
-        def part(i):
-            s = slice(cuts[i], cuts[i + 1])
-            np.matmul(A[s], X[s], out=out[s])
-
+        cuts = np.linspace(0, nt, nthreads + 1).astype(int)
         with ThreadPoolExecutor(nthreads) as ex:
-            list(ex.map(part, range(nthreads)))
+            list(ex.map(part, cuts[:-1], cuts[1:]))
         return out
 
     # ---------------------------------------------------------------- products
@@ -428,33 +430,25 @@ class LayerOperators:
             raise ValueError(f"density coefficients must have {3 * ncoef} rows (degree "
                              f"p + 1 = {self.p + 1}), got {dens.shape[0]}")
         B = dens.shape[1]
-        partner, _ = qd.partner_index(self.p + 1)
-        par = _inversion_signs(self.p + 1)[0]
-        if B >= MANY_COLUMNS:  # dense matrices: rotate the functionals, not the input
+        par = _lon_signs(self.p + 1)
+        if B >= MANY_COLUMNS:  # dense matrices: one product per longitude
             fun = self._joined(fun, hi)
             vals = np.empty((nlat, nphi, 3, B), dtype=np.result_type(fun, dens))
             for k in range(nphi):
                 g = self._full_lon(fun, k, par)
-                g = self.rot_c[k] * g + self.rot_s[k, partner] * g[..., partner]
                 # all 9 F_ic (rows (j, i), columns (c, n)): the flops of the full matrix
                 g9 = g[:, _SYM9].reshape(nlat * 3, 3 * ncoef)
                 vals[:, k] = (g9 @ dens).reshape(nlat, 3, B)
             return vals
-        aT = np.transpose(dens.reshape(3, ncoef, B), (2, 0, 1)).reshape(3 * B, ncoef)
-        rot = self.rot_c[:, None, :] * aT[None] + self.rot_s[:, None, :] * aT[:, partner][None]
-        rot = self._with_inverted(rot, par, axis=1)  # (nphi, R·3B, ncoef), R = 1 or 2
-        R = rot.shape[1] // (3 * B)
-        # (nphi, R·3B, nst·6): the product as aᵀ Fᵀ, measured 15-25% faster than F a for
-        # the three columns per target
-        nlo = fun.shape[-1]
-        u = self._matmul_lon(rot[..., :nlo], np.swapaxes(fun.reshape(nphi, nst * 6, nlo), 1, 2))
-        if hi is not None:  # the high degrees in single precision (memory traffic halved)
-            u += self._matmul_lon(rot[..., nlo:].astype(hi.dtype),
-                                  np.swapaxes(hi.reshape(nphi, nst * 6, -1), 1, 2))
-        u = u.reshape(nphi, R * B, 3, nst, 6)  # F_s · a_c per (k, rb, c, j, s)
-        vals = (u[:, :, 0][..., _SYM33[:, 0]] + u[:, :, 1][..., _SYM33[:, 1]]
-                + u[:, :, 2][..., _SYM33[:, 2]])  # (k, rb, j, i): Σ_c F_ic a_c
-        return self._scatter(np.transpose(vals, (0, 2, 3, 1)), B)
+        dt = np.result_type(fun, dens)
+        X = np.transpose(dens.reshape(3, ncoef, B), (0, 2, 1)).astype(dt)  # (3, B, K)
+        # symmetric storage: the inverted targets see the parity-signed input (Notes of
+        # assemble_layers)
+        X = np.stack([X, X * par]) if self.sym else X[None]
+        u = self._products(fun, X, hi)  # (nphi·nst, R, 3, B)
+        R = X.shape[0]
+        u = np.moveaxis(u.reshape(nphi, nst, R, 3, B), 2, 3).reshape(nphi, nst, 3, R * B)
+        return self._scatter(u, B)
 
     def single_values(self, dens):
         """Grid values (nlat, nphi, 3, B) of ``S[σ]`` from density coefficients (3·ncoef_d, B)
@@ -544,6 +538,13 @@ def is_centro_symmetric(f_coeffs, p):
         if scale > 0.0 and mag[odd].max(initial=0.0) > CENTRO_SYMMETRY_TOL * scale:
             return False
     return True
+
+
+def _lon_signs(p):
+    """Parities ``(−1)^l`` (ncoef,): the coefficient signs under which the stored functional
+    of a northern target gives the inverted (southern) one (see :func:`assemble_layers`,
+    the stored functionals acting on the unrotated input)."""
+    return np.where(degree_order(p)[0] % 2 == 0, 1.0, -1.0)
 
 
 def _inversion_signs(p):
@@ -662,6 +663,13 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     Dhi = None if Shi is None or not double else np.empty_like(Shi)
     local = np.empty((nlat, nphi, 3, 3), dtype=dtype) if double else None
 
+    # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z), to the
+    # density degree (velocities use the leading (p + 1)² columns); folded into the stored
+    # functionals (:func:`bim._kernels.store_rotated`)
+    partner_d, m_d = qd.partner_index(pd)
+    rot_c = np.ascontiguousarray(np.cos(m_d[None, :] * alpha[:, None]))
+    rot_s = np.ascontiguousarray(np.sin(m_d[None, :] * alpha[:, None]))
+    no_hi = np.empty((1, 1, 6, 0), dtype=low)
     ncols = 12 if double else 6  # kernel columns per target: S (and D) components
     budget = ASSEMBLY_CHUNK_BYTES / (2 if big else 1)
     fit = int(budget // (nq * ncols * np.dtype(dtype).itemsize))  # targets per buffer
@@ -729,14 +737,12 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                     hT = np.ascontiguousarray(h.reshape(ncoef_d, -1).T).reshape(
                         ncols, m, nphi, ncoef_d)
                     rows, tk = slice(j0, j0 + m), slice(0, nphi)
-                hT = np.moveaxis(hT, 2, 0)  # (k, c, j, n) view
-                Sfun[tk, rows] = np.swapaxes(hT[:, :6, :, :nlo], 1, 2)  # Rz(φ_k): on input
-                if Shi is not None:
-                    Shi[tk, rows] = np.swapaxes(hT[:, :6, :, nlo:], 1, 2)
+                # (c, j, k, n): stored rotated to act on the unrotated input (Rz(φ_k))
+                store_rotated(hT, 0, tk.start, rows.start, rot_c, rot_s, partner_d, Sfun,
+                              no_hi if Shi is None else Shi)
                 if double:
-                    Dfun[tk, rows] = np.swapaxes(hT[:, 6:, :, :nlo], 1, 2)
-                    if Dhi is not None:
-                        Dhi[tk, rows] = np.swapaxes(hT[:, 6:, :, nlo:], 1, 2)
+                    store_rotated(hT, 6, tk.start, rows.start, rot_c, rot_s, partner_d, Dfun,
+                                  no_hi if Dhi is None else Dhi)
                     Ks = np.moveaxis(ksb.sum(axis=0)[_SYM9], 0, 1).reshape(nb, 3, 3)
                     loc = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks]) - 0.5 * np.eye(3))
                     if m == 1:
@@ -765,11 +771,6 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         local[south[:, None], kk[None, :]] = local[:half]
     tim["symmetry"] = bool(use_sym)
     tim["total"] = time.perf_counter() - t0
-    # input rotation Rz(φ_k) (see LayerOperators._rotated, bim.quadrature.rotate_z), to the
-    # density degree; velocities use the leading (p + 1)² columns
-    m_d = qd.partner_index(pd)[1]
-    rot_c = np.ascontiguousarray(np.cos(m_d[None, :] * alpha[:, None]))
-    rot_s = np.ascontiguousarray(np.sin(m_d[None, :] * alpha[:, None]))
     return LayerOperators(p, q, base, Sfun, Dfun, local, NJ_b[..., 0].reshape(-1, 3),
                           J_b[..., 0].reshape(-1), rot_c, rot_s, tim, sym=bool(use_sym),
                           S_hi=Shi, D_hi=Dhi)

@@ -50,7 +50,7 @@ from . import operators as op
 from . import quadrature as qd
 from ._threads import limit_blas_threads
 from .force import bending_force, tension_force
-from .sh import degree_order
+from .sh import degree_order, get_grid
 from .surface import Surface
 
 __all__ = ["solve", "solve_complex_steps", "prepare", "Prepared", "system_matrix", "Solution",
@@ -270,6 +270,7 @@ class Prepared:
     _v_bend: object = None
     zbar_scale: float = 1.0
     near_sphere: bool = False
+    _pw: object = None
     _lu: dict = field(default_factory=dict)
     _matrix: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
@@ -470,15 +471,47 @@ def _v_zbar(P):
 
 
 def _tforce(P, z):
+    """Tension force (n_g, 3) on the geometry grid of the tension coefficients z:
+    :func:`bim.force.tension_force` of ``Z = Σ_{k≥1} z_k Y_k`` with ``Z̄ = z_0 Y00``, its
+    unit-sphere gradient taken from the coefficients at degree p (Z has degree p, so this
+    equals the surface's analysis-then-gradient on its finer grid to rounding, at a
+    fraction of the transforms)."""
     zc = np.asarray(z).copy()
     zbar = zc[0] * _Y00
     zc[0] = 0.0
-    return tension_force(P.sg, P.sg.grid.synthesis(zc), tension_mean=zbar)
+    sg = P.sg
+    g = sg.grid
+    normal = 2.0 * g.synthesis(zc) * sg.H + 2.0 * zbar * (sg.H + 1.0)
+    return normal[:, None] * sg.N + sg._project_tangent(g.gradient(zc))
 
 
-def _constraint(P, v):
-    vg = op.vsh_synthesis(P.grid, v)
-    return P.sg.grid.analysis(P.sg.J * P.sg.surface_divergence(vg))
+def _constraint(P, v, cart=None):
+    """Galerkin inextensibility ``∫ Y_k J div_Σ v d²x`` (ncoef,) of the VSH coefficients v
+    (3, ncoef): ``J div_Σ v = Σ_ij Pw_ij (∇_S v_i)_j`` with ``Pw = (J/u)(I − N Nᵀ)``
+    (:meth:`bim.surface.Surface.surface_divergence`), the unit-sphere gradients of the
+    Cartesian components from their exact degree-(p + 1) coefficients ``cart``
+    (:meth:`bim.operators.LayerOperators.velocity_cartesian`, computed when not given)."""
+    ncd = (P.degree + 2) ** 2
+    if cart is None:
+        cart = P.ops.velocity_cartesian(np.asarray(v).reshape(-1, 1))
+    g1 = _cart_grid(P)
+    d = g1.gradient(cart.reshape(3, ncd).T)  # (n, j, i): (∇_S v_i)_j
+    return P.sg.grid.analysis(np.einsum("nij,nji->n", _pw(P), d))
+
+
+def _cart_grid(P):
+    """The degree-(p + 1) transforms on the geometry grid's nodes."""
+    g = P.sg.grid
+    return get_grid(P.degree + 1, g.nlat, g.nphi)
+
+
+def _pw(P):
+    """``(J/u)(I − N Nᵀ)`` (n_g, 3, 3) on the geometry grid (computed once per preparation)."""
+    if P._pw is None:
+        sg = P.sg
+        P._pw = (sg.J / sg.u)[:, None, None] * (np.eye(3)[None]
+                                                 - sg.N[:, :, None] * sg.N[:, None, :])
+    return P._pw
 
 
 _Y00 = 1.0 / np.sqrt(4.0 * np.pi)
@@ -516,19 +549,21 @@ def _full_ops(P, free):
     lam = P.lam
     l_of, _ = degree_order(P.degree)
 
-    def A_v(v):
+    def A_v(v, cart):
         out = (1.0 + lam) * v
         if lam != 1.0:
-            out = out - 2.0 * (1.0 - lam) * P.ops.double(v)
+            vals = P.ops.double_values(v.reshape(-1, 1), cart=cart)
+            out = out - 2.0 * (1.0 - lam) * op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
             out = out + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
         return out
 
     def apply_A(x):
         v, z = x[:nv].reshape(3, ncoef).copy(), x[nv:]
         v[1:, 0] = 0.0
-        rv = A_v(v) - 2.0 * _single(P, _tforce(P, z))
+        cart = P.ops.velocity_cartesian(v.reshape(-1, 1))  # shared by D and the constraint
+        rv = A_v(v, cart) - 2.0 * _single(P, _tforce(P, z))
         rv[1:, 0] = x[ncoef], x[2 * ncoef]
-        rz = _constraint(P, v)
+        rz = _constraint(P, v, cart)
         if not free:
             rz[0] = z[0]
         return np.concatenate([rv.reshape(-1), rz])
