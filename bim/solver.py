@@ -50,7 +50,7 @@ from . import operators as op
 from . import quadrature as qd
 from ._threads import limit_blas_threads
 from .force import bending_force, tension_force
-from .sh import degree_order, get_grid
+from .sh import degree_order
 from .surface import Surface
 
 __all__ = ["solve", "solve_complex_steps", "prepare", "Prepared", "system_matrix", "Solution",
@@ -137,12 +137,15 @@ def _check_inputs(surf, lam, kappa, flow, tension_mean):
 
 # ------------------------------------------------------------------ GMRES
 def _gmres(apply_A, apply_M, b, tol, maxiter):
-    """Right-preconditioned full GMRES; returns (x, relative residuals per iteration)."""
+    """Right-preconditioned full GMRES; returns (x, relative residuals per iteration,
+    ``A x``). ``A x`` is ``Σ y_k A M V_k`` from the products of the iterations (A and M
+    are linear), so the true residual of x costs no further product."""
     beta = np.linalg.norm(b)
     if beta == 0.0:
-        return np.zeros_like(b), [0.0]
+        return np.zeros_like(b), [0.0], np.zeros_like(b)
     dtype = np.result_type(b, complex) if np.iscomplexobj(b) else float
     V = np.zeros((maxiter + 1, b.size), dtype=dtype)
+    W = np.zeros((maxiter, b.size), dtype=dtype)  # A M V_k
     H = np.zeros((maxiter + 1, maxiter), dtype=dtype)
     V[0] = b / beta
     hist = []
@@ -150,6 +153,7 @@ def _gmres(apply_A, apply_M, b, tol, maxiter):
     k = 0
     for k in range(maxiter):
         w = apply_A(apply_M(V[k]))
+        W[k] = w
         for _ in range(2):  # Gram–Schmidt twice: orthogonality to machine precision
             h = V[: k + 1].conj() @ w
             w = w - h @ V[: k + 1]
@@ -164,7 +168,7 @@ def _gmres(apply_A, apply_M, b, tol, maxiter):
         if hist[-1] < tol or H[k + 1, k] == 0:
             break
     x = apply_M(y @ V[: k + 1])
-    return x, hist
+    return x, hist, y @ W[: k + 1]
 
 
 # ------------------------------------------------------------------ solver
@@ -472,45 +476,70 @@ def _v_zbar(P):
 
 def _tforce(P, z):
     """Tension force (n_g, 3) on the geometry grid of the tension coefficients z:
-    :func:`bim.force.tension_force` of ``Z = Σ_{k≥1} z_k Y_k`` with ``Z̄ = z_0 Y00``, its
-    unit-sphere gradient taken from the coefficients at degree p (Z has degree p, so this
-    equals the surface's analysis-then-gradient on its finer grid to rounding, at a
+    :func:`bim.force.tension_force` of ``Z = Σ_{k≥1} z_k Y_k`` with ``Z̄ = z_0 Y00``, the
+    unit-sphere gradient of Z taken from its coefficients at degree p (Z has degree p, so
+    this equals the surface's analysis-then-gradient on its finer grid to rounding, at a
     fraction of the transforms)."""
     zc = np.asarray(z).copy()
     zbar = zc[0] * _Y00
     zc[0] = 0.0
     sg = P.sg
-    g = sg.grid
-    normal = 2.0 * g.synthesis(zc) * sg.H + 2.0 * zbar * (sg.H + 1.0)
-    return normal[:, None] * sg.N + sg._project_tangent(g.gradient(zc))
+    gz = _geometry_tables(P, P.degree)
+    Z, grad = _value_and_gradient(gz, zc)
+    normal = 2.0 * Z * sg.H + 2.0 * zbar * (sg.H + 1.0)
+    return normal[:, None] * sg.N + sg._project_tangent(grad)
+
+
+def _value_and_gradient(grid, a):
+    """Values (n,) and unit-sphere gradient (n, 3) on ``grid`` (a
+    :class:`bim.quadrature.SphereGrid`) of the scalar with coefficients a (ncoef,)."""
+    partner, m_of = qd.partner_index(grid.p)
+    cols = np.stack([a, a, m_of * a[partner]], axis=1)  # P, ∂θ, (1/sinθ)∂φ
+    n = grid.nlat * grid.nphi
+    Z = op._synth(grid, grid.P, cols[:, :1]).reshape(n)
+    g_t = op._synth(grid, grid.dP, cols[:, 1:2]).reshape(n, 1)
+    g_p = op._synth(grid, grid.Ps, cols[:, 2:]).reshape(n, 1)
+    return Z, (grid.e_theta.reshape(n, 3) * g_t + grid.e_phi.reshape(n, 3) * g_p)
 
 
 def _constraint(P, v, cart=None):
     """Galerkin inextensibility ``∫ Y_k J div_Σ v d²x`` (ncoef,) of the VSH coefficients v
-    (3, ncoef): ``J div_Σ v = Σ_ij Pw_ij (∇_S v_i)_j`` with ``Pw = (J/u)(I − N Nᵀ)``
-    (:meth:`bim.surface.Surface.surface_divergence`), the unit-sphere gradients of the
-    Cartesian components from their exact degree-(p + 1) coefficients ``cart``
-    (:meth:`bim.operators.LayerOperators.velocity_cartesian`, computed when not given)."""
+    (3, ncoef): ``J div_Σ v = Σ_i a_i · ∇_S v_i`` with ``a_i = (J/u)(e_i − N N_i)``
+    (:meth:`bim.surface.Surface.surface_divergence`; as :func:`bim.dense.constraint_batch`),
+    the ê_θ and ê_φ derivatives of the Cartesian components from their exact
+    degree-(p + 1) coefficients ``cart`` (:meth:`bim.operators.LayerOperators.
+    velocity_cartesian`, computed when not given)."""
     ncd = (P.degree + 2) ** 2
     if cart is None:
         cart = P.ops.velocity_cartesian(np.asarray(v).reshape(-1, 1))
-    g1 = _cart_grid(P)
-    d = g1.gradient(cart.reshape(3, ncd).T)  # (n, j, i): (∇_S v_i)_j
-    return P.sg.grid.analysis(np.einsum("nij,nji->n", _pw(P), d))
+    g1 = _geometry_tables(P, P.degree + 1)
+    a_t, a_p = _constraint_weights(P)
+    c = cart.reshape(3, ncd).T  # (ncd, 3)
+    partner, m_of = qd.partner_index(P.degree + 1)
+    n = g1.nlat * g1.nphi
+    g_t = op._synth(g1, g1.dP, c).reshape(n, 3)
+    g_p = op._synth(g1, g1.Ps, m_of[:, None] * c[partner]).reshape(n, 3)
+    return P.sg.grid.analysis(np.sum(a_t * g_t, axis=1) + np.sum(a_p * g_p, axis=1))
 
 
-def _cart_grid(P):
-    """The degree-(p + 1) transforms on the geometry grid's nodes."""
+def _geometry_tables(P, degree):
+    """The degree-``degree`` transforms (:class:`bim.quadrature.SphereGrid`) on the geometry
+    grid's nodes."""
     g = P.sg.grid
-    return get_grid(P.degree + 1, g.nlat, g.nphi)
+    return qd.sphere_grid(degree, g.nlat, g.nphi)
 
 
-def _pw(P):
-    """``(J/u)(I − N Nᵀ)`` (n_g, 3, 3) on the geometry grid (computed once per preparation)."""
+def _constraint_weights(P):
+    """``a_θ = Pw ê_θ`` and ``a_φ = Pw ê_φ`` (n_g, 3), ``Pw = (J/u)(I − N Nᵀ)`` on the
+    geometry grid (computed once per preparation)."""
     if P._pw is None:
         sg = P.sg
-        P._pw = (sg.J / sg.u)[:, None, None] * (np.eye(3)[None]
-                                                 - sg.N[:, :, None] * sg.N[:, None, :])
+        g1 = _geometry_tables(P, P.degree + 1)
+        n = sg.grid.n
+        Pw = (sg.J / sg.u)[:, None, None] * (np.eye(3)[None]
+                                             - sg.N[:, :, None] * sg.N[:, None, :])
+        P._pw = (np.einsum("nij,nj->ni", Pw, g1.e_theta.reshape(n, 3)),
+                 np.einsum("nij,nj->ni", Pw, g1.e_phi.reshape(n, 3)))
     return P._pw
 
 
@@ -660,8 +689,9 @@ def _lu_solve(lu, b):
 
 
 def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter, residual=True):
-    """x and the residual history: dense LU (method "direct") or GMRES. ``residual=False``:
-    the LU solve's residual is not measured (history empty)."""
+    """``(x, residual history, solver used, A x)``: dense LU (method "direct", A x None) or
+    GMRES (A x from its products, :func:`_gmres`). ``residual=False``: the LU solve's
+    residual is not measured (history empty)."""
     if P.method == "direct":
         lu = _factor(P, free)
         if lu is not None:
@@ -669,7 +699,7 @@ def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter, residual=True):
             if free:
                 x[_zbar_index(P)] /= P.zbar_scale
             if not residual:
-                return x, [], "direct"
+                return x, [], "direct", None
             # the residual with the dense matrix (equal to the matrix-free operator to
             # rounding, tests/test_bim_prepared.py), on the scaled unknowns it was built for
             xs = x.copy()
@@ -677,9 +707,9 @@ def _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter, residual=True):
                 xs[_zbar_index(P)] *= P.zbar_scale
             nb = np.linalg.norm(b)
             res = np.linalg.norm(P._matrix[free] @ xs - b) / nb if nb > 0 else 0.0
-            return x, [float(res)], "direct"
-    x, hist = _gmres(apply_A, apply_M, b, tol, maxiter)
-    return x, hist, "gmres"
+            return x, [float(res)], "direct", None
+    x, hist, Ax = _gmres(apply_A, apply_M, b, tol, maxiter)
+    return x, hist, "gmres", Ax
 
 
 @limit_blas_threads
@@ -825,12 +855,12 @@ def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=N
     free = tension_mean is None
     v_rhs, z_fixed = _right_hand_side(P0, G, kappa, tension_mean, float, True)
     A0, M0, b0, finish0 = _system(P0, free, v_rhs, z_fixed, float)
-    x0, hist, used = _linear_solve(P0, free, A0, M0, b0, tol, maxiter)
+    x0, hist, used, Ax0 = _linear_solve(P0, free, A0, M0, b0, tol, maxiter)
     if used == "direct":
         res = hist[0]
     else:
         nb = np.linalg.norm(b0)
-        res = np.linalg.norm(A0(x0) - b0) / nb if nb > 0 else 0.0
+        res = np.linalg.norm(Ax0 - b0) / nb if nb > 0 else 0.0
     for msg in _solver_messages(used, hist, tol, res):
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
     v0, z0 = finish0(x0)
@@ -855,8 +885,8 @@ def solve_complex_steps(surf, lam, kappa, flow, directions, step, tension_mean=N
             r = b - A(x0)  # Re r = b0 − A0 x0 (rounding), Im r = h (b1 − A1 x0)
         else:
             r, finish = _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base_terms)
-        x1, _, _ = _linear_solve(P0, free, A0, M0, np.ascontiguousarray(r.imag), tol,
-                                 maxiter, residual=False)
+        x1 = _linear_solve(P0, free, A0, M0, np.ascontiguousarray(r.imag), tol,
+                           maxiter, residual=False)[0]
         v, z = finish(x0 + 1j * x1)
         vel, dfdt, vol_defect, tail, Z = _outputs(P, s, v, z)
         out.append(Solution(points=base.points, weights=base.weights, dfdt=dfdt,
@@ -1025,12 +1055,12 @@ def _solve_system(P, free, v_rhs, z_fixed, dtype, tol, maxiter):
     """Solve the system of :func:`_system`; returns (v, z, residual history, solver used,
     final relative residual)."""
     apply_A, apply_M, b, finish = _system(P, free, v_rhs, z_fixed, dtype)
-    x, hist, used = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
+    x, hist, used, Ax = _linear_solve(P, free, apply_A, apply_M, b, tol, maxiter)
     if used == "direct":  # _linear_solve measured it, the same way
         res = hist[0]
-    else:
+    else:  # the true residual, A x from GMRES's own products (see _gmres)
         nb = np.linalg.norm(b)
-        res = np.linalg.norm(apply_A(x) - b) / nb if nb > 0 else 0.0
+        res = np.linalg.norm(Ax - b) / nb if nb > 0 else 0.0
     v, z = finish(x)
     return v, z, hist, used, res
 
