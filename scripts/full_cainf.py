@@ -65,6 +65,11 @@ def _grid(args):
                     yield {"delta": d, "kappa_bar": kb, "degree": p}
 
 
+def _classes(args):
+    """The symmetry classes of ``--classes`` (None for 'all')."""
+    return None if args.classes == ["all"] else [int(c) for c in args.classes]
+
+
 def _run(args, argv, fn, inputs, key, reduced, t0, desc):
     """Run the tasks through the sweep layer and write ``args.data``."""
     from validation.output import to_jsonable
@@ -93,8 +98,8 @@ def critical(args, argv):
         with open(args.data) as fh:
             old = json.load(fh)
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
-    classes = None if args.classes == ["all"] else [int(c) for c in args.classes]
-    inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]), classes=classes,
+    inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]),
+                   classes=_classes(args),
                    rtol=1e-5, record_failure=True, check=False) for kw in _grid(args)]
     points, result = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
                           "Ca -> inf critical_lambda")
@@ -163,8 +168,8 @@ def main(argv=None):
                          "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "
                          "default --data data/full_cainf_critical.json")
     ap.add_argument("--classes", nargs="+", default=["0"],
-                    help="with --critical: the symmetry classes monitored (default the TT "
-                         "block 0; 'all': the four, the first block to cross wins)")
+                    help="the symmetry classes monitored (default the TT block 0; 'all': "
+                         "the four, with --critical the first block to cross wins)")
     ap.add_argument("--merge", action="store_true",
                     help="with --critical: keep the points of --data for the (Δ, κ̄, p) not "
                          "computed in this run (wall_seconds summed, commands listed)")
@@ -181,7 +186,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     reduced = {str(d): lambda_c_point(d, float("inf"))[0] for d in args.deltas}
     inputs = [dict(kw, lams=[float(x) for x in np.linspace(args.lo, args.hi, args.n)
-                             * reduced[str(kw["delta"])]], classes=[0]) for kw in _grid(args)]
+                             * reduced[str(kw["delta"])]], classes=_classes(args))
+              for kw in _grid(args)]
     scans, result = _run(args, argv, full_branch_scan, inputs, "scans", reduced, t0,
                          "Ca -> inf branch scans")
     os.makedirs(args.out, exist_ok=True)
