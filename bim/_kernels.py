@@ -66,7 +66,8 @@ def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, o
 
 
 @njit(cache=True, nogil=True)
-def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS):
+def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS,
+                           fold=False):
     """Kernel weights laid out for the adjoint transforms (longitude-major, targets last).
 
     Runs on one thread without the GIL: the assembly calls it once per target latitude from
@@ -89,9 +90,23 @@ def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_doubl
         frame, same six components.
     KS : (nq, 6, nb) output: per-source terms ``k r̂_a r̂_c`` (rotated frame) whose sum over
         q is ``Σ K̂ N J W`` (the caller sums: no shared accumulation).
+    fold : bool, return ``out`` folded over half a turn (even nphi_q): rows ``i <
+        nphi_q/2`` hold ``w_i + w_{i + nphi_q/2}``, the others ``w_i − w_i'`` (i' = i −
+        nphi_q/2), the form :func:`bim.quadrature.proj_wigner_t` takes (its DFT then costs
+        half the products: ``cos m(φ + π) = (−1)^m cos mφ``). Each rotated latitude is
+        folded as soon as it is written, while it is in cache.
     """
+    half = nphi_q // 2
     for q in range(rho.shape[0]):
         _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, out, KS)
+        if fold and (q + 1) % nphi_q == 0:  # a rotated latitude done: fold it (in cache)
+            ilat = q // nphi_q
+            for i in range(half):
+                for c in range(out.shape[2]):
+                    a = out[i, ilat, c]
+                    b = out[i + half, ilat, c]
+                    out[i, ilat, c] = a + b
+                    out[i + half, ilat, c] = a - b
 
 
 @njit(cache=True, nogil=True)

@@ -83,16 +83,26 @@ def _proj(grid, tableT, g):
     return _real_apply(lambda gr, t, y: qd.proj(gr, t, y), g, grid, tableT)
 
 
-def _proj_layers_t(grid, wt, ns, nv):
+def _proj_layers_t(grid, wt, ns, nv, folded=False):
     """:func:`bim.quadrature.proj_layers_t` for real or complex weights (complex scalar
     columns: on the real view of the weights, one transform for both parts)."""
     if np.iscomplexobj(wt) and nv == 0 and wt.flags.c_contiguous:
-        return qd.proj_layers_t(grid, wt.view(float), 2 * ns, 0)[0].view(complex), None
+        return qd.proj_layers_t(grid, wt.view(float), 2 * ns, 0, folded)[0].view(
+            complex), None
     if np.iscomplexobj(wt):
-        a, b = qd.proj_layers_t(grid, np.ascontiguousarray(wt.real), ns, nv)
-        c, d = qd.proj_layers_t(grid, np.ascontiguousarray(wt.imag), ns, nv)
+        a, b = qd.proj_layers_t(grid, np.ascontiguousarray(wt.real), ns, nv, folded)
+        c, d = qd.proj_layers_t(grid, np.ascontiguousarray(wt.imag), ns, nv, folded)
         return a + 1j * c, (None if b is None else b + 1j * d)
-    return qd.proj_layers_t(grid, wt, ns, nv)
+    return qd.proj_layers_t(grid, wt, ns, nv, folded)
+
+
+def _proj_wigner_t(grid, wt, blocks, ws=None, folded=False):
+    """:func:`bim.quadrature.proj_wigner_t` for real or complex weights (complex: on the
+    real view, real and imaginary parts as interleaved columns; the blocks are real)."""
+    if np.iscomplexobj(wt):
+        wc = np.ascontiguousarray(wt)
+        return qd.proj_wigner_t(grid, wc.view(float), blocks, ws, folded).view(complex)
+    return qd.proj_wigner_t(grid, wt, blocks, ws, folded)
 
 
 def _vsh_synth(grid, c):
@@ -690,6 +700,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
         tim = dict(geometry=0.0, kernel=0.0, adjoint=0.0)
         WT = np.empty((rg.nphi, rg.nlat, ncols * chunk), dtype=dtype)
         KS = np.empty((nq, 6, chunk) if double else (1, 6, 1), dtype=dtype)
+        ws = {}  # the adjoint transforms' buffers, reused (bim.quadrature._workspace)
         while True:
             try:
                 G = queue.popleft()  # atomic under the GIL
@@ -720,19 +731,22 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 layer_weights_t_serial(
                     np.ascontiguousarray(rho_t[ks]), np.ascontiguousarray(rho[:, ks]),
                     np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wd,
-                    Q[ks].astype(dtype), frame, rg.nphi, double, wt, ksb)
+                    Q[ks].astype(dtype), frame, rg.nphi, double, wt, ksb, True)
                 t4 = time.perf_counter()
                 # adjoint transform on the rotated grid (one for all columns), then the
                 # rotation back to the original frame: functionals on the density (and
                 # velocity) Cartesian coefficients, degree p + 1
-                h = _proj_layers_t(rg, wt, ncols * nb, 0)[0]
-                if m == 1:
-                    h = qd.apply_wigner(blocks[0], h, transpose=False)
+                if m == 1:  # the Wigner rotation fused into the Legendre step
+                    h = _proj_wigner_t(rg, wt, blocks[0], ws, folded=True)
                     # one 2-D transpose (rows (c, k)), then contiguous row copies: 10x
                     # faster than storing the 3-D transpose into the strided destination
-                    hT = np.ascontiguousarray(h.T).reshape(ncols, 1, nb, ncoef_d)
+                    hT = qd._workspace(ws, "hT", (2 if dtype is complex else 1)
+                                       * h.size).view(dtype).reshape(h.shape[::-1])
+                    np.copyto(hT, h.T)
+                    hT = hT.reshape(ncols, 1, nb, ncoef_d)
                     rows, tk = slice(j0, j0 + 1), ks
                 else:  # whole latitudes (chunk >= m·nphi): per-latitude Wigner blocks
+                    h = _proj_layers_t(rg, wt, ncols * nb, 0, folded=True)[0]
                     h = _wigner_lats(blocks, h.reshape(ncoef_d, ncols, m, nphi), False)
                     hT = np.ascontiguousarray(h.reshape(ncoef_d, -1).T).reshape(
                         ncols, m, nphi, ncoef_d)

@@ -172,6 +172,43 @@ def _dft(p, nphi):
     return E, np.ascontiguousarray(E.T)
 
 
+@lru_cache(maxsize=32)
+@_freeze
+def _dft_folded(p, nphi):
+    """The forward DFT of :func:`_dft` on input folded over half a turn (even nphi; rows
+    ``j < nphi/2``: ``g_j + g_{j + nphi/2}``, the others the differences): rows of even m
+    act on the sums, those of odd m on the differences (``cos m(φ + π) = (−1)^m cos mφ``,
+    the same for sin). Returns ``(Ee, Eo, pos)``: Ee (ne, nphi/2), Eo (no, nphi/2) and
+    pos (2(p+1),) the row of each forward-DFT row in ``concat(Ee @ sums, Eo @ diffs)``."""
+    E = _dft(p, nphi)[0]
+    h = nphi // 2
+    m = np.concatenate([np.arange(p + 1), np.arange(p + 1)])
+    ev = np.flatnonzero(m % 2 == 0)
+    od = np.flatnonzero(m % 2 == 1)
+    pos = np.empty(2 * (p + 1), dtype=int)
+    pos[ev] = np.arange(ev.size)
+    pos[od] = ev.size + np.arange(od.size)
+    return np.ascontiguousarray(E[ev, :h]), np.ascontiguousarray(E[od, :h]), pos
+
+
+def _forward_dft(grid, out, folded, ws=None):
+    """Forward DFT rows (2(p+1), nlat·B) of ``out`` (nphi, nlat, B) (``folded``: as
+    :func:`_dft_folded` takes it): an array and the row of each DFT row in it."""
+    p = grid.p
+    X = out.reshape(grid.nphi, -1)
+    if not folded:
+        E = _dft(p, grid.nphi)[0]
+        F = _workspace(ws, "dft", (2 * (p + 1), X.shape[1]))
+        np.matmul(E, X, out=F)
+        return F, np.arange(2 * (p + 1))
+    Ee, Eo, pos = _dft_folded(p, grid.nphi)
+    h = grid.nphi // 2
+    F = _workspace(ws, "dft", (2 * (p + 1), X.shape[1]))
+    np.matmul(Ee, X[:h], out=F[:Ee.shape[0]])
+    np.matmul(Eo, X[h:], out=F[Ee.shape[0]:])
+    return F, pos
+
+
 @lru_cache(maxsize=16)
 @_freeze
 def _gather(p):
@@ -277,7 +314,7 @@ def _legendre_cs(grid, tableT, C, S):
     return out
 
 
-def proj_layers_t(grid, out, ns, nv):
+def proj_layers_t(grid, out, ns, nv, folded=False):
     """Adjoint transforms of the layer weights written lon-major by the kernel.
 
     ``out`` is (nphi, nlat, ns + 3·nv) real: ``ns`` scalar columns (projected with P), then
@@ -285,11 +322,13 @@ def proj_layers_t(grid, out, ns, nv):
     product over the longitudes) serves all columns. Returns ``(hs (ncoef, ns),
     hv (ncoef, 3, nv))``: hs as :func:`proj` would, hv the VSH functionals (radial, Ψ, Φ)
     laid out coefficient-major, as the assembly stores them (no transposed copy).
+    ``folded``: ``out`` folded over half a turn (:func:`_dft_folded`).
     """
     p = grid.p
     ntot = out.shape[2]
-    E = _dft(p, grid.nphi)[0]
-    F = (E @ out.reshape(grid.nphi, -1)).reshape(2 * (p + 1), grid.nlat, ntot)
+    F, pos = _forward_dft(grid, out, folded)
+    F = F[pos].reshape(2 * (p + 1), grid.nlat, ntot) if folded else F.reshape(
+        2 * (p + 1), grid.nlat, ntot)
     C, S = F[: p + 1], F[p + 1:]
     sr = _legendre_cs(grid, grid.PT, C[:, :, : ns + nv], S[:, :, : ns + nv])
     if nv == 0:
@@ -298,6 +337,48 @@ def proj_layers_t(grid, out, ns, nv):
     d = _legendre_cs(grid, grid.dPT, C[:, :, lo:], S[:, :, lo:])
     s = _legendre_cs(grid, grid.PsT, C[:, :, lo:], S[:, :, lo:])
     return sr[:, :ns], _vsh_combine(grid, sr[:, ns:], d, s, axis=1)
+
+
+def _workspace(ws, name, shape):
+    """A C-contiguous float array of ``shape`` from the reusable buffers ``ws`` (a dict;
+    None: a fresh array). Reusing the buffers of a worker avoids the page faults of fresh
+    large allocations, a sizeable part of the assembly's adjoint transforms at p = 32."""
+    size = int(np.prod(shape))
+    if ws is None:
+        return np.empty(shape)
+    buf = ws.get(name)
+    if buf is None or buf.size < size:
+        buf = ws[name] = np.empty(size)
+    return buf[:size].reshape(shape)
+
+
+def proj_wigner_t(grid, out, blocks, ws=None, folded=False):
+    """:func:`proj_layers_t` of scalar columns (``nv = 0``) followed by
+    ``apply_wigner(blocks, ., transpose=False)``, without the coefficient-order gather:
+    each degree's Wigner block is applied to its (m, l) rows of the Legendre step in place
+    (strided views). ``out`` (nphi, nlat, B) real (``folded``: over half a turn, as
+    :func:`_dft_folded` takes it); returns (ncoef, B), in the buffers ``ws`` when given
+    (:func:`_workspace`: valid until the next call with them)."""
+    p = grid.p
+    B = out.shape[2]
+    F, pos = _forward_dft(grid, out, folded, ws)
+    F = F.reshape(2 * (p + 1), grid.nlat, B)
+    tableT = grid.PT
+    rcos = _workspace(ws, "cos", (p + 1, p + 1, B))
+    rsin = _workspace(ws, "sin", (p + 1, p + 1, B))
+    for m in range(p + 1):  # rows l < m of the tables vanish and are never read
+        np.matmul(tableT[m, m:], F[pos[m]], out=rcos[m, m:])
+        np.matmul(tableT[m, m:], F[pos[p + 1 + m]], out=rsin[m, m:])
+    h = _workspace(ws, "h", ((p + 1) ** 2, B))
+    for l, D in enumerate(blocks):
+        # block rows m = −l..l: sin parts (|m| = l..1), then cos parts (m = 0..l)
+        s = slice(l * l, (l + 1) * (l + 1))
+        if l == 0:
+            np.multiply(D[0, 0], rcos[0, 0], out=h[0])
+            continue
+        np.matmul(D[:, l:], rcos[:l + 1, l], out=h[s])
+        h[s] += D[:, l - 1::-1] @ rsin[1:l + 1, l]
+    return h
 
 
 def proj(grid, tableT, g):

@@ -11,8 +11,9 @@ one run at p ≥ 48) in this plain process (no environment variables: the librar
 own threads): the bench shape real, with complex ε (ε e^{0.3i}, the order extraction),
 with an odd part (real, no inversion symmetry) and with a complex step 1e-20i along Y_32,
 with a yardstick measured in the same run (the best of 5 products of two 1500×1500
-matrices on one BLAS thread) and the peak resident memory; it adds a "speed" entry to
-data/bim_bench.json.
+matrices on one BLAS thread), the process CPU time (least of the runs; on the shared
+machine less sensitive to other processes than the wall clock), the 1-minute load average
+and the peak resident memory; it adds a "speed" entry to data/bim_bench.json.
 
 Writes data/bim_bench.json (or data/bim_solvers.json) with the machine and load, and
 out/bench.png (work-precision plot). OpenBLAS is limited to one thread unless
@@ -76,26 +77,29 @@ def speed(degrees):
         cases = (("real", surf), ("complex_eps", bim.Surface(surf.coeffs * np.exp(0.3j), p)),
                  ("real_odd", odd), ("complex_step", bim.Surface(c, p)))
         for kind, s in cases:
-            best, parts = np.inf, None
+            best, parts, cpu = np.inf, None, np.inf
             for _ in range(1 if p >= 48 else 3):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 P = bim.prepare(s, 5.0, method="gmres", memory_limit=1e12)
                 t1 = time.perf_counter()
                 sol = bim.solve(s, 5.0, 1.0, bim.SHEAR, prepared=P)
-                t2 = time.perf_counter()
+                t2, c2 = time.perf_counter(), time.process_time()
+                cpu = min(cpu, c2 - c0)
                 if t2 - t0 < best:
                     best, parts = t2 - t0, (t1 - t0, t2 - t1, sol.iterations,
                                             dict(P.ops.timings))
                 P_sym = P.ops.sym
                 del P
-            row = dict(degree=p, kind=kind, seconds=best, prepare=parts[0], solve=parts[1],
+            row = dict(degree=p, kind=kind, seconds=best, cpu_seconds=cpu,
+                       load_average=os.getloadavg()[0], prepare=parts[0], solve=parts[1],
                        iterations=parts[2], assembly_detail=parts[3],
                        peak_rss_GB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
                        estimate_GB=bim.solver.memory_estimate(
                            p, 5.0, s.is_complex, symmetric=P_sym) / 1e9)
             out["rows"].append(row)
             print(f"p={p:3d} {kind:7s} {best:8.3f} s (prepare {parts[0]:.3f}, solve "
-                  f"{parts[1]:.3f}, {parts[2]} it.)  peak RSS so far {row['peak_rss_GB']:.2f} "
+                  f"{parts[1]:.3f}, {parts[2]} it.; CPU {cpu:.3f} s, load "
+                  f"{row['load_average']:.1f})  peak RSS so far {row['peak_rss_GB']:.2f} "
                   f"GB, estimate {row['estimate_GB']:.2f} GB", flush=True)
     return out
 
