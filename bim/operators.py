@@ -48,6 +48,7 @@ import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -235,6 +236,18 @@ ASSEMBLY_GROUP = None
 PRODUCT_MIN_DEGREE = 24
 
 
+_POOL = {}
+
+
+def _product_pool(n):
+    """A persistent pool of n worker threads for the GMRES products (one product lasts
+    0.3-15 ms at p = 16-32, about the cost of starting threads anew)."""
+    pool = _POOL.get(n)
+    if pool is None:
+        pool = _POOL[n] = ThreadPoolExecutor(n, thread_name_prefix="bim-products")
+    return pool
+
+
 def product_threads(p, tasks):
     """Worker threads of one layer product of degree p over ``tasks`` longitudes."""
     n = auto_threads() if THREADS is None else THREADS
@@ -420,8 +433,7 @@ class LayerOperators:
             part(0, nt)
             return out
         cuts = np.linspace(0, nt, nthreads + 1).astype(int)
-        with ThreadPoolExecutor(nthreads) as ex:
-            list(ex.map(part, cuts[:-1], cuts[1:]))
+        list(_product_pool(nthreads).map(part, cuts[:-1], cuts[1:]))
         return out
 
     # ---------------------------------------------------------------- products
@@ -550,11 +562,14 @@ def is_centro_symmetric(f_coeffs, p):
     return True
 
 
+@lru_cache(maxsize=32)
 def _lon_signs(p):
     """Parities ``(−1)^l`` (ncoef,): the coefficient signs under which the stored functional
     of a northern target gives the inverted (southern) one (see :func:`assemble_layers`,
     the stored functionals acting on the unrotated input)."""
-    return np.where(degree_order(p)[0] % 2 == 0, 1.0, -1.0)
+    out = np.where(degree_order(p)[0] % 2 == 0, 1.0, -1.0)
+    out.setflags(write=False)
+    return out
 
 
 def _inversion_signs(p):

@@ -392,8 +392,7 @@ def proj(grid, tableT, g):
 def _vsh_combine(grid, r, d, s, axis=0):
     """VSH functionals from the scalar projections r (P), d (dP of [g_θ, g_φ]) and s
     (P/sinθ of [g_θ, g_φ]), stacked along ``axis`` (0: (3, ncoef, B); 1: (ncoef, 3, B))."""
-    sL = _sqrtL(grid.p)
-    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    inv = _inv_sqrtL(grid.p)
     partner, m_of = partner_index(grid.p)
     B = r.shape[1]
     s = -m_of[:, None] * s[partner]  # adjoint of the ∂φ step; s holds [g_θ, g_φ] parts
@@ -411,10 +410,17 @@ def _sqrtL(p):
     return np.sqrt(l_of * (l_of + 1.0))
 
 
+@lru_cache(maxsize=32)
+@_freeze
+def _inv_sqrtL(p):
+    """``1/sqrt(l(l+1))`` (ncoef, 1), 0 at l = 0 (the VSH normalisation; cached)."""
+    sL = _sqrtL(p)
+    return np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+
+
 def vsh_synth(grid, vr, vpsi, vphi):
     """Cartesian vector field (nlat, nphi, 3, B) from VSH coefficients, each (ncoef, B)."""
-    sL = _sqrtL(grid.p)
-    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    inv = _inv_sqrtL(grid.p)
     partner, m_of = partner_index(grid.p)
     b, c = vpsi * inv, vphi * inv
     bd, cd = m_of[:, None] * b[partner], m_of[:, None] * c[partner]  # ∂φ in coefficient space
@@ -443,8 +449,7 @@ def vsh_proj(grid, g):
     ``g`` is (nlat, nphi, 3, B); returns (3, ncoef, B). With g multiplied by the
     quadrature weights this is the VSH analysis (orthogonal projection).
     """
-    sL = _sqrtL(grid.p)
-    inv = np.where(sL > 0, 1.0 / np.where(sL > 0, sL, 1.0), 0.0)[:, None]
+    inv = _inv_sqrtL(grid.p)
     partner, m_of = partner_index(grid.p)
     B = g.shape[3]
     g_r = _dot3(grid.points, g)
