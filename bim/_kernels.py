@@ -110,30 +110,54 @@ def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_doubl
 
 
 @njit(cache=True, nogil=True)
-def store_rotated(h, col0, k0, j0, c, s, partner, lo, hi):
+def store_rotated(h, col0, k0, j0, c, s, partner, lo, hi, w):
     """Store adjoint-transformed functionals, rotated to act on the unrotated input.
 
-    ``h`` (ncols, m, nk, K): functionals of the targets (latitude j0 + j, longitude k0 + k)
-    on coefficients rotated by ``Rz(φ_k)``; columns ``col0 .. col0 + 5`` are the six
-    components stored here. The functional on the unrotated coefficients a is
+    ``h`` (ncols, m, nk, w·K): functionals of the targets (latitude j0 + j, longitude
+    k0 + k) on coefficients rotated by ``Rz(φ_k)``; columns ``col0 .. col0 + 5`` are the
+    six components stored here. The functional on the unrotated coefficients a is
     ``F'[n] = F[n] c[k, n] + F[partner(n)] s[k, partner(n)]`` (``a_k[n] = c[k, n] a[n] +
     s[k, n] a[partner(n)]``, partner an involution within each (l, |m|) pair). The leading
-    ``lo.shape[3]`` coefficient columns go to ``lo`` (nphi, nst, 6, nlo), the others to
-    ``hi`` (mixed storage; a dummy of last dimension 0 otherwise).
+    ``nlo = lo.shape[3] / w`` coefficient columns go to ``lo`` (nphi, nst, 6, w·nlo), the
+    others to ``hi`` (mixed storage; a dummy of last dimension 0 otherwise). ``w = 2``:
+    complex data as real views (real and imaginary parts interleaved), ``w = 1``: real.
     """
-    m, nk, K = h.shape[1], h.shape[2], h.shape[3]
-    nlo = lo.shape[3]
+    m, nk = h.shape[1], h.shape[2]
+    K = h.shape[3] // w
+    nlo = lo.shape[3] // w
+    tmp = np.empty(h.shape[3])  # the partner terms, gathered first: contiguous passes
     for comp in range(6):
         for j in range(m):
             for k in range(nk):
                 kk = k0 + k
-                for n in range(K):
-                    q = partner[n]
-                    val = h[col0 + comp, j, k, n] * c[kk, n] + h[col0 + comp, j, k, q] * s[kk, q]
-                    if n < nlo:
-                        lo[kk, j0 + j, comp, n] = val
-                    else:
-                        hi[kk, j0 + j, comp, n - nlo] = val
+                row = h[col0 + comp, j, k]
+                cr = c[kk]
+                sr = s[kk]
+                dst = lo[kk, j0 + j, comp]
+                if w == 1:
+                    for n in range(K):
+                        q = partner[n]
+                        tmp[n] = row[q] * sr[q]
+                    for n in range(nlo):
+                        dst[n] = row[n] * cr[n] + tmp[n]
+                    if K > nlo:
+                        dst2 = hi[kk, j0 + j, comp]
+                        for n in range(nlo, K):
+                            dst2[n - nlo] = row[n] * cr[n] + tmp[n]
+                else:
+                    for n in range(K):
+                        q = partner[n]
+                        tmp[2 * n] = row[2 * q] * sr[q]
+                        tmp[2 * n + 1] = row[2 * q + 1] * sr[q]
+                    for n in range(nlo):
+                        dst[2 * n] = row[2 * n] * cr[n] + tmp[2 * n]
+                        dst[2 * n + 1] = row[2 * n + 1] * cr[n] + tmp[2 * n + 1]
+                    if K > nlo:
+                        dst2 = hi[kk, j0 + j, comp]
+                        for n in range(nlo, K):
+                            i = 2 * (n - nlo)
+                            dst2[i] = row[2 * n] * cr[n] + tmp[2 * n]
+                            dst2[i + 1] = row[2 * n + 1] * cr[n] + tmp[2 * n + 1]
 
 
 @njit(cache=True, nogil=True, fastmath=True)

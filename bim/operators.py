@@ -97,6 +97,12 @@ def _proj_layers_t(grid, wt, ns, nv, folded=False):
     return qd.proj_layers_t(grid, wt, ns, nv, folded)
 
 
+def _real_view(a):
+    """The real view of a complex array (real and imaginary parts interleaved along the
+    last axis); real arrays as they are."""
+    return a.view(a.real.dtype) if np.iscomplexobj(a) else a
+
+
 def _proj_wigner_t(grid, wt, blocks, ws=None, folded=False):
     """:func:`bim.quadrature.proj_wigner_t` for real or complex weights (complex: on the
     real view, real and imaginary parts as interleaved columns; the blocks are real)."""
@@ -766,12 +772,14 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                     hT = np.ascontiguousarray(h.reshape(ncoef_d, -1).T).reshape(
                         ncols, m, nphi, ncoef_d)
                     rows, tk = slice(j0, j0 + m), slice(0, nphi)
-                # (c, j, k, n): stored rotated to act on the unrotated input (Rz(φ_k))
-                store_rotated(hT, 0, tk.start, rows.start, rot_c, rot_s, partner_d, Sfun,
-                              no_hi if Shi is None else Shi)
+                # (c, j, k, n): stored rotated to act on the unrotated input (Rz(φ_k));
+                # complex data on real views
+                hv = _real_view(hT)
+                for col0, lo_, hi_ in ((0, Sfun, Shi), (6, Dfun, Dhi))[:2 if double else 1]:
+                    store_rotated(hv, col0, tk.start, rows.start, rot_c, rot_s, partner_d,
+                                  _real_view(lo_), _real_view(no_hi if hi_ is None else hi_),
+                                  2 if dtype is complex else 1)
                 if double:
-                    store_rotated(hT, 6, tk.start, rows.start, rot_c, rot_s, partner_d, Dfun,
-                                  no_hi if Dhi is None else Dhi)
                     Ks = np.moveaxis(ksb.sum(axis=0)[_SYM9], 0, 1).reshape(nb, 3, 3)
                     loc = (-np.einsum("kia,kab,kcb->kic", Q[ks], Ks, Q[ks]) - 0.5 * np.eye(3))
                     if m == 1:
