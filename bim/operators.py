@@ -235,8 +235,12 @@ def auto_threads():
 ASSEMBLY_CHUNK_BYTES = 16e6
 
 #: most target latitudes one serial assembly step takes at once (``None``: as many as fit
-#: :data:`ASSEMBLY_CHUNK_BYTES`; 1: one at a time, the reference the tests compare with)
-ASSEMBLY_GROUP = None
+#: :data:`ASSEMBLY_CHUNK_BYTES`; 1: one at a time). Default 1: a single latitude's adjoint
+#: transform takes the Wigner rotation inside its Legendre step
+#: (:func:`bim.quadrature.proj_wigner_t`), which made one latitude at a time the faster
+#: choice at every degree measured (serial CPU per assembly, side by side at load 8:
+#: p = 8, 12, 16, 24: 16.7, 53, 101, 398 ms grouped against 14.9, 40, 75, 335 ms)
+ASSEMBLY_GROUP = 1
 
 #: smallest degree at which the GMRES layer products split their longitudes over threads
 PRODUCT_MIN_DEGREE = 24
