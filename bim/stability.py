@@ -19,7 +19,8 @@ The eigenvalues are those of the full linearised dynamics on the manifold, trans
 excluded; the block each came from is kept.
 
 λ_c. The TT branch is followed by continuation in λ at fixed (Δ, κ) on a coarse degree
-(bracketing: geometric steps until the leading eigenvalue changes sign or no state is found),
+(bracketing: geometric steps until the leading eigenvalue changes sign or no state is found,
+the step halved down to :data:`MIN_LOG_STEP` before either is accepted),
 then at the requested degree the crossing is located by a safeguarded secant method on
 ``g(λ) = Re σ`` for a complex leading pair (Hopf) or ``g = σ|σ|`` for a real one (near a fold
 σ ∝ −√(λ_f − λ), so σ|σ| is linear in λ). A λ with no TT state counts as beyond the fold.
@@ -282,9 +283,14 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
                 continue
             if jump < 0.5 * BRANCH_JUMP:
                 step = min(step * 1.5, np.log(growth))
-        elif r is None and step > MIN_LOG_STEP:  # no state: refine before calling it a fold
+        if (r is None or r[0] >= 0) and step > MIN_LOG_STEP:
+            # no state, or an unstable one: refine before calling it a fold or a crossing.
+            # A long step across the inclination collapse at small κ lands, within the
+            # corrector test, on an unstable mirror state (Δ = 0.01, κ̄ = 2e-3, p = 6: from
+            # λ = 34.57 to 35.2 inclination −0.004 and Re σ = +7.7e-3, where the branch,
+            # followed in short steps, has 0.0005 and is stable; the crossing is at 50.5)
             step *= 0.5
-            say("  no state: halving the step")
+            say(f"  {'no state' if r is None else 'unstable'}: halving the step")
             continue
         hist.append((lam_new, None if r is None else r[0], pc))
         if r is None or r[0] >= 0:

@@ -62,3 +62,38 @@ def test_spectrum_matches_evolution_of_a_perturbation(block):
         got, want = got - U @ (U.T @ got), want - U @ (U.T @ want)
     err = np.linalg.norm(got - want) / np.linalg.norm(want)
     assert err < LINEAR_GROWTH_TOL, (sig, err)
+
+
+def test_critical_lambda_refines_before_accepting_an_unstable_state(monkeypatch):
+    """A synthetic branch with a corner (the inclination collapse of Ca -> inf) and an
+    unstable mirror state just beyond it, which the linear predictor of a long step reaches
+    within the corrector test (measured at Δ = 0.01, κ̄ = 2e-3, p = 6: a spurious Hopf of the
+    z-odd block at λ = 35.30 where the branch crosses at 50.44): the march must refine its
+    step and follow the branch to the true crossing, g = (λ − 50)/50."""
+    from types import SimpleNamespace
+
+    import bim.stability as stab
+
+    lam_corner, mirror, lam_cross = 35.2, -0.04, 50.0
+
+    def branch(lam):
+        return max(0.0, (lam_corner - lam) / 2.0)
+
+    def fake_evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree,
+                      jac0=None):
+        c_true = branch(lam)
+        g_guess = c_true if guess is None else float(np.ravel(guess)[0])
+        cands = [(abs(g_guess - c_true), c_true, (lam - lam_cross) / lam_cross)]
+        if lam > 35.0:
+            cands.append((abs(g_guess - mirror), mirror, 1.0))
+        dist, c, g = min(cands)
+        if dist > 0.5:
+            return None
+        tt = SimpleNamespace(surface=SimpleNamespace(coeffs=np.array([c])), degree=p)
+        sig = complex(g, 0.5)
+        return g, "hopf", sig, 0 if g < 0 else 1, tt, None
+
+    monkeypatch.setattr(stab, "_evaluate", fake_evaluate)
+    cr = stab.critical_lambda(0.01, 0.02, 6, lam_start=30.0, rtol=1e-6)
+    assert cr.kind == "hopf" and cr.block == 0
+    assert abs(cr.lambda_c - lam_cross) < 2e-6 * lam_cross  # twice the location's rtol
