@@ -66,6 +66,9 @@ def main(argv=None):
     ap.add_argument("--merge", action="store_true",
                     help="keep the stored rows of the (Δ, p) not computed in this run")
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_lambda_c0.json"))
+    ap.add_argument("--coarse-degree", type=int, default=None,
+                    help="degree of critical_lambda's bracketing march (default 6; 8 at Δ = 0.2, "
+                         "where 6 is too far off for the final degree's bracket)")
     add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_study_store"))
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -77,7 +80,9 @@ def main(argv=None):
             for k in KAPPA_BAR_CA0:
                 inputs.append({"delta": d, "kappa_bar": float(k), "degree": p,
                                "lam_start": max(1.0, 0.5 * red[d]), "classes": [0],
-                               "rtol": 1e-5, "record_failure": True, "check": False})
+                               "rtol": 1e-5, "record_failure": True, "check": False,
+                               **({} if args.coarse_degree is None
+                                  else {"coarse_degree": args.coarse_degree})})
                 where.append((d, p))
     with sweeper_from_args(args) as sw:
         found = sw.map(full_lambda_c_kappa, inputs, desc="full lambda_c0")

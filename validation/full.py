@@ -197,18 +197,22 @@ def reduced_tt_angle(delta, lam, ca) -> dict:
 
 
 def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
-                        rtol=1e-4, check=True, record_failure=False) -> dict:
+                        rtol=1e-4, check=True, record_failure=False,
+                        coarse_degree=None) -> dict:
     """The full equations' λ_c at (Δ, κ̄ = εκ), degree p (:func:`bim.critical_lambda`).
 
     Parameters
     ----------
     delta, kappa_bar : excess area and reduced bending rigidity (κ = κ̄/ε = 1/Ca)
-    degree : SH degree p of the location (the bracket runs at min(p, 6))
+    degree : SH degree p of the location (the bracket runs at min(p, coarse_degree))
     lam_start : λ where the branch is entered (must be stable there)
     classes : symmetry classes monitored (None: all four, :func:`bim.steady.symmetry_classes`)
     rtol : relative accuracy of the location in λ
     check : raise :class:`UnresolvedShapeError` when the state nearest below λ_c is not
         resolved (:func:`check_resolved`)
+    coarse_degree : degree of the bracketing march (None: bim.critical_lambda's 6). At
+        Δ = 0.2, κ̄ ≥ 50 degree 6 puts the fold 10% too high (11.39 at κ̄ = 100, against
+        10.28 at p = 8 and κ̄ = 25), too far for the final degree's 1% bracket
     record_failure : return ``{"lambda_c": None, "failure": message}`` instead of raising
         when the branch cannot be followed (:class:`bim.NoSteadyState`, or no stable state at
         ``lam_start``) or the shape is not resolved (a study reports them; a result, so the
@@ -229,10 +233,13 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
     inputs = {"delta": delta, "kappa_bar": float(kappa_bar), "degree": int(degree),
               "lam_start": float(lam_start),
               "classes": None if classes is None else [int(c) for c in classes]}
+    extra = {}
+    if coarse_degree is not None:  # only then in the inputs: the stored keys stay as they were
+        inputs["coarse_degree"] = extra["coarse_degree"] = int(coarse_degree)
     try:
         cr = bim.critical_lambda(delta, float(kappa_bar) / eps, int(degree),
                                  lam_start=float(lam_start), classes=inputs["classes"],
-                                 rtol=float(rtol))
+                                 rtol=float(rtol), **extra)
         surf = cr.state.surface
         tail = check_resolved(surf, degree, "the TT shape at lambda_c") if check \
             else shape_tail(surf)
