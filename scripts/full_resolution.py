@@ -9,6 +9,7 @@ degrees) is recorded against :data:`validation.full.TAIL_TOL`. The ladder stops 
 resolved degree, or at ``--max-degree``. Writes ``data/full_resolution.json``.
 
     python scripts/full_resolution.py [--deltas ...] [--degrees 6 8 10 12 16 24 32]
+    python scripts/full_resolution.py --deltas 0.2 --cases ca0 --merge   # redo some rows
 """
 
 import argparse
@@ -25,9 +26,15 @@ sys.path.insert(0, ROOT)
 CASES = {"ca0": 100.0, "cainf": 0.004, "ca10": None}
 
 
-def _write(args, rows, tail_tol, seconds, argv):
-    out = {"tail_tol": tail_tol, "rows": rows, "seconds": seconds,
-           "command": "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:]),
+def _write(args, rows, tail_tol, seconds, argv, old=None):
+    command = "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:])
+    if old is not None:  # --merge: the stored rows of the (case, Δ) not in this run stay
+        done = {(c, float(d)) for c in args.cases for d in args.deltas}
+        rows = [r for r in old["rows"] if (r["case"], float(r["delta"])) not in done] + rows
+        seconds += old.get("seconds", 0.0)
+        command = [*([old["command"]] if isinstance(old["command"], str) else old["command"]),
+                   command]
+    out = {"tail_tol": tail_tol, "rows": rows, "seconds": seconds, "command": command,
            "script": "scripts/full_resolution.py", "machine": f"{os.cpu_count()} cores"}
     with open(args.data, "w") as fh:
         json.dump(out, fh, indent=1)
@@ -44,7 +51,13 @@ def main(argv=None):
     ap.add_argument("--degrees", type=int, nargs="+", default=[6, 8, 10, 12, 16, 20, 24, 32])
     ap.add_argument("--cases", nargs="+", default=list(CASES))
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "full_resolution.json"))
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the rows of --data for the (case, Δ) not computed in this run")
     args = ap.parse_args(argv)
+    old = None
+    if args.merge and os.path.exists(args.data):
+        with open(args.data) as fh:
+            old = json.load(fh)
     rows = []
     t_all = time.perf_counter()
     for case in args.cases:
@@ -79,7 +92,7 @@ def main(argv=None):
                 if item["tail"] is None:  # no state: a higher degree will not find one
                     break
             rows.append(row)
-            _write(args, rows, TAIL_TOL, time.perf_counter() - t_all, argv)  # partial results
+            _write(args, rows, TAIL_TOL, time.perf_counter() - t_all, argv, old)  # partial
             if row["resolved_degree"] is None and all(it["tail"] is None
                                                       for it in row["ladder"][:1]):
                 print(f"  {case} delta={delta:g}: {row['ladder'][0].get('failure')}",
