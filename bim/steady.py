@@ -74,6 +74,8 @@ DIRECT_ANGLE = np.pi / 8
 LAM_STEP = 2.0
 LAM_STEP_MAX = 0.25
 MIN_LAM_STEP = 1e-3
+#: a λ step shorter than this fraction of the last secant's span starts from the last state
+SHORT_STEP = 0.25
 #: continuation: largest distance of the corrected state from the linear predictor,
 #: relative to the step between states, accepted (else the step is halved)
 BRANCH_JUMP = 0.8
@@ -473,7 +475,14 @@ def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
             else:
                 x_new = min(target, x + step)
             guess = pts[-1][1]
-            if len(pts) >= 2:  # linear predictor, in 1/κ for κ (the shape saturates)
+            # linear predictor (in 1/κ for κ: the shape saturates), except for λ steps
+            # refined below SHORT_STEP of the last secant's span, which start from the last
+            # state: a secant over a long curved span misses the local tangent by a fixed
+            # fraction however short the step, so its corrector test fails at every step
+            # (measured: Δ = 0.2, κ = 224, p = 6, secant from λ = 4.54 to 6.54, jump 1.23)
+            linear = len(pts) >= 2 and (name == "kappa" or x_new - x >= SHORT_STEP
+                                        * (pts[-1][0] - pts[-2][0]))
+            if linear:
                 (x1, c1), (x2, c2) = pts[-2], pts[-1]
                 u1, u2, u = ((1 / x1, 1 / x2, 1 / x_new) if name == "kappa"
                              else (x1, x2, x_new))
@@ -483,7 +492,7 @@ def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
                 st = solve(*args, pc, guess)
                 jump = (np.linalg.norm(st.surface.coeffs - guess)
                         / max(np.linalg.norm(st.surface.coeffs - pts[-1][1]), 1e-300))
-                if len(pts) >= 2 and jump > BRANCH_JUMP:
+                if linear and jump > BRANCH_JUMP:
                     raise NoSteadyState(f"corrector {jump:.2f} steps from the predictor")
             except NoSteadyState as err:
                 if (name == "kappa" and step < np.log(1.05)) or \

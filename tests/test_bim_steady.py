@@ -170,3 +170,31 @@ def test_large_excess_area_enters_the_branch_by_continuation_in_delta():
     s = bim.Surface(tt.surface.coeffs, p, upsample=3 * p)
     assert abs(s.volume() - 4 * np.pi / 3) < MANIFOLD_TOL * 4 * np.pi / 3
     assert abs(s.area() - (4 * np.pi + d)) < MANIFOLD_TOL * 4 * np.pi
+
+
+def test_branch_refined_steps_start_from_the_last_state(monkeypatch):
+    """λ-continuation on a synthetic branch whose curvature makes the first long secant miss
+    the local tangent by more than BRANCH_JUMP of the step however short the step (as at
+    Δ = 0.2, κ = 224, p = 6 from λ = 4.54 to 6.54): refined steps start from the last state,
+    and the branch is followed to its end instead of ending in NoSteadyState."""
+    from types import SimpleNamespace
+
+    import bim.steady as steady
+
+    d, kappa, p = 0.01, 20.0, 6
+    lam0, target = steady.direct_lambda(d), steady.direct_lambda(d) + 6.0
+    n = (p + 1) ** 2
+
+    def state(lam):
+        c = np.zeros(n)
+        c[0] = (lam - lam0) ** 6  # secant over [λ0, λ0 + 2] a sixth of the slope at its end
+        return c
+
+    def fake_tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, **kw):
+        return SimpleNamespace(surface=SimpleNamespace(coeffs=state(lam)), history=[],
+                               timings=dict(real_solves=0, complex_solves=0, solve=0.0,
+                                            jacobian=0.0))
+
+    monkeypatch.setattr(steady, "tank_treading", fake_tank_treading)
+    st = steady._branch(d, target, kappa, p, None, lam0, kappa)
+    np.testing.assert_array_equal(st.surface.coeffs, state(target))
