@@ -99,8 +99,7 @@ class FromData(StoredOnly):
 
 
 def main(argv=None):
-    from validation.full import FULL_STUDY, angle_study, plot_angles, study_markdown
-    from validation.output import to_jsonable
+    from validation.full import FULL_STUDY, angle_study
     from validation.sweep import add_sweep_arguments
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -131,22 +130,14 @@ def main(argv=None):
               "not_computed": sw.missing,
               "code_versions": sorted(set(sw.versions.values())),
               "note": "wall_seconds is the sum of the stored tasks' own seconds"}
-    with open(args.data, "w") as fh:
-        json.dump(to_jsonable(result), fh, indent=1)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "full_angles.md"), "w") as fh:
-        fh.write(study_markdown(result))
-    plot_angles(os.path.join(args.out, "full_tt_angle.png"), an)
-    print(f"wrote {args.data}: {len(sw.missing)} curve(s) not computed", file=sys.stderr)
-    return 0
+    return _write(args, result, f"{len(sw.missing)} curve(s) not computed")
 
 
 def complete(args, st):
     """``--complete``: see the module docstring."""
     import time
 
-    from validation.full import angle_study, plot_angles, study_markdown
-    from validation.output import to_jsonable
+    from validation.full import angle_study
     from validation.sweep import sweeper_from_args
 
     with open(args.data) as fh:
@@ -175,13 +166,21 @@ def complete(args, st):
                              "wall_seconds": time.perf_counter() - t0, "sweep": stats},
                   note=old.get("note", "") + "; the curves in 'completed' were computed by "
                   "--complete and their own seconds added")
+    return _write(args, result, f"{len(sw.computed)} curve(s) computed")
+
+
+def _write(args, result, what):
+    """Write ``--data``, ``out/full_angles.md`` and ``out/full_tt_angle.png``."""
+    from validation.full import plot_angles, study_markdown
+    from validation.output import to_jsonable
+
     with open(args.data, "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "full_angles.md"), "w") as fh:
         fh.write(study_markdown(result))
-    plot_angles(os.path.join(args.out, "full_tt_angle.png"), an)
-    print(f"wrote {args.data}: {len(sw.computed)} curve(s) computed", file=sys.stderr)
+    plot_angles(os.path.join(args.out, "full_tt_angle.png"), result["angles"])
+    print(f"wrote {args.data}: {what}", file=sys.stderr)
     return 0
 
 
