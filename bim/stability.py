@@ -313,6 +313,21 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
                     timings=dict(bracket=t_bracket, total=time.perf_counter() - t0))
 
 
+def _interpolate(states, lam):
+    """Guess at λ from the branch's states: linear between the two neighbours of λ (in λ
+    order), or extrapolated from the two nearest beyond either end. Near a fold the last
+    states crowd at its λ and the states change like √(λ_f − λ): extrapolating those two
+    to a λ 1% below (the final degree's bracket) gave no state at any λ down to the start
+    (Δ = 0.2, κ̄ = 25, p = 10)."""
+    pts = sorted(states, key=lambda s: s[0])
+    if len(pts) == 1:
+        return pts[0][1]
+    j = int(np.clip(np.searchsorted([s[0] for s in pts], lam), 1, len(pts) - 1))
+    (l1, c1), (l2, c2) = pts[j - 1], pts[j]
+    n = min(c1.size, c2.size)
+    return c1[:n] + (lam - l1) / (l2 - l1) * (c2[:n] - c1[:n])
+
+
 def _extrapolate(states, lam):
     """Guess at λ from the branch: linear extrapolation in λ of the last two states."""
     if len(states) == 1:
@@ -338,17 +353,17 @@ def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
         est0 = _estimate(lo, hi, [(lo[0], lo[1][0])])
         coarse = list(states)
         lam_a = est0 * (1.0 - FINE_BRACKET)
-        r = at(lam_a, _extrapolate(coarse, lam_a))
+        r = at(lam_a, _interpolate(coarse, lam_a))
         while r is None or r[0] >= 0:
             lam_a *= 1.0 - FINE_BRACKET
             if lam_a < coarse[0][0]:
                 raise ValueError(f"no stable TT state below the coarse λ_c ≈ {est0:.6g} at "
                                  f"degree {q}: lower lam_start or raise coarse_degree")
-            r = at(lam_a, _extrapolate(coarse, lam_a))
+            r = at(lam_a, _interpolate(coarse, lam_a))
         lo = (lam_a, r)
         states = [(lam_a, r[4].surface.coeffs)]
         lam_b = est0 * (1.0 + FINE_BRACKET)
-        rb = at(lam_b, _extrapolate(coarse, lam_b))
+        rb = at(lam_b, _interpolate(coarse, lam_b))
         while rb is not None and rb[0] < 0:
             lo = (lam_b, rb)
             states.append((lam_b, rb[4].surface.coeffs))

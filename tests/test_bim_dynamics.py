@@ -97,3 +97,19 @@ def test_critical_lambda_refines_before_accepting_an_unstable_state(monkeypatch)
     cr = stab.critical_lambda(0.01, 0.02, 6, lam_start=30.0, rtol=1e-6)
     assert cr.kind == "hopf" and cr.block == 0
     assert abs(cr.lambda_c - lam_cross) < 2e-6 * lam_cross  # twice the location's rtol
+
+
+def test_final_degree_bracket_guesses_interpolate_the_coarse_branch():
+    """The final degree's bracket starts from the coarse states next to each λ, not from
+    the last two (which crowd at a fold): exact on a branch linear between its states."""
+    from bim.stability import _interpolate
+
+    lams = [5.0, 8.0, 10.0, 10.2, 10.28]  # march order, crowding at a fold
+    states = [(lam, np.array([lam, np.sqrt(10.3 - lam)])) for lam in lams]
+    for lam, (j, k) in ((9.0, (1, 2)), (6.5, (0, 1)), (10.24, (3, 4))):
+        (l1, c1), (l2, c2) = states[j], states[k]
+        want = c1 + (lam - l1) / (l2 - l1) * (c2 - c1)
+        np.testing.assert_allclose(_interpolate(states, lam), want, rtol=1e-15)
+    # beyond the ends: the two nearest states
+    np.testing.assert_allclose(_interpolate(states, 4.0)[0], 4.0, rtol=1e-15)
+    np.testing.assert_array_equal(_interpolate(states[:1], 7.0), states[0][1])
