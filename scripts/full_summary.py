@@ -92,7 +92,8 @@ def main(argv=None):
                                        if len(rs) > 1 else None))
         parts["lambda_c0"] = [{"delta": b["delta"], "lambda_c": b["lambda_c0"],
                                "error": math.hypot(b["error"], b.get("degree_error") or 0.0),
-                               "degree": b["degree"], "tail": b["tail"], "kind": "fold"}
+                               "degree": b["degree"], "tail": b["tail"], "kind": "fold",
+                               "degree_error": b.get("degree_error")}
                               for b in c0.get("best", [])]
     if ci is not None or cic is not None:
         out["sources"]["lambda_cinf"] = [x["command"] for x in (ci, cic) if x is not None]
@@ -167,12 +168,15 @@ def main(argv=None):
                      f" | {ra['offset']:.3f} | {fp['offset']} |")
     lines += ["", "Per Δ (full: the best-resolved degree; error = extrapolation in κ̄ + "
               f"location + degree, in quadrature; the fits use Δ ≤ {FIT_MAX_DELTA:g}):", "",
-              "| limit | Δ | full λ_c | ± | p | tail | reduced | full − reduced | kind |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| limit | Δ | full λ_c | ± | of which p | p | tail | reduced | full − reduced "
+              "| kind |", "|---|---|---|---|---|---|---|---|---|---|"]
     for key, name in (("lambda_c0", "Ca → 0"), ("lambda_cinf", "Ca → ∞")):
         for p in parts.get(key, []):
+            pe = p.get("degree_error")  # None: one degree only, no p error in ±
             lines.append(f"| {name} | {p['delta']:g} | {p['lambda_c']:.3f} | "
-                         f"{_fmt(p['error'], '.2g')} | {p['degree']} | {p['tail']:.1e} | "
+                         f"{_fmt(p['error'], '.2g')} | "
+                         f"{'not measured' if pe is None else format(pe, '.2g')} | "
+                         f"{p['degree']} | {p['tail']:.1e} | "
                          f"{p['reduced']:.3f} | {p['gap']:+.3f} | {p['kind']} |")
     for key in ("lambda_c0", "lambda_cinf"):
         f = fits.get(key)
@@ -301,7 +305,35 @@ def plot(path, parts, fits, red_asym, paper):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    from validation.full import closed_form_slopes
+
+    slopes = closed_form_slopes()
+    fig, grid = plt.subplots(2, 2, figsize=(11, 8.5))
+    for ax, key, title in ((grid[1, 0], "lambda_c0", "Ca → 0: λ_c − s/ε (the offset)"),
+                           (grid[1, 1], "lambda_cinf", "Ca → ∞: λ_c − s/ε (the offset)")):
+        # what the tables judge: λ_c minus the closed-form slope term, against ε
+        s0, pts = slopes[key], parts.get(key, [])
+        es = np.linspace(0.0, 0.7, 50)
+        if pts:
+            e = np.sqrt([p["delta"] for p in pts])
+            ax.errorbar(e, [p["lambda_c"] - s0 / x for p, x in zip(pts, e, strict=True)],
+                        yerr=[p["error"] or 0 for p in pts], fmt="o", label="full equations")
+            ax.plot(e, [p["reduced"] - s0 / x for p, x in zip(pts, e, strict=True)], "s",
+                    mfc="none", label="reduced model")
+        f = fits.get(key)
+        if f is not None:
+            fx = f["fixed_slope"]
+            ax.plot(es, fx["offset"] + fx["eps_coeff"] * es, "C0-", lw=0.8,
+                    label=f"full fit o + cε, o = {fx['offset']:.2f} (Δ ≤ {FIT_MAX_DELTA:g})")
+        ax.axhline(paper[key]["Present"]["offset"], color="k", ls="--", lw=0.8,
+                   label=f"printed offset {paper[key]['Present']['offset']}")
+        ax.axhline(red_asym[key]["offset"], color="C1", ls=":", lw=0.8,
+                   label=f"reduced small-Δ offset {red_asym[key]['offset']:.2f}")
+        ax.set_xlabel("ε = √Δ")
+        ax.set_ylabel(f"λ_c − {s0:.4f}/ε")
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    axes = grid[0]
     for ax, key, title in ((axes[0], "lambda_c0", "Ca → 0 (Table 1)"),
                            (axes[1], "lambda_cinf", "Ca → ∞ (Table 2)")):
         pts = parts.get(key, [])
