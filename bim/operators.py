@@ -215,15 +215,35 @@ def _cores():
         return max(1, os.cpu_count() or 1)
 
 
+_CPU_SAMPLES = deque(maxlen=256)
+
+
+def _own_load():
+    """This process's mean number of busy threads over about the last minute: its CPU
+    time (all threads) over the wall time since the oldest sample of the last 60 s, at
+    least 1 (the caller is running); 1 until a second of samples exists."""
+    now, cpu = time.monotonic(), time.process_time()
+    _CPU_SAMPLES.append((now, cpu))
+    while len(_CPU_SAMPLES) > 1 and now - _CPU_SAMPLES[0][0] > 60.0:
+        _CPU_SAMPLES.popleft()
+    t0, c0 = _CPU_SAMPLES[0]
+    if now - t0 < 1.0:
+        return 1.0
+    return max(1.0, (cpu - c0) / (now - t0))
+
+
 def auto_threads():
     """Threads for :data:`THREADS` = None: the cores not busy with other processes, judged
-    from the 1-minute load average less this process's own one (at least 1). On the shared
-    2-core machine threads lost to the serial path whenever another process was running
-    (p = 32 assembly 1.05 s with 2 threads against 0.69 s serial at load 2.2-2.6;
-    docs/bim.md "Speed"), so a busy machine gets the serial path."""
+    from the 1-minute load average less this process's own share (:func:`_own_load`, at
+    least 1). On the shared 2-core machine threads lost to the serial path whenever
+    another process was running (p = 32 assembly 1.05 s with 2 threads against 0.69 s
+    serial at load 2.2-2.6; docs/bim.md "Speed"), so a busy machine gets the serial path;
+    on an idle one they won (p = 32 solve 0.58 s against 0.82-0.86 s serial). Subtracting
+    the process's own measured share rather than one thread keeps a run on two threads from
+    reading its own load as another process's and falling back to serial after a minute."""
     n = _cores()
     try:
-        others = max(0.0, os.getloadavg()[0] - 1.0)
+        others = max(0.0, os.getloadavg()[0] - _own_load())
     except (AttributeError, OSError):
         others = 0.0
     return max(1, min(n, int(round(n - others))))
