@@ -42,6 +42,11 @@ def test_fit_inverse_eps_is_exact_on_its_model_and_needs_three_points():
     f = full.fit_inverse_eps(d, y)
     assert abs(f["slope"] - 4.7754) < 1e-10 and abs(f["offset"] + 0.67) < 1e-9
     assert f["slope_error_window"] < 1e-9
+    # one order less through the two smallest Δ misses by the cε term: exactly c·ε1·ε2 in the
+    # slope and c·(ε1 + ε2) in the offset
+    e1, e2 = np.sqrt(d[:2])
+    assert abs(f["slope_error_order"] - 3.0 * e1 * e2) < 1e-9
+    assert abs(f["offset_error_order"] - 3.0 * (e1 + e2)) < 1e-9
     with pytest.raises(ValueError, match="three"):
         full.fit_inverse_eps(d[:2], y[:2])
 

@@ -506,7 +506,10 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
         ``slope``, ``offset``, ``eps_coeff``; ``*_error_points`` (the point errors propagated,
         (AᵀWA)⁻¹), ``*_error_residual`` (the residual-scaled covariance, None without degrees
         of freedom), ``*_error_window`` (the change when the largest Δ is dropped, None with
-        fewer than 4 points), ``max_residual``, ``n_points``.
+        fewer than 4 points), ``*_error_order`` (slope and offset: the change when the fit
+        drops its last term, s/ε + o through the two smallest Δ; the fit's truncation, the
+        only estimate of it with three points; None for ``eps_coeff``), ``max_residual``,
+        ``n_points``.
     """
     d = np.asarray(deltas, dtype=float)
     y = np.asarray(values, dtype=float)
@@ -529,6 +532,10 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
         out[f"{n}_error_points"] = (float(np.sqrt(cov[i, i])) if errors is not None else None)
         out[f"{n}_error_residual"] = (float(np.sqrt(cov[i, i] * np.sum((resid / s) ** 2) / dof))
                                       if dof > 0 else None)
+    two = np.argsort(d)[:2]  # s/ε + o through the two smallest Δ: one order less
+    s2, o2 = np.linalg.solve(A[two, :2], y[two])
+    out.update(slope_error_order=abs(float(s2) - out["slope"]),
+               offset_error_order=abs(float(o2) - out["offset"]), eps_coeff_error_order=None)
     if d.size >= 4:
         keep = d < d.max()
         sub = fit_inverse_eps(d[keep], y[keep], None if errors is None else s[keep])
@@ -662,7 +669,8 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     its p-error. The full fit's
     error bars: ``*_error_fit`` (point errors propagated; the residual-scaled one when larger),
     ``*_error_degree`` (change from the next lower degree), ``*_error_window`` (change when the
-    largest Δ is dropped); ``*_error`` combines them in quadrature.
+    largest Δ is dropped), ``*_error_order`` (the fit's truncation: change when its last term
+    is dropped, :func:`fit_inverse_eps`); ``*_error`` combines them in quadrature.
 
     Returns
     -------
@@ -753,7 +761,7 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
                 fit[f"{n}_error_fit"] = f_err
                 fit[f"{n}_error_degree"] = None if fit_low is None else abs(fit[n] - fit_low[n])
                 fit[f"{n}_error"] = _combine(f_err, fit[f"{n}_error_degree"],
-                                             fit[f"{n}_error_window"])
+                                             fit[f"{n}_error_window"], fit[f"{n}_error_order"])
             fit["points"] = [[r["delta"], r["lambda_c"]] for r in top]
             fit["degree"] = degrees[-1]
         gaps = [{"delta": r["delta"], "full": r["lambda_c"], "reduced": red[(ca, r["delta"])][0],
