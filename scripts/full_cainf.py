@@ -70,9 +70,10 @@ def _classes(args):
     return None if args.classes == ["all"] else [int(c) for c in args.classes]
 
 
-def _run(args, argv, fn, inputs, key, reduced, t0, desc):
-    """Run the tasks through the sweep layer and write ``args.data``."""
-    from validation.output import to_jsonable
+def _run(args, argv, fn, inputs, key, reduced, t0, desc, old=None):
+    """Run the tasks through the sweep layer and write ``args.data``; ``old`` (a stored result,
+    ``--merge``): its entries of the (Δ, κ̄, p) not computed now are kept."""
+    from validation.output import command_history, merge_rows, to_jsonable
     from validation.sweep import sweeper_from_args
 
     with sweeper_from_args(args) as sw:
@@ -82,6 +83,14 @@ def _run(args, argv, fn, inputs, key, reduced, t0, desc):
               "wall_seconds": time.perf_counter() - t0, "sweep": stats,
               "command": "python scripts/full_cainf.py " + " ".join(argv or sys.argv[1:]),
               "script": "scripts/full_cainf.py", "machine": f"{os.cpu_count()} cores"}
+    if old is not None:
+        result.update({key: merge_rows(old[key], found, lambda r: (
+                           float(r["delta"]), float(r["kappa_bar"]), int(r["degree"]))),
+                       "reduced": dict(old["reduced"], **reduced),
+                       "wall_seconds": old.get("wall_seconds", 0.0) + result["wall_seconds"],
+                       "command": command_history(old["command"], result["command"]),
+                       "settings": [*(old["settings"] if isinstance(old["settings"], list)
+                                      else [old["settings"]]), result["settings"]]})
     os.makedirs(os.path.dirname(args.data), exist_ok=True)
     with open(args.data, "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)
@@ -101,24 +110,8 @@ def critical(args, argv):
     inputs = [dict(kw, lam_start=max(1.0, 0.5 * reduced[str(kw["delta"])]),
                    classes=_classes(args),
                    rtol=1e-5, record_failure=True, check=False) for kw in _grid(args)]
-    points, result = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
-                          "Ca -> inf critical_lambda")
-    if old is not None:  # keep the stored points of the (Δ, κ̄, p) not computed now
-        def key(pt):
-            return float(pt["delta"]), float(pt["kappa_bar"]), int(pt["degree"])
-
-        new = {key(pt) for pt in points}
-        kept = [pt for pt in old["points"] if key(pt) not in new]
-        result = dict(result, points=kept + list(result["points"]),
-                      reduced=dict(old["reduced"], **result["reduced"]),
-                      wall_seconds=old.get("wall_seconds", 0.0) + result["wall_seconds"],
-                      command=[*np.atleast_1d(old["command"]).tolist(), result["command"]],
-                      settings=[*(old["settings"] if isinstance(old["settings"], list)
-                                  else [old["settings"]]), result["settings"]])
-        from validation.output import to_jsonable
-
-        with open(args.data, "w") as fh:
-            json.dump(to_jsonable(result), fh, indent=1)
+    points, _ = _run(args, argv, full_lambda_c_kappa, inputs, "points", reduced, t0,
+                     "Ca -> inf critical_lambda", old)
     for pt in points:
         print(f"Δ={pt['delta']:g} κ̄={pt['kappa_bar']:g} p={pt['degree']}: "
               f"{pt['lambda_c']} {pt.get('kind')} {pt['seconds']:.0f} s", file=sys.stderr)

@@ -57,6 +57,7 @@ def main(argv=None):
         fit_inverse_eps,
         full_lambda_c_kappa,
     )
+    from validation.output import merge_rows
     from validation.sweep import add_sweep_arguments, sweeper_from_args
     from validation.tasks import lambda_c_point
 
@@ -110,8 +111,7 @@ def main(argv=None):
     if args.merge and os.path.exists(args.data):
         with open(args.data) as fh:
             old = json.load(fh)
-        new_keys = {(r["delta"], r["degree"]) for r in rows}
-        rows = [r for r in old["rows"] if (r["delta"], r["degree"]) not in new_keys] + rows
+        rows = merge_rows(old["rows"], rows, lambda r: (r["delta"], r["degree"]))
         old_wall = float(old.get("wall_seconds", 0.0))
     rows.sort(key=lambda r: (r["delta"], r["degree"]))
     all_deltas = sorted({r["delta"] for r in rows})

@@ -27,13 +27,14 @@ CASES = {"ca0": 100.0, "cainf": 0.004, "ca10": None}
 
 
 def _write(args, rows, tail_tol, seconds, argv, old=None):
+    from validation.output import command_history
+
     command = "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:])
     if old is not None:  # --merge: the stored rows of the (case, Δ) not in this run stay
-        done = {(c, float(d)) for c in args.cases for d in args.deltas}
+        done = {(c, float(d)) for c in args.cases for d in args.deltas}  # the run's grid
         rows = [r for r in old["rows"] if (r["case"], float(r["delta"])) not in done] + rows
         seconds += old.get("seconds", 0.0)
-        command = [*([old["command"]] if isinstance(old["command"], str) else old["command"]),
-                   command]
+        command = command_history(old["command"], command)
     out = {"tail_tol": tail_tol, "rows": rows, "seconds": seconds, "command": command,
            "script": "scripts/full_resolution.py", "machine": f"{os.cpu_count()} cores"}
     with open(args.data, "w") as fh:

@@ -69,3 +69,14 @@ def test_complete_and_store_are_exclusive(tmp_path):
     with pytest.raises(SystemExit):
         mod.main([str(tmp_path), "--complete"])
 
+
+
+def test_merge_keeps_the_stored_rows_not_recomputed_and_lists_the_commands():
+    from validation.output import command_history, merge_rows
+
+    old = [{"delta": 0.01, "p": 6, "v": 1}, {"delta": 0.02, "p": 6, "v": 2}]
+    new = [{"delta": 0.02, "p": 6, "v": 3}, {"delta": 0.05, "p": 8, "v": 4}]
+    out = merge_rows(old, new, lambda r: (r["delta"], r["p"]))
+    assert [r["v"] for r in out] == [1, 3, 4]
+    assert command_history("a", "b") == ["a", "b"]
+    assert command_history(["a", "b"], "c") == ["a", "b", "c"]

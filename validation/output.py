@@ -1,4 +1,5 @@
-"""What the command line and the reports share for output: JSON conversion and progress bars."""
+"""What the command line and the reports share for output: JSON conversion, progress bars and
+the ``--merge`` of the study scripts (new rows replace the stored ones of the same key)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["to_jsonable", "progress_bar"]
+__all__ = ["to_jsonable", "progress_bar", "merge_rows", "command_history"]
 
 
 def to_jsonable(obj):
@@ -23,6 +24,17 @@ def to_jsonable(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
     return obj
+
+
+def merge_rows(old_rows, new_rows, key):
+    """The stored rows whose ``key(row)`` is not among the new rows', then the new rows."""
+    new = {key(r) for r in new_rows}
+    return [r for r in old_rows if key(r) not in new] + list(new_rows)
+
+
+def command_history(old_command, command):
+    """The commands that made a merged file: the stored one (a string or a list), then this."""
+    return [*([old_command] if isinstance(old_command, str) else old_command), command]
 
 
 def progress_bar(desc):
