@@ -162,13 +162,15 @@ def full_pieces(c, delta, lam, hydro_degree=4, which=("G", "Z", "K")):
         raise ValueError(f"hydro_degree must be >= 4 (the shape has degree 4), got {p}")
     eps = math.sqrt(delta)
     x4, area, grad = full_geometry(c, eps)
+    out = {"area": area, "grad_area": grad}
+    if not which:
+        return out
     surf = bim.Surface(resample(x4, p), p)
     prep = bim.prepare(surf, float(lam))
     idx2, T2, idx4, T4 = _basis_maps(p)
     runs = {"G": dict(flow=SHEAR, kappa=0.0, tension_mean=0.0, scale=1.0),
             "Z": dict(flow=None, kappa=0.0, tension_mean=1.0, scale=1.0 / eps),
             "K": dict(flow=None, kappa=1.0, tension_mean=0.0, scale=1.0 / eps)}
-    out = {"area": area, "grad_area": grad}
     for name in which:
         kw = dict(runs[name])
         scale = kw.pop("scale")
@@ -189,6 +191,7 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
     :class:`reduced.ReducedModel`
     """
     from reduced.basis import f2_matrix
+    from reduced.coefficients import AFFINE_NAMES, PLAIN_NAMES
     from reduced.flows import decompose, simple_shear
     from reduced.model import ReducedModel
     from reduced.projections import project_terms
@@ -201,9 +204,9 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
     om = Om + eps * np.array([M[1, 2] - M[2, 1], M[2, 0] - M[0, 2], M[0, 1] - M[1, 0]])
     t = project_terms(c[:N2], c[N2:], S, om)
     t4rot = t["rot f4"][1] if omega_in_f4 else project_terms(c[:N2], c[N2:], S, Om)["rot f4"][1]
-    z = dict(zip(("a1", "a2", "a3", "a4", "c1", "c2", "c3", "c4"), coeffs.z0_parts))
-    k = dict(zip(("a1", "a2", "a3", "a4", "c1", "c2", "c3", "c4"), coeffs.kappa_parts))
-    b = dict(zip(("b1", "b2", "b3", "b4", "b5", "b6", "d1", "d2", "d3", "d5"), coeffs.plain))
+    z = dict(zip(AFFINE_NAMES, coeffs.z0_parts, strict=True))
+    k = dict(zip(AFFINE_NAMES, coeffs.kappa_parts, strict=True))
+    b = dict(zip(PLAIN_NAMES, coeffs.plain, strict=True))
     e2 = eps * eps
 
     def p2(name):
@@ -222,7 +225,8 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
 
     g2 = (b["b1"] * p2("E2") + eps * b["b2"] * p2("E2 f2")
           + e2 * (b["b3"] * p2("f2 di f2 di E2") + b["b4"] * p2("di f2 dij f2 dj E2")
-                  + b["b5"] * p2("di f2 dij E2 dj f2") + b["b6"] * p2("E2 f4"))) / eps - p2("rot f2")
+                  + b["b5"] * p2("di f2 dij E2 dj f2") + b["b6"] * p2("E2 f4"))) / eps
+    g2 = g2 - p2("rot f2")
     g4 = (eps * b["d1"] * p4("E2 f2")
           + e2 * (b["d2"] * p4("E2 f4") + b["d3"] * p4("f2^2 E2")
                   + b["d5"] * p4("f2 di f2 di E2"))) / e2 - t4rot
@@ -425,7 +429,8 @@ def hybrid_lambda_c(delta, kappa_bar, full=(), constraint="reduced", hydro_degre
         if ghi == glo:
             raise ValueError("hybrid λ_c: the growth rate does not change along the branch")
         new = hi - ghi * (hi - lo) / (ghi - glo)
-        new = min(max(new, lo - 3 * (hi - lo)), hi + 3 * (hi - lo))
+        span = abs(hi - lo)  # at most three spans beyond the last pair, on either side
+        new = min(max(new, min(lo, hi) - 3 * span), max(lo, hi) + 3 * span)
         step = abs(new - hi)
         lo, glo, hi, ghi = hi, ghi, new, g(new)
         if step < xtol:
