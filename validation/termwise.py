@@ -60,7 +60,7 @@ __all__ = [
 ]
 
 PIECES = ("G2", "G4", "Z2", "Z4", "K2", "K4")
-CONSTRAINTS = ("reduced", "full-f2", "full")
+CONSTRAINTS = ("reduced", "reduced+f4", "full-f2", "full")
 N2, N4 = 5, 9
 #: state components even under z -> −z (the TT block): Y2 m = −2, 0, 2 and Y4 m = −4, −2, 0, 2, 4
 Z_EVEN = (0, 2, 4, 5, 7, 9, 11, 13)
@@ -183,7 +183,8 @@ def full_pieces(c, delta, lam, hydro_degree=4, which=("G", "Z", "K")):
 
 
 def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
-    """The reduced model's pieces G, Z, K at state ``c`` (each (14,)), and N and dN/dc.
+    """The reduced model's pieces G, Z, K at state ``c`` (each (14,)), N and dN/dc, and N with
+    the next order's f4 terms (``norm_f4``, ``grad_norm_f4``).
 
     Parameters
     ----------
@@ -231,9 +232,17 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
           + e2 * (b["d2"] * p4("E2 f4") + b["d3"] * p4("f2^2 E2")
                   + b["d5"] * p4("f2 di f2 di E2"))) / e2 - t4rot
     model = ReducedModel(delta, coeffs=coeffs, kappa_bar=0.0, omega_in_f4=omega_in_f4)
+    norm, grad = model.excess_area_norm(c), model.excess_area_gradient(c)
+    # the f4 part of the excess area at the next order (area ε⁴(∫f4² + ½∫|∇f4|²), and the
+    # volume's −2ε⁴(∫f4² + ∫f2² f4) through f0): A = 4π + ε²(N + ε² N4 + ...) with
+    # N4 = 9∫f4² − 2∫f2² f4 + (f2-only terms, not kept)
+    q4 = t["f2^2"][1]
+    c4 = c[N2:]
+    n4 = 9.0 * float(c4 @ c4) - 2.0 * float(c4 @ q4)
+    g4n = np.concatenate([-4.0 * t["f2 f4"][0], 18.0 * c4 - 2.0 * q4])
     return {"G": np.concatenate([g2, g4]), "Z": np.concatenate([aff2(z), aff4(z)]),
-            "K": np.concatenate([aff2(k), aff4(k)]),
-            "norm": model.excess_area_norm(c), "grad_norm": model.excess_area_gradient(c)}
+            "K": np.concatenate([aff2(k), aff4(k)]), "norm": norm, "grad_norm": grad,
+            "norm_f4": norm + e2 * n4, "grad_norm_f4": grad + e2 * g4n}
 
 
 # ------------------------------------------------------------------ hybrids
@@ -245,7 +254,9 @@ class Hybrid:
     ----------
     delta, lam, kappa_bar : parameters (κ = κ̄/ε, Z̄ = Z0/ε)
     full : frozenset of :data:`PIECES` taken from the full equations (the rest reduced)
-    constraint : how Z0 is fixed: "reduced" (dN/dt = 0, state on N = 1), "full" (dA/dt = 0,
+    constraint : how Z0 is fixed: "reduced" (dN/dt = 0, state on N = 1), "reduced+f4" (N
+        with the f4 part of the excess area at the next order added,
+        ``N + ε²(9∫f4² − 2∫f2² f4) = 1``; analytic, no full solve), "full" (dA/dt = 0,
         state on A = 4π + Δ) or "full-f2" (Z0 from the exact area's gradient with its f4
         components dropped, state on A = 4π + Δ: the area's f2 content to all orders, without
         the f4 content that N leaves out)
@@ -290,7 +301,7 @@ class Hybrid:
 
     def target(self):
         """The constraint's value on the manifold."""
-        return 1.0 if self.constraint == "reduced" else 4.0 * math.pi + self.delta
+        return 1.0 if self.constraint.startswith("reduced") else 4.0 * math.pi + self.delta
 
     def evaluate(self, c):
         """(dc/dt (14,), Z0, constraint value, constraint gradient (14,)) at state ``c``."""
@@ -298,7 +309,7 @@ class Hybrid:
         red = reduced_pieces(c, self.delta, self.coeffs, self.omega_in_f4)
         which = tuple(sorted({p[0] for p in self.full}))
         ful = (full_pieces(c, self.delta, self.lam, self.hydro_degree, which)
-               if which or self.constraint == "full" else {})
+               if which or self.constraint.startswith("full") else {})
         sl = {"2": slice(0, N2), "4": slice(N2, N2 + N4)}
         pieces = {}
         for kind in "GZK":
@@ -309,6 +320,8 @@ class Hybrid:
             pieces[kind] = v
         if self.constraint == "reduced":
             C, g = red["norm"], red["grad_norm"]
+        elif self.constraint == "reduced+f4":
+            C, g = red["norm_f4"], red["grad_norm_f4"]
         else:
             C, g = ful["area"], ful["grad_area"].copy()
             if self.constraint == "full-f2":
@@ -448,11 +461,14 @@ def hybrid_lambda_c(delta, kappa_bar, full=(), constraint="reduced", hydro_degre
 def default_swaps():
     rows = [("reduced", (), "reduced", "base"), ("full", PIECES, "full", "base"),
             ("constraint", (), "full", "into reduced"),
-            ("constraint (f2 part)", (), "full-f2", "into reduced")]
+            ("constraint (f2 part)", (), "full-f2", "into reduced"),
+            ("constraint (analytic ε⁴ f4 terms)", (), "reduced+f4", "into reduced")]
     rows += [(p, (p,), "reduced", "into reduced") for p in PIECES]
     rows += [("all six pieces", PIECES, "reduced", "into reduced")]
     rows += [("constraint", PIECES, "reduced", "out of full"),
-             ("constraint (f4 part)", PIECES, "full-f2", "out of full")]
+             ("constraint (f4 part)", PIECES, "full-f2", "out of full"),
+             ("constraint (beyond the analytic ε⁴ f4 terms)", PIECES, "reduced+f4",
+              "out of full")]
     rows += [(p, tuple(q for q in PIECES if q != p), "full", "out of full") for p in PIECES]
     return rows
 
