@@ -21,6 +21,7 @@ from reduced.stability import lambda_c_at_kappa, tt_spectrum, tt_state
 from validation.termwise import (
     PIECES,
     Hybrid,
+    _basis_maps,
     full_geometry,
     full_pieces,
     hybrid_growth,
@@ -28,7 +29,6 @@ from validation.termwise import (
     reduced_pieces,
     swap_summary,
 )
-from validation.termwise import _basis_maps
 
 DELTA, LAM, KB = 0.01, 47.35, 2e-3  # on the collapsed Ca → ∞ branch, near λ_c∞
 #: the split is exact algebra: rounding of O(1) rates

@@ -53,6 +53,8 @@ __all__ = [
     "hybrid_state",
     "hybrid_growth",
     "hybrid_lambda_c",
+    "hybrid_fold_lambda",
+    "constraint_lambda_c",
     "default_swaps",
     "swap_tasks",
     "swap_summary",
@@ -389,10 +391,10 @@ def hybrid_growth(h, guess):
     return st
 
 
-def _reduced_guess(delta, lam, kappa_bar):
+def _reduced_guess(delta, lam, kappa_bar, require_stable=False):
     from reduced.stability import tt_state
 
-    fp = tt_state(delta, lam, kappa_bar)
+    fp = tt_state(delta, lam, kappa_bar, require_stable=require_stable)
     if not fp.converged:
         raise ValueError(f"no reduced TT state at Δ = {delta}, λ = {lam}, κ̄ = {kappa_bar}")
     return fp.c
@@ -515,3 +517,76 @@ def swap_summary(rows):
         out[d] = {"reduced": base["reduced"], "full": base["full"], "gap": gap,
                   "shifts": shifts}
     return out
+
+
+def hybrid_fold_lambda(delta, kappa_bar, full=(), constraint="reduced", hydro_degree=4,
+                       lam_start=None, step=None, xtol=1e-4, omega_in_f4=True):
+    """λ of the fold where a hybrid's TT branch ends (the Ca → 0 loss of stability).
+
+    The branch is followed upwards from ``lam_start`` (default 0.97 × the reduced model's
+    λ_c at κ̄) in steps ``step`` (default 0.5% of it), each state by Newton from the last;
+    the first λ without a state, or with a non-negative real leading eigenvalue, ends it, and
+    the end is bisected to ``xtol``. Returns dict: lambda_c, last (Re σ of the last stable
+    state), steps, seconds.
+    """
+    t0 = time.perf_counter()
+    if lam_start is None:
+        from reduced.stability import lambda_c_at_kappa
+
+        lam_start = 0.97 * lambda_c_at_kappa(delta, kappa_bar).lambda_c
+    step = 0.005 * lam_start if step is None else float(step)
+    # at large κ̄ Newton from the LOT state can land on an unstable fixed point
+    c = _reduced_guess(delta, lam_start, kappa_bar, require_stable=True)
+
+    def stable_state(lam, guess):
+        h = Hybrid(delta, lam, kappa_bar, frozenset(full), constraint, hydro_degree,
+                   omega_in_f4)
+        try:
+            st = hybrid_growth(h, guess)
+        except ValueError:
+            return None
+        if st["eigenvalues"][0].real >= 0 or np.abs(st["c"] - guess).max() > 0.05:
+            return None  # unstable, or a jump to another state
+        return st
+
+    lo, st_lo = float(lam_start), stable_state(lam_start, c)
+    if st_lo is None:
+        raise ValueError(f"no stable TT state of the hybrid at λ = {lam_start}")
+    n = 0
+    while True:
+        n += 1
+        st = stable_state(lo + step, st_lo["c"])
+        if st is None:
+            hi = lo + step
+            break
+        lo, st_lo = lo + step, st
+        if n > 400:
+            raise ValueError("hybrid fold: no end of the branch within 400 steps")
+    while hi - lo > xtol:
+        mid = 0.5 * (lo + hi)
+        st = stable_state(mid, st_lo["c"])
+        if st is None:
+            hi = mid
+        else:
+            lo, st_lo = mid, st
+    return {"lambda_c": 0.5 * (lo + hi), "bracket": [lo, hi],
+            "last": float(st_lo["eigenvalues"][0].real), "steps": n,
+            "seconds": time.perf_counter() - t0}
+
+
+def constraint_lambda_c(delta, kappa_bar, limit, constraint="reduced"):
+    """λ_c at one κ̄ of the reduced model with the constraint ``constraint`` (no full solve):
+    the Hopf zero of Re σ/κ̄ for ``limit = "cainf"``, the fold for ``limit = "ca0"``.
+
+    A pure task for the sweep layer; a failure is returned as ``{"failure": message}``.
+    """
+    if limit not in ("ca0", "cainf"):
+        raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
+    try:
+        if limit == "cainf":
+            r = hybrid_lambda_c(delta, kappa_bar, (), constraint)
+        else:
+            r = hybrid_fold_lambda(delta, kappa_bar, (), constraint)
+    except ValueError as exc:
+        return {"failure": f"{type(exc).__name__}: {exc}"}
+    return {"lambda_c": r["lambda_c"], "seconds": r["seconds"]}
