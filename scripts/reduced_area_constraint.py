@@ -78,6 +78,13 @@ def markdown(res):
 def sentences(res):
     out = []
     for limit, o in res["offsets"].items():
+        stored = o.get("reduced_stored")
+        if stored is not None:
+            out.append(f"- Check ({limit}): the 'reduced' constraint's small-Δ offset "
+                       f"{o['reduced']['small_delta']:.4f} against the reduced model's stored "
+                       f"fit {stored:.4f} (data/full_summary.json): difference "
+                       f"{o['reduced']['small_delta'] - stored:+.1e}.")
+    for limit, o in res["offsets"].items():
         name = "λ_c0 (Ca → 0)" if limit == "ca0" else "λ_c∞ (Ca → ∞)"
         d = {k: (o[k]["small_delta"] - o["full"]) / o["full_error"] for k in CONSTRAINTS}
         out.append(f"- {name}: the reduced model's small-Δ offset {o['reduced']['small_delta']:.3f}"
@@ -156,6 +163,8 @@ def main(argv=None):
                                                          slopes[key])}
         fx = summary["fits"][key]["fixed_slope"]
         o.update(full=fx["offset"], full_error=fx["offset_error"],
+                 reduced_stored=summary.get("reduced_small_delta_fit", {}).get(key, {})
+                 .get("offset"),
                  printed=printed[key]["Present"]["offset"])
         offsets[lim] = o
     command = "python scripts/reduced_area_constraint.py " + " ".join(
