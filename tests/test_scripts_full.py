@@ -80,3 +80,53 @@ def test_merge_keeps_the_stored_rows_not_recomputed_and_lists_the_commands():
     assert [r["v"] for r in out] == [1, 3, 4]
     assert command_history("a", "b") == ["a", "b"]
     assert command_history(["a", "b"], "c") == ["a", "b", "c"]
+
+
+def _terms_result():
+    rows = []
+    for d, red, full, con in ((0.01, 47.35, 50.52, 50.08), (0.02, 33.44, 36.6, 33.9)):
+        rows += [{"delta": d, "name": "reduced", "direction": "base", "lambda_c": red},
+                 {"delta": d, "name": "full", "direction": "base", "lambda_c": full},
+                 {"delta": d, "name": "constraint", "direction": "into reduced",
+                  "lambda_c": con}]
+    rows.append({"delta": 0.01, "name": "full, degree 8", "direction": "check",
+                 "hydro_degree": 8, "lambda_c": 50.50})
+    from validation.termwise import swap_summary
+
+    return {"kappa_bar": 2e-3, "hydro_degree": 4, "rows": rows,
+            "summary": {str(k): v for k, v in swap_summary(rows).items()}, "seconds": 10.0,
+            "command": "python scripts/full_cainf_terms.py", "machine": "2 cores"}
+
+
+def test_cainf_terms_reading_is_generated_with_its_threshold(tmp_path):
+    mod = _script("full_cainf_terms")
+    res = _terms_result()
+    text = mod.markdown(res)
+    # 2.73 of 3.17 at Δ = 0.01 is above MAJOR_SHARE, 0.46 of 3.16 at Δ = 0.02 is not
+    assert "the constraint moves λ_c∞ by more than 50% of the gap (MAJOR_SHARE) at Δ = 0.01 " \
+        "(86%), of the 2 Δ computed" in text
+    assert "| into reduced: constraint | +2.730 (86%) | +0.460 (15%) |" in text
+    assert "degree 8: λ_c∞ = 50.5000 (-0.0200 from degree 4)" in text
+    assert "out of full: no single part" in text
+    data = tmp_path / "terms.json"
+    import json
+
+    data.write_text(json.dumps(res))
+    plot = tmp_path / "terms.png"
+    assert mod.main(["--replot", "--data", str(data), "--out", str(tmp_path),
+                     "--plot", str(plot)]) == 0
+    assert plot.stat().st_size > 0 and (tmp_path / "full_cainf_terms.md").exists()
+
+
+def test_area_constraint_limits_are_the_reduced_models():
+    from reduced.stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF
+
+    mod = _script("reduced_area_constraint")
+    k1, k2 = KAPPA_BAR_CA0
+    # λ(κ̄) = λ∞ + A/κ̄² exactly: the Ca → 0 limit returns λ∞
+    assert mod._limit("ca0", KAPPA_BAR_CA0, [5.0 + 3.0 / k1**2, 5.0 + 3.0 / k2**2]) == \
+        pytest.approx(5.0, abs=1e-12)
+    kb = KAPPA_BAR_CAINF
+    assert mod._limit("cainf", kb, [7.0 + 2.0 * k + 9.0 * k * k for k in kb]) == \
+        pytest.approx(7.0, abs=1e-9)
+    assert mod._limit("cainf", kb, [1.0, None, 2.0]) is None
