@@ -3,8 +3,9 @@
 Reads, from ``data/``: ``full_lambda_c0.json`` (scripts/full_lambda_c0.py), ``full_cainf.json``
 (scripts/full_cainf.py), ``full_angles.json`` (scripts/full_study.py --part angles),
 ``full_resolution.json`` (scripts/full_resolution.py) and, when present, ``full_fig1.json``
-(scripts/full_fig1.py). Computes the reduced model's λ_c at the same Δ and its small-Δ
-asymptotic fit (reduced.tables.fit_small_delta on reduced.tables.SMALL_DELTAS, a few minutes),
+(scripts/full_fig1.py), ``full_cainf_terms.json`` (scripts/full_cainf_terms.py) and
+``reduced_area_constraint.json`` (scripts/reduced_area_constraint.py). Computes the reduced
+model's λ_c at the same Δ and its small-Δ asymptotic fit (reduced.tables.fit_small_delta on reduced.tables.SMALL_DELTAS, a few minutes),
 fits ``s/ε + o + c·ε`` to the full λ_c0 and λ_c∞, and writes
 
 - ``data/full_summary.json`` (everything below, with the sources' commands),
@@ -151,8 +152,15 @@ def main(argv=None):
                                        2.0 * free["slope_error_points"])
     out["fits"] = fits
     # ---------------------------------------------------------------- Markdown
+    rac = _load("reduced_area_constraint.json")
+    corrected = {} if rac is None else {
+        {"ca0": "lambda_c0", "cainf": "lambda_cinf"}[k]: v["reduced+f4"]["small_delta"]
+        for k, v in rac["offsets"].items()}
+    if rac is not None:
+        out["sources"]["reduced_area_constraint"] = rac["command"]
     lines += ["| quantity | full equations (this project) | reduced model (paper's "
-              "coefficients) | printed (Tables 1, 2) |", "|---|---|---|---|"]
+              "coefficients) | reduced model, f4 area in its constraint | printed "
+              "(Tables 1, 2) |", "|---|---|---|---|---|"]
     for key, name in (("lambda_c0", "λ_c0 (Ca → 0)"), ("lambda_cinf", "λ_c∞ (Ca → ∞)")):
         f, ra, fp = fits.get(key), red_asym[key], paper[key]["Present"]
         if f is None:
@@ -161,11 +169,12 @@ def main(argv=None):
         fr = f["free"]
         lines.append(f"| {name} slope (free fit) | {fr['slope']:.3f} ± "
                      f"{fr['slope_error_points']:.2g} (closed form {slopes[key]:.4f}) | "
-                     f"{ra['slope']:.4f} | {fp['slope']} |")
+                     f"{ra['slope']:.4f} | | {fp['slope']} |")
         fx = f["fixed_slope"]
+        co = corrected.get(key)
         lines.append(f"| {name} offset, slope fixed at the closed form | "
                      f"**{fx['offset']:.3f} ± {fx['offset_error']:.2g}**"
-                     f" | {ra['offset']:.3f} | {fp['offset']} |")
+                     f" | {ra['offset']:.3f} | {_fmt(co)} | {fp['offset']} |")
     lines += ["", "Per Δ (full: the best-resolved degree; error = extrapolation in κ̄ + "
               f"location + degree, in quadrature; the fits use Δ ≤ {FIT_MAX_DELTA:g}):", "",
               "| limit | Δ | full λ_c | ± | of which p | p | tail | reduced | full − reduced "
@@ -188,8 +197,9 @@ def main(argv=None):
         fp = paper[key]["Present"]
         threshold = 2.0  # standard errors within which an offset counts as supported
         verdict, supported = [], []
-        for nm, val, sig in (("printed", fp["offset"], ds["printed"]),
-                             ("reduced model's", ra["offset"], ds["reduced_small_delta"])):
+        cands = [("printed", fp["offset"], ds["printed"]),
+                 ("reduced model's", ra["offset"], ds["reduced_small_delta"])]
+        for nm, val, sig in cands:
             ok = sig <= threshold
             verdict.append(f"the {nm} offset {val:.3f} is {sig:.1f} standard errors away "
                            f"({'supported' if ok else 'not supported'})")
@@ -201,6 +211,14 @@ def main(argv=None):
             + f" (threshold {threshold:g} standard errors): the full equations support "
             + (" and ".join(f"the {n} offset" for n in supported) if supported else
                "neither offset") + ".")
+        if corrected.get(key) is not None:
+            sig_c = abs(corrected[key] - fx["offset"]) / fx["offset_error"]
+            ds["reduced_f4_constraint"] = sig_c
+            out["verdict"][key] += (
+                f" The reduced model with the f4 part of the excess area in its constraint "
+                f"(data/reduced_area_constraint.json) has the offset {corrected[key]:.3f}, "
+                f"{sig_c:.1f} standard errors away ("
+                + ("within" if sig_c <= threshold else "beyond") + " the threshold).")
         lines += ["", out["verdict"][key]]
     # ---------------------------------------------------------------- degree-4 truncation
     deg4 = _load("full_cainf_degree4.json")
@@ -220,7 +238,8 @@ def main(argv=None):
         out["lambda_cinf_degree4"] = rows4
         if rows4:
             lines += ["", "Ca → ∞ with the shape truncated at degree 4 (the reduced model's "
-                          "harmonics, full hydrodynamics; `bim.critical_lambda` at p = 4, "
+                          "harmonics, exact geometry; velocity and tension cut at degree 4 "
+                          "too: `bim.critical_lambda` at p = 4, "
                           f"κ̄ = {rows4[0]['kappa_bar']:g}):", "",
                       "| Δ | p = 4 | full (best p) | reduced | p = 4 − full | p = 4 − reduced |",
                       "|---|---|---|---|---|---|"]
@@ -239,6 +258,29 @@ def main(argv=None):
                 f"from the best-resolved value, and stay at least {d_red:.3f} from the reduced "
                 f"model: the gap lies {where}.")
             lines += ["", out["verdict"]["lambda_cinf_degree4"]]
+    # ---------------------------------------------------------------- the gap, part by part
+    terms = _load("full_cainf_terms.json")
+    if terms is not None:
+        out["sources"]["lambda_cinf_terms"] = terms["command"]
+        summ = {float(k): v for k, v in terms["summary"].items()}
+
+        def share(v, direction, name):
+            x = v["shifts"].get(direction, {}).get(name)
+            return "—" if x is None else f"{x[0]:+.2f} ({100 * x[1]:.0f}%)"
+
+        lines += ["", "Ca → ∞, the gap part by part (`validation.termwise`, shape degrees ≤ 4, "
+                      f"hydrodynamic degree {terms['hydro_degree']}, κ̄ = "
+                      f"{terms['kappa_bar']:g}; shift of λ_c∞ and share of the gap):", "",
+                  "| Δ | reduced | full | gap | constraint into reduced | constraint out of "
+                  "full | its f4 part, out of full | six pieces into reduced |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for d, v in sorted(summ.items()):
+            lines.append(f"| {d:g} | {v['reduced']:.3f} | {v['full']:.3f} | {v['gap']:+.3f} | "
+                         f"{share(v, 'into reduced', 'constraint')} | "
+                         f"{share(v, 'out of full', 'constraint')} | "
+                         f"{share(v, 'out of full', 'constraint (f4 part)')} | "
+                         f"{share(v, 'into reduced', 'all six pieces')} |")
+        out["lambda_cinf_terms"] = {str(d): v for d, v in summ.items()}
     # ---------------------------------------------------------------- resolution, angles
     if res is not None:
         out["sources"]["resolution"] = res["command"]
