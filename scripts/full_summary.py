@@ -6,7 +6,8 @@ Reads, from ``data/``: ``full_lambda_c0.json`` (scripts/full_lambda_c0.py), ``fu
 (scripts/full_fig1.py), ``full_cainf_terms.json`` (scripts/full_cainf_terms.py) and
 ``reduced_area_constraint.json`` (scripts/reduced_area_constraint.py). Computes the reduced
 model's λ_c at the same Δ and its small-Δ asymptotic fit (reduced.tables.fit_small_delta on
-reduced.tables.SMALL_DELTAS, a few minutes), fits ``s/ε + o + c·ε`` to the full λ_c0 and λ_c∞, and writes
+reduced.tables.SMALL_DELTAS, a few minutes), fits ``s/ε + o + c·ε`` to the full λ_c0 and
+λ_c∞, and writes
 
 - ``data/full_summary.json`` (everything below, with the sources' commands),
 - ``docs/img/full_lambda_c.png`` (λ_c against Δ^(−1/2): full, reduced, printed),
