@@ -98,8 +98,8 @@ def project_terms(c2, c4, S, om, pts, w, Y2, Y4, dY4, B2, out2, out4):
 
 
 @njit(cache=True)
-def rhs(c, eps, eps_omega, eps_norm, S, Om, base, zpart, plain, omega_in_f4, pts, w, Y2, Y4, dY4,
-        B2, out):
+def rhs(c, eps, eps_omega, eps_norm, area4, S, Om, base, zpart, plain, omega_in_f4, pts, w, Y2,
+        Y4, dY4, B2, out):
     """Time derivative of the 14-vector state; returns Z0 (the mean tension fixed by the
     excess-area constraint).
 
@@ -107,6 +107,8 @@ def rhs(c, eps, eps_omega, eps_norm, S, Om, base, zpart, plain, omega_in_f4, pts
     slopes; ``plain``: b1..b6, d1, d2, d3, d5. ``omega_in_f4``: use ω (else Ω) in Df4/Dt.
     ``eps_omega`` multiplies the shape correction of ω and ``eps_norm`` the cubic term of the
     excess-area normalisation (both = eps in the paper's model; 0 for the leading order).
+    ``area4`` multiplies the f4 part of the excess area at the next order,
+    ``9∫f4² − 2∫f2² f4``, in the constraint (0 in the paper's model; ε² with ``area_f4``).
     Equations: ε Df2/Dt = P2[F2], ε² Df4/Dt = P4[F4].
     """
     c2 = c[:5]
@@ -124,6 +126,8 @@ def rhs(c, eps, eps_omega, eps_norm, S, Om, base, zpart, plain, omega_in_f4, pts
     p20 = np.zeros(5)
     p2z = np.zeros(5)
     q2 = np.zeros(5)  # P2[f2²], for the constraint
+    s2 = np.zeros(5)  # P2[f2 f4] and P4[f2²]: the f4 part of the constraint (area4)
+    q4 = np.zeros(9)
     r2 = np.zeros(5)
     p40 = np.zeros(9)
     p4z = np.zeros(9)
@@ -169,19 +173,26 @@ def rhs(c, eps, eps_omega, eps_norm, S, Om, base, zpart, plain, omega_in_f4, pts
             p20[m] += F2_0 * y
             p2z[m] += F2_z * y
             q2[m] += f22 * y
+            s2[m] += f24 * y
             r2[m] += rot2 * y
         for m in range(9):
             y = wn * Y4[n, m]
             p40[m] += F4_0 * y
             p4z[m] += F4_z * y
+            q4[m] += f22 * y
             r4[m] += rot4 * y
     # d/dt [2∫f2² − (2ε/3)∫f2³] = Σ_m (4 c2_m − 2ε P2[f2²]_m) ∂t c2_m = 0 fixes Z0
     num = 0.0
     den = 0.0
     for m in range(5):
-        gm = 4.0 * c2[m] - 2.0 * eps_norm * q2[m]
+        gm = 4.0 * c2[m] - 2.0 * eps_norm * q2[m] - 4.0 * area4 * s2[m]
         num += gm * (p20[m] / eps - r2[m])
         den += gm * p2z[m] / eps
+    if area4 != 0.0:  # + d/dt of ε²(9∫f4² − 2∫f2² f4)
+        for m in range(9):
+            gm = area4 * (18.0 * c4[m] - 2.0 * q4[m])
+            num += gm * (p40[m] / e2 - r4[m])
+            den += gm * p4z[m] / e2
     z0 = -num / den
     for m in range(5):
         out[m] = (p20[m] + z0 * p2z[m]) / eps - r2[m]

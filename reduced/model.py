@@ -7,6 +7,8 @@
   formally O(ε³) there but changes λ_c∞ at O(1), see the report).
 * ``Z0`` is fixed at every instant by d/dt of the excess-area normalisation
   ``N = 2∫f2² − (2ε/3)∫f2³`` being zero (F2 is affine in Z0). ``f0`` follows from the volume.
+  ``area_f4=True`` adds the next order's f4 part of the excess area, ``ε²(9∫f4² − 2∫f2² f4)``,
+  to N (not the paper's model; it sets the Ca → ∞ offset, docs/FINDINGS.md §3.3).
 * Units (MATH.md §1): ``ε = √Δ``, ``κ̄ = ε/Ca`` (``Ca = inf`` gives κ̄ = 0).
 """
 
@@ -17,7 +19,7 @@ import math
 import numpy as np
 
 from . import _kernels
-from .basis import N2, N4, eval_f2, eval_f4, eval_y2, f2_matrix, sphere_cubature
+from .basis import N2, N4, eval_f2, eval_f4, eval_y2, eval_y4, f2_matrix, sphere_cubature
 from .coefficients import CoefficientSet
 from .flows import decompose, simple_shear
 from .projections import node_data
@@ -27,6 +29,8 @@ __all__ = ["ReducedModel", "check_delta", "check_lam", "kappa_bar_from_ca", "FOU
 FOUR_PI = 4.0 * math.pi
 _PTS6, _W6 = sphere_cubature(6)  # exact for ∫ f2³
 _Y2_PTS6 = eval_y2(_PTS6)
+_PTS8, _W8 = sphere_cubature(8)  # exact for ∫ f2² f4, ∫ f2² Y4, ∫ f2 f4 Y2
+_Y2_PTS8, _Y4_PTS8 = eval_y2(_PTS8), eval_y4(_PTS8)
 
 
 def check_delta(delta) -> float:
@@ -79,10 +83,14 @@ class ReducedModel:
     leading_order : bool
         Drop the O(ε) shape correction of ω and the cubic term of the excess-area normalisation
         (with a coefficient set holding only a1, b1 this is the LOT); default False.
+    area_f4 : bool
+        Add the f4 part of the excess area at the next order, ``ε²(9∫f4² − 2∫f2² f4)``, to the
+        normalisation N and hence to the constraint that fixes Z0 (not in the paper's model;
+        default False). It changes λ_c∞ by O(1) and λ_c0 by O(ε) (docs/FINDINGS.md §3.3).
     """
 
     def __init__(self, delta, lam=None, ca=None, kappa_bar=None, coeffs=None, flow=None,
-                 omega_in_f4=True, leading_order=False):
+                 omega_in_f4=True, leading_order=False, area_f4=False):
         self.delta = check_delta(delta)
         self.eps = math.sqrt(self.delta)
         if coeffs is None:
@@ -109,6 +117,8 @@ class ReducedModel:
         self.omega_in_f4 = bool(omega_in_f4)
         self.leading_order = bool(leading_order)
         self._eps_corr = 0.0 if self.leading_order else self.eps
+        self.area_f4 = bool(area_f4)
+        self._area4 = self.delta if self.area_f4 else 0.0  # ε² in front of the f4 terms
         self._base, self._zpart, self._plain = coeffs.kernel_arrays(kappa_bar)
         self._nodes = node_data()
         self._out = np.empty(N2 + N4)
@@ -121,8 +131,8 @@ class ReducedModel:
             raise ValueError(f"state must have shape (14,), got {c.shape}")
         out = np.empty(N2 + N4)
         try:
-            z0 = _kernels.rhs(c, self.eps, self._eps_corr, self._eps_corr, self.S, self.Omega,
-                              self._base, self._zpart, self._plain, self.omega_in_f4,
+            z0 = _kernels.rhs(c, self.eps, self._eps_corr, self._eps_corr, self._area4, self.S,
+                              self.Omega, self._base, self._zpart, self._plain, self.omega_in_f4,
                               *self._nodes, out)
         except ZeroDivisionError:
             raise ValueError("Z0 undetermined: d(excess area)/dZ0 vanishes at this state") from None
@@ -131,8 +141,8 @@ class ReducedModel:
     def rhs(self, t, c) -> np.ndarray:
         """``dc/dt`` (signature of scipy's solve_ivp); no input validation (hot path)."""
         out = np.empty(N2 + N4)
-        _kernels.rhs(c, self.eps, self._eps_corr, self._eps_corr, self.S, self.Omega, self._base,
-                     self._zpart, self._plain, self.omega_in_f4, *self._nodes, out)
+        _kernels.rhs(c, self.eps, self._eps_corr, self._eps_corr, self._area4, self.S, self.Omega,
+                     self._base, self._zpart, self._plain, self.omega_in_f4, *self._nodes, out)
         return out
 
     def jacobian(self, c, step: float = 1e-3) -> np.ndarray:
@@ -162,18 +172,37 @@ class ReducedModel:
         return self.rhs_z0(c)[1]
 
     # -- constraint and shape ----------------------------------------------------------------
+    def _f4_area(self, c):
+        """(9∫f4² − 2∫f2² f4, P2[f2 f4], P4[f2²]): the f4 part of the next order of N."""
+        c = np.asarray(c, dtype=float)
+        c2, c4 = c[:N2], c[N2:]
+        f2 = eval_f2(c2, _PTS8)
+        f4 = eval_f4(c4, _PTS8)
+        q4 = _Y4_PTS8.T @ (_W8 * f2 * f2)
+        s2 = _Y2_PTS8.T @ (_W8 * f2 * f4)
+        return 9.0 * float(c4 @ c4) - 2.0 * float(c4 @ q4), s2, q4
+
     def excess_area_norm(self, c) -> float:
-        """``N = 2∫f2² − (2ε/3)∫f2³`` (equal to 1 on the physical manifold)."""
+        """``N = 2∫f2² − (2ε/3)∫f2³`` (equal to 1 on the physical manifold); with
+        ``area_f4``, ``N + ε²(9∫f4² − 2∫f2² f4)``."""
         c2 = np.asarray(c, dtype=float)[:N2]
         f2 = eval_f2(c2, _PTS6)
-        return 2.0 * float(c2 @ c2) - 2.0 * self._eps_corr / 3.0 * float(_W6 @ f2**3)
+        n = 2.0 * float(c2 @ c2) - 2.0 * self._eps_corr / 3.0 * float(_W6 @ f2**3)
+        if self._area4:
+            n += self._area4 * self._f4_area(c)[0]
+        return n
 
     def excess_area_gradient(self, c) -> np.ndarray:
         """Gradient of :meth:`excess_area_norm` with respect to the 14-vector state."""
-        c2 = np.asarray(c, dtype=float)[:N2]
+        c = np.asarray(c, dtype=float)
+        c2 = c[:N2]
         f2 = eval_f2(c2, _PTS6)
         g = np.zeros(N2 + N4)
         g[:N2] = 4.0 * c2 - 2.0 * self._eps_corr * (_Y2_PTS6.T @ (_W6 * f2**2))
+        if self._area4:
+            _, s2, q4 = self._f4_area(c)
+            g[:N2] -= 4.0 * self._area4 * s2
+            g[N2:] = self._area4 * (18.0 * c[N2:] - 2.0 * q4)
         return g
 
     def normalize(self, c) -> np.ndarray:
@@ -184,10 +213,16 @@ class ReducedModel:
         if i2 == 0.0:
             raise ValueError("f2 = 0 cannot be normalised")
         i3 = float(_W6 @ eval_f2(c2, _PTS6) ** 3)
+        a2, a0 = 2.0 * i2, 1.0
+        if self._area4:  # ε²(9∫f4² − 2 s² ∫f2² f4): f4 fixed, f2 scaled by s
+            _, _, q4 = self._f4_area(c)
+            c4 = c[N2:]
+            a2 -= 2.0 * self._area4 * float(c4 @ q4)
+            a0 -= 9.0 * self._area4 * float(c4 @ c4)
         s = 1.0 / math.sqrt(2.0 * i2)
-        for _ in range(50):  # Newton on 2 i2 s² − (2ε/3) i3 s³ = 1
-            g = 2 * i2 * s * s - 2 * self._eps_corr / 3 * i3 * s**3 - 1.0
-            dg = 4 * i2 * s - 2 * self._eps_corr * i3 * s * s
+        for _ in range(50):  # Newton on a2 s² − (2ε/3) i3 s³ = a0
+            g = a2 * s * s - 2 * self._eps_corr / 3 * i3 * s**3 - a0
+            dg = 2 * a2 * s - 2 * self._eps_corr * i3 * s * s
             ds = g / dg
             s -= ds
             if abs(ds) < 1e-15 * abs(s):

@@ -177,3 +177,22 @@ def test_swap_summary_shifts_and_shares():
     assert s["gap"] == 3.0
     assert s["shifts"]["into reduced"]["constraint"] == (2.5, 2.5 / 3.0)
     assert s["shifts"]["out of full"]["constraint"] == (2.5, 2.5 / 3.0)
+
+
+def test_reduced_model_area_f4_option_is_the_reduced_f4_constraint(tt):
+    """Two implementations of the corrected constraint (the numba kernel of
+    reduced.ReducedModel(area_f4=True) and the projections of validation.termwise) agree."""
+    m = ReducedModel(DELTA, coeffs=CoefficientSet.paper(LAM), kappa_bar=KB, area_f4=True)
+    h = Hybrid(DELTA, LAM, KB, constraint="reduced+f4")
+    rng = np.random.default_rng(5)
+    for c in (tt, tt + 0.05 * rng.standard_normal(14)):
+        ref, z0 = m.rhs_z0(c)
+        f, z, C, g = h.evaluate(c)
+        assert np.abs(f - ref).max() < SPLIT_TOL * max(1.0, np.abs(ref).max())
+        assert abs(z - z0) < SPLIT_TOL
+        assert abs(m.excess_area_norm(c) - C) < SPLIT_TOL
+        assert np.abs(m.excess_area_gradient(c) - g).max() < SPLIT_TOL
+        assert abs(m.excess_area_norm(m.normalize(c)) - 1.0) < SPLIT_TOL
+    opts = {"omega_in_f4": True, "leading_order": False, "area_f4": True}
+    lc = lambda_c_at_kappa(DELTA, KB, omega_in_f4=opts).lambda_c
+    assert abs(lc - hybrid_lambda_c(DELTA, KB, (), "reduced+f4")["lambda_c"]) < LAMBDA_C_TOL
