@@ -80,6 +80,18 @@ def _synth(grid, table, a, few=None):
     return _real_apply(lambda g, t, y: qd.synth(g, t, y, few), a, grid, table)
 
 
+def _synth_grad(grid, a, value=True):
+    """:func:`bim.quadrature.synth_grad` of real or complex coefficients a (ncoef, B):
+    values (or None), ∂θ and (1/sinθ)∂φ, each (n, B)."""
+    n = grid.nlat * grid.nphi
+    if np.iscomplexobj(a):
+        B = a.shape[1]
+        out = _synth_grad(grid, np.concatenate([a.real, a.imag], axis=1), value)
+        return tuple(None if o is None else o[:, :B] + 1j * o[:, B:] for o in out)
+    return tuple(None if o is None else o.reshape(n, -1)
+                 for o in qd.synth_grad(grid, np.asarray(a, dtype=float), value))
+
+
 def _proj(grid, tableT, g):
     return _real_apply(lambda gr, t, y: qd.proj(gr, t, y), g, grid, tableT)
 
@@ -240,13 +252,27 @@ def auto_threads():
     serial at load 2.2-2.6; docs/bim.md "Speed"), so a busy machine gets the serial path;
     on an idle one they won (p = 32 solve 0.58 s against 0.82-0.86 s serial). Subtracting
     the process's own measured share rather than one thread keeps a run on two threads from
-    reading its own load as another process's and falling back to serial after a minute."""
+    reading its own load as another process's and falling back to serial after a minute.
+
+    The answer is kept for :data:`AUTO_THREADS_TTL` seconds (a GMRES solve asks once per
+    layer product; the load average moves over a minute), which also keeps the samples of
+    :func:`_own_load` spread over its minute."""
+    now = time.monotonic()
+    if _AUTO_THREADS and now - _AUTO_THREADS[0] < AUTO_THREADS_TTL:
+        return _AUTO_THREADS[1]
     n = _cores()
     try:
         others = max(0.0, os.getloadavg()[0] - _own_load())
     except (AttributeError, OSError):
         others = 0.0
-    return max(1, min(n, int(round(n - others))))
+    out = max(1, min(n, int(round(n - others))))
+    _AUTO_THREADS[:] = [now, out]
+    return out
+
+
+#: seconds for which :func:`auto_threads` keeps its answer
+AUTO_THREADS_TTL = 0.5
+_AUTO_THREADS = []  # [time, threads] of the last decision
 
 
 #: bytes of the kernel-weight buffer of one assembly thread (half of it from
@@ -280,9 +306,9 @@ def _product_pool(n):
 
 def product_threads(p, tasks):
     """Worker threads of one layer product of degree p over ``tasks`` longitudes."""
-    n = auto_threads() if THREADS is None else THREADS
     if p < PRODUCT_MIN_DEGREE:
         return 1
+    n = auto_threads() if THREADS is None else THREADS
     return max(1, min(n, tasks))
 
 
@@ -304,9 +330,9 @@ def mixed_split(p):
 
 def assembly_threads(p, tasks):
     """Worker threads for ``tasks`` independent pieces of the degree-p assembly."""
-    n = auto_threads() if THREADS is None else THREADS
     if p < PARALLEL_MIN_DEGREE:
         return 1
+    n = auto_threads() if THREADS is None else THREADS
     return max(1, min(n, tasks))
 
 

@@ -38,8 +38,8 @@ import numpy as np
 from .sh import _dtheta_table, degree_order, gauss_legendre, legendre_table
 
 __all__ = ["SphereGrid", "sphere_grid", "rotated_grid", "wigner_y", "grid_wigner",
-           "apply_wigner", "rotate_z", "synth", "proj", "proj_layers_t", "vsh_synth", "vsh_proj",
-           "partner_index"]
+           "apply_wigner", "rotate_z", "synth", "synth_grad", "proj", "proj_layers_t",
+           "vsh_synth", "vsh_proj", "partner_index"]
 
 
 @dataclass(frozen=True)
@@ -261,6 +261,125 @@ def synth(grid, table, a, few=None):
     return out
 
 
+#: largest number of columns for which :func:`vsh_synth`, :func:`vsh_proj` and
+#: :func:`synth_grad` take the fused path: one Legendre product with the stacked P, dP and
+#: P/sinθ tables for all columns and one DFT for all outputs, the φ derivative taken on the
+#: Fourier amplitudes (d/dφ of ``A cos mφ + B sin mφ`` is ``mB cos mφ − mA sin mφ``). The
+#: GMRES products (one or two columns) are dominated by the calls of the separate
+#: transforms; the batches of the dense matrices keep the separate ones.
+FUSED_COLUMNS = 4
+
+
+@lru_cache(maxsize=32)
+@_freeze
+def _stacked_tables(p, nlat, nphi, value):
+    """``[P;] dP; Ps`` of ``sphere_grid(p, nlat, nphi)`` stacked along the latitude axis
+    ((p+1, k·nlat, p+1), k = 3 or 2), and ``PT; dPT; PsT`` along the degree axis
+    ((p+1, 3(p+1), nlat))."""
+    g = sphere_grid(p, nlat, nphi)
+    syn = np.ascontiguousarray(np.concatenate(([g.P] if value else []) + [g.dP, g.Ps], axis=1))
+    ana = np.ascontiguousarray(np.concatenate([g.PT, g.dPT, g.PsT], axis=1))
+    return syn, ana
+
+
+def _both(p, a):
+    """Coefficients (ncoef, B) in the padded (m, l) layout (p+1, p+1, 2B): cos parts, then
+    sin parts (as :func:`synth` builds them)."""
+    rc, kc, rs, ks = _gather(p)
+    B = a.shape[1]
+    both = np.zeros(((p + 1) * (p + 1), 2 * B))
+    both[rc, :B] = a[kc]
+    both[rs, B:] = a[ks]
+    return both.reshape(p + 1, p + 1, 2 * B)
+
+
+def synth_grad(grid, a, value=True):
+    """Values and unit-sphere derivatives on the grid of the scalars with coefficients a
+    (ncoef, B) real: ``(f, ∂θ f, (1/sinθ) ∂φ f)``, each (nlat, nphi, B) (``value=False``:
+    f is None). Equal to :func:`synth` with grid.P, grid.dP and with grid.Ps of
+    ``m a[partner]`` to rounding; one Legendre product and one DFT for all three."""
+    p, nlat, nphi = grid.p, grid.nlat, grid.nphi
+    B = a.shape[1]
+    T = _stacked_tables(p, nlat, nphi, value)[0]
+    res = np.matmul(T, _both(p, a))  # (m, k·nlat, 2B)
+    k = T.shape[1] // nlat
+    j = (k - 1) * nlat  # the Ps rows: their φ derivative
+    four = np.empty((2, p + 1, k * nlat, B))
+    four[0, :, :j] = res[:, :j, :B]
+    four[1, :, :j] = res[:, :j, B:]
+    m = np.arange(p + 1.0)[:, None, None]
+    np.multiply(m, res[:, j:, B:], out=four[0, :, j:])
+    np.multiply(-m, res[:, j:, :B], out=four[1, :, j:])
+    out = (_dft(p, nphi)[1] @ four.reshape(2 * (p + 1), -1)).reshape(nphi, k, nlat, B)
+    out = np.ascontiguousarray(np.transpose(out, (1, 2, 0, 3)))
+    return (out[0] if value else None,) + tuple(out[k - 2:])
+
+
+def _vsh_synth_fused(grid, vr, b, c):
+    """:func:`vsh_synth` for few columns (:data:`FUSED_COLUMNS`), b and c the Ψ and Φ
+    coefficients already divided by √L: the radial, θ and φ components from one Legendre
+    product and one DFT."""
+    p, nlat, nphi = grid.p, grid.nlat, grid.nphi
+    B = vr.shape[1]
+    T = _stacked_tables(p, nlat, nphi, True)[0]
+    res = np.matmul(T, _both(p, np.concatenate([vr, b, c], axis=1)))  # (m, 3nlat, 6B)
+    B3 = 3 * B
+    P_, D_, S_ = res[:, :nlat], res[:, nlat:2 * nlat], res[:, 2 * nlat:]
+    m = np.arange(p + 1.0)[:, None, None]
+    cb, cc = slice(B, 2 * B), slice(2 * B, B3)  # cos amplitudes of b and c
+    sb, sc = slice(B3 + B, B3 + 2 * B), slice(B3 + 2 * B, 2 * B3)  # sin amplitudes
+    four = np.empty((2, p + 1, 3, nlat, B))
+    four[0, :, 0] = P_[:, :, :B]
+    four[1, :, 0] = P_[:, :, B3:B3 + B]
+    # v_θ = ∂θ b − (1/sinθ)∂φ c, v_φ = (1/sinθ)∂φ b + ∂θ c
+    four[0, :, 1] = D_[:, :, cb] - m * S_[:, :, sc]
+    four[1, :, 1] = D_[:, :, sb] + m * S_[:, :, cc]
+    four[0, :, 2] = m * S_[:, :, sb] + D_[:, :, cc]
+    four[1, :, 2] = D_[:, :, sc] - m * S_[:, :, cb]
+    out = (_dft(p, nphi)[1] @ four.reshape(2 * (p + 1), -1)).reshape(nphi, 3, nlat, B)
+    rad, vt, vp = np.transpose(out, (1, 2, 0, 3))
+    return (grid.points[..., None] * rad[:, :, None, :]
+            + grid.e_theta[..., None] * vt[:, :, None, :]
+            + grid.e_phi[..., None] * vp[:, :, None, :])
+
+
+def _vsh_proj_fused(grid, g_r, tt, tp):
+    """:func:`vsh_proj` for few columns from the radial, θ and φ components (nlat, nphi, B):
+    one DFT and one Legendre product with the stacked transposed tables."""
+    p, nlat, nphi = grid.p, grid.nlat, grid.nphi
+    B = g_r.shape[2]
+    X = np.empty((nphi, nlat, 3, B))
+    X[:, :, 0] = np.swapaxes(g_r, 0, 1)
+    X[:, :, 1] = np.swapaxes(tt, 0, 1)
+    X[:, :, 2] = np.swapaxes(tp, 0, 1)
+    E = _dft(p, nphi)[0]
+    four = (E @ X.reshape(nphi, -1)).reshape(2, p + 1, nlat, 3 * B)
+    both = np.concatenate([four[0], four[1]], axis=2)  # (m, nlat, 6B): cos, then sin
+    T = _stacked_tables(p, nlat, nphi, True)[1]
+    res = np.matmul(T, both)  # (m, 3(p+1), 6B)
+    B3 = 3 * B
+    q = p + 1
+    P_, D_, S_ = res[:, :q], res[:, q:2 * q], res[:, 2 * q:]
+    m = np.arange(p + 1.0)[:, None, None]
+    ct, cp = slice(B, 2 * B), slice(2 * B, B3)  # cos parts of t_θ, t_φ
+    st, sp = slice(B3 + B, B3 + 2 * B), slice(B3 + 2 * B, 2 * B3)
+    lay = np.empty((2, 3, p + 1, p + 1, B))
+    lay[0, 0] = P_[:, :, :B]
+    lay[1, 0] = P_[:, :, B3:B3 + B]
+    # adjoint of the ∂φ step: −m on the partner (sin) amplitudes of the cos rows, +m on the
+    # cos amplitudes of the sin rows
+    lay[0, 1] = D_[:, :, ct] - m * S_[:, :, sp]
+    lay[1, 1] = D_[:, :, st] + m * S_[:, :, cp]
+    lay[0, 2] = D_[:, :, cp] + m * S_[:, :, st]
+    lay[1, 2] = D_[:, :, sp] - m * S_[:, :, ct]
+    rc, kc, rs, ks = _gather(p)
+    out = np.empty((3, (p + 1) ** 2, B))
+    out[:, kc] = lay[0].reshape(3, -1, B)[:, rc]
+    out[:, ks] = lay[1].reshape(3, -1, B)[:, rs]
+    out[1:] *= _inv_sqrtL(p)
+    return out
+
+
 def _fourier(grid, g):
     """Latitude-wise real DFT: (nlat, nphi, B) -> (m, nlat, 2B), cos parts then sin parts
     (the √2 of m > 0 included)."""
@@ -423,8 +542,10 @@ def vsh_synth(grid, vr, vpsi, vphi):
     inv = _inv_sqrtL(grid.p)
     partner, m_of = partner_index(grid.p)
     b, c = vpsi * inv, vphi * inv
-    bd, cd = m_of[:, None] * b[partner], m_of[:, None] * c[partner]  # ∂φ in coefficient space
     B = vr.shape[1]
+    if B <= FUSED_COLUMNS:
+        return _vsh_synth_fused(grid, vr, b, c)
+    bd, cd = m_of[:, None] * b[partner], m_of[:, None] * c[partner]  # ∂φ in coefficient space
     tab = np.concatenate
     # one synth call per table, columns: [b, c] with dP ; [bd, cd] with Ps ; vr with P
     t1 = synth(grid, grid.dP, tab([b, c], axis=1))
@@ -453,6 +574,8 @@ def vsh_proj(grid, g):
     partner, m_of = partner_index(grid.p)
     B = g.shape[3]
     g_r = _dot3(grid.points, g)
+    if B <= FUSED_COLUMNS:
+        return _vsh_proj_fused(grid, g_r, _dot3(grid.e_theta, g), _dot3(grid.e_phi, g))
     tp = np.empty(g.shape[:2] + (2 * B,))
     tp[:, :, :B] = _dot3(grid.e_theta, g)
     tp[:, :, B:] = _dot3(grid.e_phi, g)

@@ -15,7 +15,9 @@ removed by the Wielandt term ``(1−λ) N ⟨v·N⟩`` (⟨·⟩ the area mean),
 true solution (``∫ v·N dA = 0``, volume conservation), so it changes nothing but the
 conditioning. Linear solves: right-preconditioned GMRES, the preconditioner being the exact
 inverse of the same problem on the unit sphere (block diagonal in (l, m), from
-:func:`bim.operators.sphere_blocks`), or a dense LU of the same Galerkin matrix
+:func:`bim.operators.sphere_blocks`; with free tension corrected for the mean-tension
+unknown, on which the sphere's uniform tension exerts no force: :func:`_zbar_coupling`),
+or a dense LU of the same Galerkin matrix
 (:func:`system_matrix`, built column-batched by :mod:`bim.dense`). λ = 1: the double layer
 is not computed and only the tension is solved for (Schur complement, ``C S T z = −C v0``).
 
@@ -275,6 +277,7 @@ class Prepared:
     zbar_scale: float = 1.0
     near_sphere: bool = False
     _pw: object = None
+    _zbar_coupling: object = None
     _lu: dict = field(default_factory=dict)
     _matrix: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
@@ -493,13 +496,9 @@ def _tforce(P, z):
 def _value_and_gradient(grid, a):
     """Values (n,) and unit-sphere gradient (n, 3) on ``grid`` (a
     :class:`bim.quadrature.SphereGrid`) of the scalar with coefficients a (ncoef,)."""
-    partner, m_of = qd.partner_index(grid.p)
-    cols = np.stack([a, a, m_of * a[partner]], axis=1)  # P, ∂θ, (1/sinθ)∂φ
     n = grid.nlat * grid.nphi
-    Z = op._synth(grid, grid.P, cols[:, :1]).reshape(n)
-    g_t = op._synth(grid, grid.dP, cols[:, 1:2]).reshape(n, 1)
-    g_p = op._synth(grid, grid.Ps, cols[:, 2:]).reshape(n, 1)
-    return Z, (grid.e_theta.reshape(n, 3) * g_t + grid.e_phi.reshape(n, 3) * g_p)
+    Z, g_t, g_p = op._synth_grad(grid, np.asarray(a)[:, None])
+    return Z.reshape(n), (grid.e_theta.reshape(n, 3) * g_t + grid.e_phi.reshape(n, 3) * g_p)
 
 
 def _constraint(P, v, cart=None):
@@ -515,10 +514,7 @@ def _constraint(P, v, cart=None):
     g1 = _geometry_tables(P, P.degree + 1)
     a_t, a_p = _constraint_weights(P)
     c = cart.reshape(3, ncd).T  # (ncd, 3)
-    partner, m_of = qd.partner_index(P.degree + 1)
-    n = g1.nlat * g1.nphi
-    g_t = op._synth(g1, g1.dP, c).reshape(n, 3)
-    g_p = op._synth(g1, g1.Ps, m_of[:, None] * c[partner]).reshape(n, 3)
+    _, g_t, g_p = op._synth_grad(g1, c, value=False)  # ∂θ and (1/sinθ)∂φ, (n, 3)
     return P.sg.grid.analysis(np.sum(a_t * g_t, axis=1) + np.sum(a_p * g_p, axis=1))
 
 
@@ -578,26 +574,26 @@ def _full_ops(P, free):
     lam = P.lam
     l_of, _ = degree_order(P.degree)
 
-    def A_v(v, cart):
-        out = (1.0 + lam) * v
-        if lam != 1.0:
-            vals = P.ops.double_values(v.reshape(-1, 1), cart=cart)
-            out = out - 2.0 * (1.0 - lam) * op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
-            out = out + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
-        return out
-
     def apply_A(x):
         v, z = x[:nv].reshape(3, ncoef).copy(), x[nv:]
         v[1:, 0] = 0.0
         cart = P.ops.velocity_cartesian(v.reshape(-1, 1))  # shared by D and the constraint
-        rv = A_v(v, cart) - 2.0 * _single(P, _tforce(P, z))
+        # 2 S[T z] + 2(1 − λ) D[v] on the grid, then one VSH analysis for both layers
+        dens = op.cart_analysis(P.dgrid, _tforce(P, z)).reshape(-1, 1)
+        vals = P.ops.single_values(2.0 * dens)
+        if lam != 1.0:
+            vals = vals + P.ops.double_values(2.0 * (1.0 - lam) * v.reshape(-1, 1),
+                                              cart=2.0 * (1.0 - lam) * cart)
+        rv = (1.0 + lam) * v - op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
+        if lam != 1.0:
+            rv = rv + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
         rv[1:, 0] = x[ncoef], x[2 * ncoef]
         rz = _constraint(P, v, cart)
         if not free:
             rz[0] = z[0]
         return np.concatenate([rv.reshape(-1), rz])
 
-    def apply_M(r):
+    def sphere_M(r):
         rv, rz = r[:nv].reshape(3, ncoef), r[nv:]
         blk = np.stack([rv[0], rv[1], rz])  # (3, ncoef)
         sol = np.einsum("kij,jk->ik", P.inv3[l_of], blk)
@@ -608,7 +604,99 @@ def _full_ops(P, free):
             z[0] = z[0] / P.zbar_scale
         return np.concatenate([outv.reshape(-1), z])
 
+    if not free:
+        return apply_A, sphere_M
+
+    def apply_M(r):
+        coupling = _zbar_coupling(P)
+        return sphere_M(r if coupling is None else _zbar_correct(coupling, r))
+
     return apply_A, apply_M
+
+
+#: smallest ``|s|`` (the mean-tension Schur complement of :func:`_zbar_coupling`, an O(1)
+#: quantity on the scaled unknown) for which the free-tension preconditioner corrects the
+#: mean-tension unknown; below it (the exact sphere: s = 0, its Z̄ arbitrary) the
+#: unit-sphere preconditioner is used alone.
+ZBAR_SCHUR_MIN = 1e-10
+
+
+def _zbar_coupling(P):
+    """The mean-tension column b and row c of ``B = A M`` (M the unit-sphere
+    preconditioner, A the free-tension saddle-point operator) and the Schur complement
+    ``s = B_zz − c_r·b_r`` (r: every unknown but Z̄), cached on ``P``; None when
+    ``|s| <`` :data:`ZBAR_SCHUR_MIN`.
+
+    On the unit sphere the uniform tension exerts no force (2 Z̄ (H + 1) N = 0), so the
+    sphere preconditioner cannot invert the Z̄ unknown; on a deformed shape ``A M`` then has
+    one eigenvalue far from the cluster around 1 (ε = 0.2 bench shape, λ = 5: −0.013, the
+    others within 0.16 of 1), which cost GMRES about three slow iterations. The correction
+    :func:`_zbar_correct` is the exact inverse of ``[[I, b_r], [c_r, B_zz]]``, i.e. of B
+    with its block off the Z̄ row and column replaced by the identity: that eigenvalue moves
+    into the cluster, the others stay. b is one single layer (the force of a unit Z̄), c
+    the area-constraint row (the adjoint of its transforms, :func:`_area_row`) through Mᵀ.
+    """
+    if P._zbar_coupling is None:
+        ncoef = (P.degree + 1) ** 2
+        nz = 3 * ncoef
+        # b = A M e_z: the velocity rows of the scaled uniform tension's force; the area
+        # constraint does not see z, so b_z = 0
+        zbar = _Y00 / P.zbar_scale
+        F = (2.0 * zbar * (P.sg.H + 1.0))[:, None] * P.sg.N
+        bv = -2.0 * _single(P, F)
+        bv[1:, 0] = 0.0
+        b = np.concatenate([bv.reshape(-1), np.zeros(ncoef, dtype=bv.dtype)])
+        row = np.concatenate([_area_row(P).reshape(-1), np.zeros(ncoef)])
+        c = _sphere_MT(P, row)
+        s = c[nz] - (c @ b - c[nz] * b[nz])
+        P._zbar_coupling = (b, c, s, nz) if abs(s) >= ZBAR_SCHUR_MIN else False
+    return P._zbar_coupling or None
+
+
+def _zbar_correct(coupling, r):
+    """``K r`` for the mean-tension correction of :func:`_zbar_coupling`: ``y_z = (r_z −
+    c_r·r_r)/s``, ``y_r = r_r − b_r y_z``."""
+    b, c, s, nz = coupling
+    yz = (r[nz] - (c @ r - c[nz] * r[nz])) / s
+    y = r - b * yz
+    y[nz] = yz
+    return y
+
+
+def _sphere_MT(P, a):
+    """The transpose of the unit-sphere preconditioner of the free-tension saddle-point
+    system (the ``sphere_M`` of :func:`_full_ops`) applied to a (4·ncoef,)."""
+    ncoef = (P.degree + 1) ** 2
+    nv = 3 * ncoef
+    l_of, _ = degree_order(P.degree)
+    av, az = a[:nv].reshape(3, ncoef), a[nv:].copy()
+    az[0] = az[0] / P.zbar_scale  # M's z[0] scaling, seen from its input side
+    blk = np.stack([av[0], av[1], az])
+    sol = np.einsum("kji,jk->ik", P.inv3[l_of], blk)  # l = 0: inv3[0] is diagonal
+    outv = np.stack([sol[0], sol[1], P.tor[l_of] * av[2]])
+    outv[1:, 0] = av[1:, 0]
+    return np.concatenate([outv.reshape(-1), sol[2]])
+
+
+def _area_row(P):
+    """The degree-0 row of :func:`_constraint` (the total area rate ``Y00 ∫ J div_Σ v
+    d²x``) as a functional on v's VSH coefficients (3, ncoef): the adjoint of its
+    transforms (synthesis and projection swap), the l = 0 Ψ and Φ entries zero."""
+    p = P.degree
+    g1 = _geometry_tables(P, p + 1)
+    a_t, a_p = _constraint_weights(P)
+    u = (_Y00 * P.sg.grid.weights)[:, None]  # coefficient 0 of the analysis
+    shape = (g1.nlat, g1.nphi, 3)
+    partner, m_of = qd.partner_index(p + 1)
+    ct = op._proj(g1, g1.dPT, (u * a_t).reshape(shape))  # (ncd, 3)
+    cp = op._proj(g1, g1.PsT, (u * a_p).reshape(shape))
+    cbar = ct - m_of[:, None] * cp[partner]  # adjoint of c -> m c[partner]
+    # adjoint of velocity_cartesian: projection (with weights) after a VSH synthesis
+    dg = qd.sphere_grid(p + 1)
+    g = op._synth(dg, dg.P, cbar).reshape(dg.nlat, dg.nphi, 3) * dg.weights[:, :, None]
+    row = op._vsh_proj(qd.sphere_grid(p, p + 2, 2 * p + 4), g[..., None])[..., 0]
+    row[1:, 0] = 0.0
+    return row
 
 
 # ------------------------------------------------------------------ dense matrices

@@ -28,10 +28,15 @@ LINEARISED_STEP_TOL = 4e-13
 # the same at p = 1, whose system is ill-conditioned (condition 3.4e7: a degree-1 shape is a
 # displaced sphere): measured <= 4.0e-12 (the real part of the tension, LU against LU)
 LINEARISED_STEP_DEGREE1_TOL = 2e-11
-# the same with GMRES (tolerance 1e-13) on both sides, p = 10: measured 5.1e-12 (the tension
-# derivative; against the complex LU solve the linearised GMRES differs by 1.6e-12, the
-# complex GMRES by 6.6e-12: the GMRES tolerance times the condition, 2.5e3)
-LINEARISED_STEP_GMRES_TOL = 2e-11
+# the linearised steps with GMRES (tolerance 1e-13), p = 10, against the complex LU solves:
+# measured 2.3e-13 (the tension derivative; 1.4e-12 with the unit-sphere preconditioner
+# alone, before the mean-tension correction of bim.solver._zbar_coupling)
+LINEARISED_STEP_GMRES_TOL = 2e-12
+# complex GMRES solves of the complex-step shapes against the complex LU solves: the
+# imaginary part (O(h) of the real one) is not monitored by the residual, whose imaginary
+# part stays at ~1e-12 of its own size; measured 3.3e-11 in the tension derivative (6.6e-12
+# with the unit-sphere preconditioner alone), ∂t f and v 5.3e-13
+COMPLEX_GMRES_STEP_TOL = 1e-10
 # the cached-table dense matrices against the batched maps of the identity: the same
 # operations column by column, measured bitwise equal
 DENSE_TABLE_TOL = 1e-15
@@ -114,8 +119,10 @@ def test_linearised_steps_gmres():
     dirs = np.eye((p + 1) ** 2)[[6, 30]]
     _, sols = sv.solve_complex_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP,
                                      method="gmres")
-    refs = _reference_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP, method="gmres")
+    refs = _reference_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP, method="direct")
     _compare(sols, refs, COMPLEX_STEP, LINEARISED_STEP_GMRES_TOL)
+    cg = _reference_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP, method="gmres")
+    _compare(cg, refs, COMPLEX_STEP, COMPLEX_GMRES_STEP_TOL)
 
 
 def test_complex_step_block_equals_columnwise_solves():

@@ -1,0 +1,81 @@
+"""The fused few-column transforms of the GMRES products against the separate transforms
+they replace (bim.quadrature.synth_grad, the fused paths of vsh_synth and vsh_proj), the
+saddle-point product with one VSH analysis for both layers against its pieces, and the
+cached thread decision."""
+
+import numpy as np
+import pytest
+
+import bim
+from bim import operators as op
+from bim import quadrature as qd
+from bim import solver as sv
+from bim.sh import degree_order
+
+# the same sums in another order (the φ derivative on the Fourier amplitudes, stacked
+# tables): measured <= 8.5e-16 relative to the largest value
+FUSED_TOL = 1e-14
+# the saddle-point product against its separate pieces (one VSH analysis of the summed
+# layer values instead of two): measured <= 1.2e-16 relative to the largest value
+PRODUCT_TOL = 1e-13
+
+
+def _rel(x, y):
+    return np.abs(x - y).max() / np.abs(y).max()
+
+
+@pytest.mark.parametrize("p,nlat,nphi", [(6, 7, 14), (16, 17, 34), (17, 33, 66),
+                                         (16, 18, 36), (32, 33, 66)])
+@pytest.mark.parametrize("B", [1, 2, 4])
+def test_fused_transforms_match_separate(p, nlat, nphi, B, monkeypatch):
+    g = qd.sphere_grid(p, nlat, nphi)
+    rng = np.random.default_rng(p + B)
+    vr, vp, vf = rng.standard_normal((3, (p + 1) ** 2, B))
+    vp[0] = vf[0] = 0.0
+    G = rng.standard_normal((nlat, nphi, 3, B))
+    got_s, got_p = qd.vsh_synth(g, vr, vp, vf), qd.vsh_proj(g, G)
+    monkeypatch.setattr(qd, "FUSED_COLUMNS", 0)  # the separate transforms
+    assert _rel(got_s, qd.vsh_synth(g, vr, vp, vf)) < FUSED_TOL
+    assert _rel(got_p, qd.vsh_proj(g, G)) < FUSED_TOL
+    partner, m_of = qd.partner_index(p)
+    f, dt, dp = qd.synth_grad(g, vr)
+    assert _rel(f, qd.synth(g, g.P, vr)) < FUSED_TOL
+    assert _rel(dt, qd.synth(g, g.dP, vr)) < FUSED_TOL
+    assert _rel(dp, qd.synth(g, g.Ps, m_of[:, None] * vr[partner])) < FUSED_TOL
+    none, dt2, dp2 = qd.synth_grad(g, vr, value=False)
+    assert none is None and _rel(dt2, dt) < FUSED_TOL and _rel(dp2, dp) < FUSED_TOL
+
+
+@pytest.mark.parametrize("lam", [0.0, 1.0, 4.0])
+@pytest.mark.parametrize("cplx", [False, True])
+def test_saddle_product_matches_pieces(lam, cplx):
+    p = 7
+    rng = np.random.default_rng(3)
+    l_of = degree_order(p)[0]
+    a = 0.05 * rng.standard_normal((p + 1) ** 2) / (1.0 + l_of) ** 2
+    surf = bim.Surface(a * np.exp(0.3j) if cplx else a, p)
+    P = bim.prepare(surf, lam, method="gmres", lam1_shortcut=False)
+    ncoef = (p + 1) ** 2
+    A, _ = sv._full_ops(P, True)
+    x = rng.standard_normal(4 * ncoef)
+    got = A(x)
+    v, z = x[:3 * ncoef].reshape(3, ncoef).copy(), x[3 * ncoef:]
+    v[1:, 0] = 0.0
+    rv = (1.0 + lam) * v - 2.0 * sv._single(P, sv._tforce(P, z))
+    if lam != 1.0:
+        rv = rv - 2.0 * (1.0 - lam) * P.ops.double(v.reshape(-1))
+        rv = rv + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
+    rv[1:, 0] = x[ncoef], x[2 * ncoef]
+    want = np.concatenate([rv.reshape(-1), sv._constraint(P, v)])
+    assert _rel(got, want) < PRODUCT_TOL
+
+
+def test_auto_threads_cached(monkeypatch):
+    monkeypatch.setattr(op, "_AUTO_THREADS", [])
+    n = op.auto_threads()
+    calls = []
+    monkeypatch.setattr(op, "_own_load", lambda: calls.append(1) or 1.0)
+    assert op.auto_threads() == n and not calls  # within AUTO_THREADS_TTL: not asked again
+    monkeypatch.setattr(op, "AUTO_THREADS_TTL", 0.0)
+    op.auto_threads()
+    assert calls
