@@ -226,3 +226,22 @@ def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_
     assert row["lambda_c"] == pytest.approx(5.5)
     assert row["kappa_error"] == pytest.approx(0.2) and row["kappa_error_from"] == "p = 6"
     assert row["degree_error"] == pytest.approx(0.5)
+
+
+def test_short_study_markdown_shows_the_f4_area_column_and_its_reading():
+    from validation.full import short_study_markdown
+
+    full = {"lambda_c": 24.2, "error_estimate": 1e-4, "kind": "hopf", "seconds": 3.0}
+    res = {"angles": {"degree": 6, "convergence": []}, "settings": {"lc_degree": 6},
+           "lambda_c": [{"limit": "cainf", "delta": 0.05, "kappa_bar": 2e-3, "full": full,
+                         "reduced": 21.17, "gap": 3.03, "reduced_area_f4": 23.55,
+                         "gap_area_f4": 0.65},
+                        {"limit": "ca0", "delta": 0.05, "kappa_bar": 100.0,
+                         "full": dict(full, lambda_c=18.90, kind="fold"), "reduced": 18.96,
+                         "gap": -0.06}]}  # a stored result without the new key
+    text = short_study_markdown(res)
+    assert "| 21.1700 | +3.0300 | 23.5500 | +0.6500 | 3 |" in text
+    assert "| 18.9600 | -0.0600 | — | — | 3 |" in text
+    assert "cainf: largest |full − reduced| 3.030; with the f4 area in the reduced model's " \
+        "constraint 0.650" in text
+    assert "ca0: largest" not in text

@@ -1063,11 +1063,15 @@ def short_study(sweeper=None, settings=None) -> dict:
                      cas=st["angle_cas"], degree=st["angle_degree"])
     pts = []
     inputs = []
+    area_f4 = {"omega_in_f4": True, "leading_order": False, "area_f4": True}
     for d, kb in st["lc_points"]:
         red = lambda_c_at_kappa(float(d), float(kb))
+        # the reduced model with the f4 part of the excess area in its constraint (FINDINGS §3.3)
+        red4 = lambda_c_at_kappa(float(d), float(kb), omega_in_f4=area_f4)
         pts.append({"delta": float(d), "kappa_bar": float(kb),
                     "limit": "ca0" if kb >= 1.0 else "cainf",
-                    "reduced": float(red.lambda_c), "reduced_kind": red.kind})
+                    "reduced": float(red.lambda_c), "reduced_kind": red.kind,
+                    "reduced_area_f4": float(red4.lambda_c)})
         inputs.append({"delta": float(d), "kappa_bar": float(kb),
                        "degree": int(st["lc_degree"]),
                        "lam_start": max(1.0, 0.5 * float(red.lambda_c)), "classes": [0],
@@ -1076,6 +1080,8 @@ def short_study(sweeper=None, settings=None) -> dict:
     for p, f in zip(pts, found, strict=True):
         p["full"] = f
         p["gap"] = None if f["lambda_c"] is None else f["lambda_c"] - p["reduced"]
+        p["gap_area_f4"] = (None if f["lambda_c"] is None
+                            else f["lambda_c"] - p["reduced_area_f4"])
     return {"angles": an, "lambda_c": pts,
             "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
             "seconds": time.perf_counter() - t0}
@@ -1100,18 +1106,35 @@ def short_study_markdown(result, stored=None) -> str:
                       f"(p = {an['degree']} is below the resolved degree: the stored study "
                       "uses p = 8).", ""]
     lines += [f"λ_c at one κ̄ near each limit (p = {result['settings']['lc_degree']}, TT block; "
-              "not extrapolated):", "",
+              "not extrapolated). \"f4 area\": the reduced model with the f4 part of the "
+              "excess area in its constraint (`ReducedModel(area_f4=True)`, docs/FINDINGS.md "
+              "§3.3):", "",
               "| limit | Δ | κ̄ | full λ_c | ± (location) | kind | reduced, same κ̄ | "
-              "full − reduced | task s |", "|---|---|---|---|---|---|---|---|---|"]
+              "full − reduced | reduced, f4 area | full − that | task s |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in result["lambda_c"]:
         f = p["full"]
+        r4 = p.get("reduced_area_f4")
+        r4s = _fmt(r4, ".4f")
         if f["lambda_c"] is None:
             lines.append(f"| {p['limit']} | {p['delta']:g} | {p['kappa_bar']:g} | failed: "
-                         f"{f['failure']} | | | {p['reduced']:.4f} | | {f['seconds']:.0f} |")
+                         f"{f['failure']} | | | {p['reduced']:.4f} | | {r4s} | | "
+                         f"{f['seconds']:.0f} |")
             continue
+        g4 = p.get("gap_area_f4")
         lines.append(f"| {p['limit']} | {p['delta']:g} | {p['kappa_bar']:g} | "
                      f"{f['lambda_c']:.4f} | {f['error_estimate']:.1e} | {f['kind']} | "
-                     f"{p['reduced']:.4f} | {p['gap']:+.4f} | {f['seconds']:.0f} |")
+                     f"{p['reduced']:.4f} | {p['gap']:+.4f} | {r4s} | "
+                     f"{'—' if g4 is None else format(g4, '+.4f')} | {f['seconds']:.0f} |")
+    for limit in ("ca0", "cainf"):
+        ok = [p for p in result["lambda_c"] if p["limit"] == limit and p.get("gap") is not None
+              and p.get("gap_area_f4") is not None]
+        if ok:
+            a = max(abs(p["gap"]) for p in ok)
+            b = max(abs(p["gap_area_f4"]) for p in ok)
+            lines += ["", f"{limit}: largest |full − reduced| {a:.3f}; with the f4 area in the "
+                          f"reduced model's constraint {b:.3f} (this run, p = "
+                          f"{result['settings']['lc_degree']})."]
     if stored:
         lines += ["", f"Stored full study (not recomputed here; `{stored['command']}` from the "
                       "stored studies, each with its own command in data/):", ""]
