@@ -84,14 +84,9 @@ def main(argv=None):
     parts = {}
     if c0 is not None:
         out["sources"]["lambda_c0"] = c0["command"]
-        if "best" not in c0:  # a file written before --merge: the highest degree per Δ
-            c0["best"] = []
-            for d in sorted({r["delta"] for r in c0["rows"]}):
-                rs = sorted((r for r in c0["rows"] if r["delta"] == d),
-                            key=lambda r: r["degree"])
-                c0["best"].append(dict(rs[-1], degree_error=abs(rs[-1]["lambda_c0"]
-                                                                - rs[-2]["lambda_c0"])
-                                       if len(rs) > 1 else None))
+        if "best" not in c0:
+            raise ValueError("data/full_lambda_c0.json has no 'best' rows: remake it with "
+                             "python scripts/full_lambda_c0.py (--merge keeps its rows)")
         parts["lambda_c0"] = [{"delta": b["delta"], "lambda_c": b["lambda_c0"],
                                "error": math.hypot(b["error"], b.get("degree_error") or 0.0),
                                "degree": b["degree"], "tail": b["tail"], "kind": "fold",
