@@ -11,7 +11,55 @@ gives the analytic continuation of the real operators.
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
+
+
+def _sqrt(z):
+    """Principal square root; in the kernels a branch-light complex version (below)."""
+    return np.sqrt(z)
+
+
+def _rsqrt(z):
+    """``1 / sqrt(z)``, principal branch; in the kernels a branch-light complex version."""
+    return 1.0 / np.sqrt(z)
+
+
+@overload(_sqrt, inline="always")
+def _sqrt_numba(z):
+    """Complex z = a + ib: ``t = sqrt((|z| + a)/2)``, ``sqrt z = t + i b/(2t)`` for a >= 0
+    (else the mirrored formula), the standard stable form (a few ulps; numba's own complex
+    sqrt handles the special values and cost a fifth of the complex kernel's time)."""
+    if isinstance(z, types.Complex):
+        def impl(z):
+            a, b = z.real, z.imag
+            m = np.sqrt(a * a + b * b)
+            if a >= 0.0:
+                t = np.sqrt(0.5 * (m + a))
+                if t == 0.0:
+                    return complex(0.0, b)
+                return complex(t, 0.5 * b / t)
+            t = np.sqrt(0.5 * (m - a))
+            return complex(0.5 * abs(b) / t, np.copysign(t, b))
+        return impl
+    return lambda z: np.sqrt(z)
+
+
+@overload(_rsqrt, inline="always")
+def _rsqrt_numba(z):
+    """Complex z: ``1/sqrt z = conj(sqrt z) / |z|`` with sqrt z as in :func:`_sqrt_numba`
+    (z = 0 never occurs: the source and target points differ)."""
+    if isinstance(z, types.Complex):
+        def impl(z):
+            a, b = z.real, z.imag
+            m = np.sqrt(a * a + b * b)
+            if a >= 0.0:
+                t = np.sqrt(0.5 * (m + a))
+                return complex(t / m, -0.5 * b / (t * m))
+            t = np.sqrt(0.5 * (m - a))
+            return complex(0.5 * abs(b) / (t * m), -np.copysign(t, b) / m)
+        return impl
+    return lambda z: 1.0 / np.sqrt(z)
 
 
 @njit(cache=True, inline="always")
@@ -32,12 +80,12 @@ def _source_weights(q, rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_double, o
         r0 = -u * y0
         r1 = -u * y1
         r2 = rho_t[b] - u * y2
-        ir = 1.0 / np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+        ir = _rsqrt(r0 * r0 + r1 * r1 + r2 * r2)
         ir3 = ir * ir * ir
         o0 = Q[b, 0, 0] * r0 + Q[b, 0, 1] * r1 + Q[b, 0, 2] * r2
         o1 = Q[b, 1, 0] * r0 + Q[b, 1, 1] * r1 + Q[b, 1, 2] * r2
         o2 = Q[b, 2, 0] * r0 + Q[b, 2, 1] * r1 + Q[b, 2, 2] * r2
-        g = c1 * W[q] * u * np.sqrt(u * u + gt * gt + gp * gp)
+        g = c1 * W[q] * u * _sqrt(u * u + gt * gt + gp * gp)
         out[ilon, ilat, b] = g * (ir + o0 * o0 * ir3)
         out[ilon, ilat, nb + b] = g * (ir + o1 * o1 * ir3)
         out[ilon, ilat, 2 * nb + b] = g * (ir + o2 * o2 * ir3)

@@ -275,9 +275,10 @@ AUTO_THREADS_TTL = 0.5
 _AUTO_THREADS = []  # [time, threads] of the last decision
 
 
-#: bytes of the kernel-weight buffer of one assembly thread (half of it from
-#: MIXED_MIN_DEGREE): the target longitudes of a latitude are processed in blocks that fit
-#: it (p = 32: 66 of 66 per block, p = 64: 9 of 130)
+#: bytes of the kernel-weight buffer of one assembly thread for a real shape (twice that
+#: for a complex one; half of it from MIXED_MIN_DEGREE): the target longitudes of a
+#: latitude are processed in blocks that fit it (p = 32: 66 of 66 per block, p = 64: 9 of
+#: 130)
 ASSEMBLY_CHUNK_BYTES = 16e6
 
 #: most target latitudes one serial assembly step takes at once (``None``: as many as fit
@@ -725,7 +726,6 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     rho_b, _, NJ_b, _, J_b = radial_geometry(base, a_f[:, None])
     frame = np.ascontiguousarray(np.stack([rg.points, rg.e_theta, rg.e_phi], axis=2)
                                  .reshape(nq, 3, 3))
-    Wd = Wq.astype(dtype)
     alpha = base.phi
     Qz = _rz(alpha)
     a_z = qd.rotate_z(np.broadcast_to(a_f[:, None], (ncoef, nphi)), alpha[None, :])
@@ -753,7 +753,9 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     no_hi = np.empty((1, 1, 6, 0), dtype=low)
     ncols = 12 if double else 6  # kernel columns per target: S (and D) components
     budget = ASSEMBLY_CHUNK_BYTES / (2 if big else 1)
-    fit = int(budget // (nq * ncols * np.dtype(dtype).itemsize))  # targets per buffer
+    # targets per buffer, counted in real numbers: a complex shape's buffer has twice the
+    # bytes (one latitude per kernel call at p = 32: 10% less complex assembly time)
+    fit = int(budget // (nq * ncols * 8))
     nthreads = assembly_threads(p, len(lats))
     # serial: consecutive latitudes grouped into batches of targets that fit the buffer;
     # threads: one latitude at a time (the workers balance themselves)
@@ -801,8 +803,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 t3 = time.perf_counter()
                 layer_weights_t_serial(
                     np.ascontiguousarray(rho_t[ks]), np.ascontiguousarray(rho[:, ks]),
-                    np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wd,
-                    Q[ks].astype(dtype), frame, rg.nphi, double, wt, ksb, True)
+                    np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wq,
+                    np.ascontiguousarray(Q[ks]), frame, rg.nphi, double, wt, ksb, True)
                 t4 = time.perf_counter()
                 # adjoint transform on the rotated grid (one for all columns), then the
                 # rotation back to the original frame: functionals on the density (and

@@ -321,7 +321,8 @@ def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=
     The stored layer functionals (single layer and, λ ≠ 1, double layer: 6 symmetric
     kernel components per target on (p + 2)² Cartesian coefficients; half the target
     latitudes for a centro-symmetric shape, ``symmetric=True``), the assembly's per-thread
-    buffers (:data:`bim.operators.ASSEMBLY_CHUNK_BYTES`, about 3 of them live per thread),
+    buffers (:data:`bim.operators.ASSEMBLY_CHUNK_BYTES`, twice for a complex shape, about 3
+    of them live per thread),
     the geometry and transform tables, and for ``method="direct"`` the system matrix and
     its LU factors, plus :data:`BASELINE_BYTES`. Measured peak resident size against this
     estimate: docs/bim.md "Speed" (p = 64 bench shape). The stored part grows as p⁴:
@@ -334,7 +335,7 @@ def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=
                                                     else op.THREADS)
     q = p + 1
     nq = (q + 1) * (2 * q + 2)
-    chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES, 3 * 12 * nq * (2 * p + 2) * item)
+    chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES * item // 8, 3 * 12 * nq * (2 * p + 2) * item)
     total += threads * chunk
     # geometry grid (2p) surface and fields, rotated-grid and Wigner tables: ~ 200 p³ doubles
     total += 200 * (p + 2) ** 3 * 8

@@ -1,7 +1,7 @@
 """The fused few-column transforms of the GMRES products against the separate transforms
 they replace (bim.quadrature.synth_grad, the fused paths of vsh_synth and vsh_proj), the
-saddle-point product with one VSH analysis for both layers against its pieces, and the
-cached thread decision."""
+saddle-point product with one VSH analysis for both layers against its pieces, the
+cached thread decision, and the kernels' complex square roots against numpy's."""
 
 import numpy as np
 import pytest
@@ -79,3 +79,30 @@ def test_auto_threads_cached(monkeypatch):
     monkeypatch.setattr(op, "AUTO_THREADS_TTL", 0.0)
     op.auto_threads()
     assert calls
+
+
+def test_kernel_complex_sqrt_matches_numpy():
+    """The kernels' complex sqrt and 1/sqrt (bim._kernels._sqrt, _rsqrt) against numpy's
+    principal branch, over both half-planes and imaginary parts down to a complex step's."""
+    from numba import njit
+
+    from bim._kernels import _rsqrt, _sqrt
+
+    @njit
+    def both(z):
+        a = np.empty_like(z)
+        b = np.empty_like(z)
+        for i in range(z.size):
+            a[i] = _sqrt(z[i])
+            b[i] = _rsqrt(z[i])
+        return a, b
+
+    rng = np.random.default_rng(1)
+    re = rng.uniform(-3.0, 3.0, 400)
+    im = rng.uniform(-3.0, 3.0, 400) * 10.0 ** rng.integers(-22, 1, 400)
+    z = re + 1j * im
+    s, r = both(z)
+    assert np.abs(s - np.sqrt(z)).max() / np.abs(np.sqrt(z)).max() < 1e-15
+    assert np.all(np.abs(s - np.sqrt(z)) <= 4e-16 * np.abs(np.sqrt(z)))
+    assert np.all(np.abs(r - 1.0 / np.sqrt(z)) <= 8e-16 * np.abs(1.0 / np.sqrt(z)))
+    assert np.all(np.abs(s.imag - np.sqrt(z).imag) <= 4e-16 * np.abs(np.sqrt(z).imag))
