@@ -73,7 +73,7 @@ def _classes(args):
 def _run(args, argv, fn, inputs, key, reduced, t0, desc, old=None):
     """Run the tasks through the sweep layer and write ``args.data``; ``old`` (a stored result,
     ``--merge``): its entries of the (Δ, κ̄, p) not computed now are kept."""
-    from validation.output import command_history, merge_rows, to_jsonable
+    from validation.output import command_history, history, merge_rows, to_jsonable
     from validation.sweep import sweeper_from_args
 
     with sweeper_from_args(args) as sw:
@@ -89,8 +89,7 @@ def _run(args, argv, fn, inputs, key, reduced, t0, desc, old=None):
                        "reduced": dict(old["reduced"], **reduced),
                        "wall_seconds": old.get("wall_seconds", 0.0) + result["wall_seconds"],
                        "command": command_history(old["command"], result["command"]),
-                       "settings": [*(old["settings"] if isinstance(old["settings"], list)
-                                      else [old["settings"]]), result["settings"]]})
+                       "settings": history(old["settings"], result["settings"])})
     os.makedirs(os.path.dirname(args.data), exist_ok=True)
     with open(args.data, "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)

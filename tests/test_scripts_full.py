@@ -80,6 +80,10 @@ def test_merge_keeps_the_stored_rows_not_recomputed_and_lists_the_commands():
     assert [r["v"] for r in out] == [1, 3, 4]
     assert command_history("a", "b") == ["a", "b"]
     assert command_history(["a", "b"], "c") == ["a", "b", "c"]
+    from validation.output import history
+
+    assert history({"n": 1}, {"n": 2}) == [{"n": 1}, {"n": 2}]  # settings: dicts, not keys
+    assert history([{"n": 1}], {"n": 2}) == [{"n": 1}, {"n": 2}]
 
 
 def _terms_result():

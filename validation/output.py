@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["to_jsonable", "progress_bar", "merge_rows", "command_history"]
+__all__ = ["to_jsonable", "progress_bar", "merge_rows", "command_history", "history"]
 
 
 def to_jsonable(obj):
@@ -32,9 +32,15 @@ def merge_rows(old_rows, new_rows, key):
     return [r for r in old_rows if key(r) not in new] + list(new_rows)
 
 
+def history(old, new):
+    """A merged file's record of its runs: the stored entry (one, or a list of them), then
+    ``new`` (for commands, settings dictionaries, ...)."""
+    return [*(old if isinstance(old, list) else [old]), new]
+
+
 def command_history(old_command, command):
     """The commands that made a merged file: the stored one (a string or a list), then this."""
-    return [*([old_command] if isinstance(old_command, str) else old_command), command]
+    return history(old_command, command)
 
 
 def progress_bar(desc):
