@@ -245,3 +245,36 @@ def test_short_study_markdown_shows_the_f4_area_column_and_its_reading():
     assert "cainf: largest |full − reduced| 3.030; with the f4 area in the reduced model's " \
         "constraint 0.650" in text
     assert "ca0: largest" not in text
+
+
+def test_branch_scan_takes_a_short_first_step_instead_of_jumping_to_another_state(monkeypatch):
+    """A long first step has no predictor: from the entry state Newton's nearest state can be
+    another branch (a mirror state). The scan must step short first and then follow the
+    secant, staying on the branch."""
+    import bim
+    from validation.full import full_branch_scan
+
+    base = np.zeros(9)
+    base[0], base[8] = -0.01, 0.2
+    v = np.zeros(9)
+    v[4] = 0.05  # the branch moves fast in λ
+    mirror = base.copy()
+    mirror[6] = 0.02  # another state near the entry state
+
+    class TT:
+        def __init__(self, c, on_branch):
+            self.surface = bim.Surface(c, 2)
+            self.inclination = 1.0 if on_branch else -1.0
+            self.tension_mean, self.residual = 0.0, 0.0
+
+    def fake(delta, lam, kappa, p, guess=None):
+        on = base + (lam - 1.0) * v
+        if guess is None or np.linalg.norm(guess - on) <= np.linalg.norm(guess - mirror):
+            return TT(on, True)
+        return TT(mirror, False)
+
+    monkeypatch.setattr(bim, "tank_treading", fake)
+    scan = full_branch_scan(0.05, 1e-3, 2, [1.0, 2.0, 3.0], classes=[])
+    assert [r["inclination"] for r in scan["rows"]] == [1.0] * len(scan["rows"])
+    assert [r["lam"] for r in scan["rows"]][-2:] == [2.0, 3.0]
+    assert scan["rows"][1]["lam"] < 1.1  # the short first step, recorded

@@ -261,7 +261,8 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     the leading eigenvalues at each λ: the raw material of the Ca → ∞ question, where the
     leading pair is within 1e-3 of the imaginary axis and λ_c is a sign change of Re σ.
 
-    The first λ is entered by :func:`bim.tank_treading` (branch following); each next one by
+    The first λ is entered by :func:`bim.tank_treading` (branch following), then a short step
+    (half :data:`BRANCH_SCAN_SHORT_STEP` of λ) makes a second state; each next one by
     Newton from the linear extrapolation of the last two states, the step halved (the
     intermediate λ recorded too) when Newton fails or lands more than
     :data:`bim.steady.BRANCH_JUMP` steps from the predictor (measured: at Δ = 0.05,
@@ -297,6 +298,12 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     todo = list(lams)
     while todo and ended is None:
         lam = todo[0]
+        if len(states) == 1 and lam - states[0][0] > BRANCH_SCAN_SHORT_STEP * lam:
+            # a long first step has no predictor to test the corrector against (from
+            # Δ = 0.43, λ = 6.39 a step to 7.18 across the collapse landed on the mirror
+            # state): take a short one first, which makes the secant predictor
+            todo.insert(0, states[0][0] + 0.5 * BRANCH_SCAN_SHORT_STEP * lam)
+            lam = todo[0]
         guess = None
         # a linear predictor, except for steps refined below BRANCH_SCAN_SHORT_STEP of λ,
         # which start from the last state: right after the collapse the last two states
