@@ -321,7 +321,9 @@ def main(argv=None):
     for name, src, key in (("λ_c0", c0, "wall_seconds"), ("λ_c∞ scans", ci, "wall_seconds"),
                            ("λ_c∞ critical_lambda", cic, "wall_seconds"),
                            ("TT angles", angles, "wall_seconds"),
-                           ("resolution", res, "seconds"), ("Fig. 1", fig1, "wall_seconds")):
+                           ("resolution", res, "seconds"), ("Fig. 1", fig1, "wall_seconds"),
+                           ("Ca → ∞ part by part (task seconds)", terms, "seconds"),
+                           ("reduced model, two constraints (task seconds)", rac, "seconds")):
         if src is not None and src.get(key) is not None:
             cost.append({"part": name, "wall_seconds": float(src[key])})
     out["cost"] = cost
