@@ -5,8 +5,8 @@ are each split into six pieces (flow, mean tension and bending parts of the degr
 degree-4 equations) and the constraint that fixes the mean tension. Each hybrid swaps one
 part; its λ_c∞ (zero of Re σ/κ̄ along the TT branch at κ̄ = ``--kappa-bar``) against the
 reduced model's and the full equations' attributes the gap to parts. One task per (Δ, swap)
-through the sweep layer. Writes ``data/full_cainf_terms.json``, ``out/full_cainf_terms.md``
-and ``docs/img/full_cainf_terms.png``.
+through the sweep layer. Writes ``data/full_cainf_terms.json``, ``out/full_cainf_terms.md``,
+``docs/img/full_cainf_terms.png`` and ``docs/img/full_cainf_terms_growth.png``.
 
     python scripts/full_cainf_terms.py [--deltas 0.01 0.02 0.05 0.1] [--kappa-bar 2e-3]
                                        [--hydro-degree 4] [--check-degree 8]
@@ -134,11 +134,48 @@ def plot(path, result):
     plt.close(fig)
 
 
+#: the hybrids whose growth rate is drawn against λ (name, direction)
+GROWTH_CURVES = (("reduced", "base"), ("full", "base"), ("constraint", "into reduced"),
+                 ("constraint (analytic ε⁴ f4 terms)", "into reduced"),
+                 ("all six pieces", "into reduced"))
+
+
+def plot_growth(path, result):
+    """Re σ/κ̄ against λ at each Δ for :data:`GROWTH_CURVES` (the states each secant solved)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    deltas = sorted({float(r["delta"]) for r in result["rows"]})
+    fig, axes = plt.subplots(1, len(deltas), figsize=(3.6 * len(deltas), 3.4), squeeze=False)
+    for ax, d in zip(axes[0], deltas, strict=True):
+        for name, direction in GROWTH_CURVES:
+            r = next((r for r in result["rows"] if float(r["delta"]) == d
+                      and r["name"] == name and r["direction"] == direction), None)
+            if r is None or not r.get("points"):
+                continue
+            pts = sorted(r["points"])
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=".",
+                    label=f"{name if direction == 'base' else direction + ': ' + name}")
+        ax.axhline(0.0, color="gray", lw=0.5)
+        ax.set_xlabel("λ")
+        ax.set_title(f"Δ = {d:g}")
+        ax.set_ylim(-0.02, 0.02)
+    axes[0][0].set_ylabel("leading Re σ / κ̄")
+    axes[0][-1].legend(fontsize=6)
+    fig.suptitle(f"Ca → ∞: growth rate of the TT pair, κ̄ = {result['kappa_bar']:g}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def write_outputs(args, result):
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "full_cainf_terms.md"), "w") as fh:
         fh.write(markdown(result))
     plot(args.plot, result)
+    plot_growth(args.plot.replace(".png", "_growth.png"), result)
 
 
 def main(argv=None):

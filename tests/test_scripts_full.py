@@ -120,6 +120,7 @@ def test_cainf_terms_reading_is_generated_with_its_threshold(tmp_path):
     assert mod.main(["--replot", "--data", str(data), "--out", str(tmp_path),
                      "--plot", str(plot)]) == 0
     assert plot.stat().st_size > 0 and (tmp_path / "full_cainf_terms.md").exists()
+    assert (tmp_path / "terms_growth.png").stat().st_size > 0
 
 
 def test_area_constraint_limits_are_the_reduced_models():
