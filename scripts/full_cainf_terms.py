@@ -163,7 +163,8 @@ def plot_growth(path, result):
         ax.set_title(f"Δ = {d:g}")
         ax.set_ylim(-0.02, 0.02)
     axes[0][0].set_ylabel("leading Re σ / κ̄")
-    axes[0][-1].legend(fontsize=6)
+    if axes[0][-1].get_legend_handles_labels()[0]:
+        axes[0][-1].legend(fontsize=6)
     fig.suptitle(f"Ca → ∞: growth rate of the TT pair, κ̄ = {result['kappa_bar']:g}")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
