@@ -550,6 +550,17 @@ class LayerOperators:
         c = _proj(dg, dg.PT, g)  # (ncoef_d, 3B)
         return np.transpose(c.reshape(-1, 3, B), (1, 0, 2)).reshape(-1, B)
 
+    def grid_values_of_cartesian(self, cart):
+        """Values (nlat, nphi, 3, B) on :attr:`grid` of the vector fields with Cartesian
+        coefficient columns ``cart`` (3·(p + 2)², B) (degree p + 1; one synthesis of the
+        three components, for a degree-p VSH field the same values as its VSH synthesis to
+        rounding)."""
+        cart = np.asarray(cart)
+        B = cart.shape[1]
+        g = _cartesian_synthesis_grid(self.p)
+        c = np.moveaxis(cart.reshape(3, -1, B), 0, 1).reshape(-1, 3 * B)
+        return _synth(g, g.P, c).reshape(g.nlat, g.nphi, 3, B)
+
     def double_values(self, V, cart=None, grid_values=None):
         """Grid values (nlat, nphi, 3, B) of ``D[v]`` (local part included) from VSH
         coefficient columns V (3·ncoef, B): the stored kernels act on the Cartesian
@@ -592,6 +603,21 @@ class LayerOperators:
         out = _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None])
         return out.reshape(3 * (self.p + 1) ** 2, -1)
 
+
+
+@lru_cache(maxsize=16)
+def _cartesian_synthesis_grid(p):
+    """Degree-(p + 1) synthesis tables on the nodes of ``sphere_grid(p)`` (a grid too coarse
+    to analyse that degree, exact for synthesis): an object with ``p, nlat, nphi, P`` as
+    :func:`bim.quadrature.synth` reads them."""
+    from types import SimpleNamespace
+
+    from .sh import legendre_table
+
+    g = qd.sphere_grid(p)
+    P = legendre_table(p + 1, g.cost, g.sint)
+    P.setflags(write=False)
+    return SimpleNamespace(p=p + 1, nlat=g.nlat, nphi=g.nphi, P=P)
 
 #: largest odd-degree coefficient of f, relative to the largest coefficient, for which a
 #: shape counts as centro-symmetric (``f(−x) = f(x)``): rounding of an even function's

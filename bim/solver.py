@@ -141,36 +141,59 @@ def _check_inputs(surf, lam, kappa, flow, tension_mean):
 def _gmres(apply_A, apply_M, b, tol, maxiter):
     """Right-preconditioned full GMRES; returns (x, relative residuals per iteration,
     ``A x``). ``A x`` is ``Σ y_k A M V_k`` from the products of the iterations (A and M
-    are linear), so the true residual of x costs no further product."""
+    are linear), so the true residual of x costs no further product. The small
+    least-squares problem is kept in QR form by Givens rotations (its residual is the
+    last rotated right-hand side), y from one triangular solve at the end."""
     beta = np.linalg.norm(b)
     if beta == 0.0:
         return np.zeros_like(b), [0.0], np.zeros_like(b)
     dtype = np.result_type(b, complex) if np.iscomplexobj(b) else float
     V = np.zeros((maxiter + 1, b.size), dtype=dtype)
     W = np.zeros((maxiter, b.size), dtype=dtype)  # A M V_k
-    H = np.zeros((maxiter + 1, maxiter), dtype=dtype)
+    R = np.zeros((maxiter + 1, maxiter), dtype=dtype)  # H, rotated to upper triangular
+    cs = np.zeros(maxiter)
+    sn = np.zeros(maxiter, dtype=dtype)
+    g = np.zeros(maxiter + 1, dtype=dtype)
+    g[0] = beta
     V[0] = b / beta
     hist = []
-    y = np.zeros(0, dtype=dtype)
     k = 0
     for k in range(maxiter):
         w = apply_A(apply_M(V[k]))
         W[k] = w
+        h = np.zeros(k + 2, dtype=dtype)
         for _ in range(2):  # Gram–Schmidt twice: orthogonality to machine precision
-            h = V[: k + 1].conj() @ w
-            w = w - h @ V[: k + 1]
-            H[: k + 1, k] += h
-        H[k + 1, k] = np.linalg.norm(w)
-        if H[k + 1, k] != 0:
-            V[k + 1] = w / H[k + 1, k]
-        e1 = np.zeros(k + 2, dtype=dtype)
-        e1[0] = beta
-        y = np.linalg.lstsq(H[: k + 2, : k + 1], e1, rcond=None)[0]
-        hist.append(float(np.linalg.norm(e1 - H[: k + 2, : k + 1] @ y) / beta))
-        if hist[-1] < tol or H[k + 1, k] == 0:
+            hk = V[: k + 1].conj() @ w
+            w = w - hk @ V[: k + 1]
+            h[: k + 1] += hk
+        h[k + 1] = np.linalg.norm(w)
+        if h[k + 1] != 0:
+            V[k + 1] = w / h[k + 1]
+        for i in range(k):  # the earlier rotations
+            a, c = h[i], h[i + 1]
+            h[i] = cs[i] * a + sn[i] * c
+            h[i + 1] = -np.conj(sn[i]) * a + cs[i] * c
+        a, c = h[k], h[k + 1]
+        r = np.hypot(abs(a), abs(c))
+        if r == 0.0:
+            cs[k], sn[k] = 1.0, 0.0
+        elif a == 0:
+            cs[k], sn[k], h[k] = 0.0, 1.0, c
+        else:
+            cs[k] = abs(a) / r
+            sn[k] = (a / abs(a)) * np.conj(c) / r
+            h[k] = (a / abs(a)) * r
+        h[k + 1] = 0.0
+        g[k + 1] = -np.conj(sn[k]) * g[k]
+        g[k] = cs[k] * g[k]
+        R[: k + 2, k] = h
+        hist.append(float(abs(g[k + 1]) / beta))
+        if hist[-1] < tol or r == 0.0 or h[k] == 0:
             break
-    x = apply_M(y @ V[: k + 1])
-    return x, hist, y @ W[: k + 1]
+    n = k + 1
+    y = scipy.linalg.solve_triangular(R[:n, :n], g[:n], check_finite=False)
+    x = apply_M(y @ V[:n])
+    return x, hist, y @ W[:n]
 
 
 # ------------------------------------------------------------------ solver
@@ -583,8 +606,9 @@ def _full_ops(P, free):
         dens = op.cart_analysis(P.dgrid, _tforce(P, z)).reshape(-1, 1)
         vals = P.ops.single_values(2.0 * dens)
         if lam != 1.0:
-            vals = vals + P.ops.double_values(2.0 * (1.0 - lam) * v.reshape(-1, 1),
-                                              cart=2.0 * (1.0 - lam) * cart)
+            cd = 2.0 * (1.0 - lam) * cart
+            vals = vals + P.ops.double_values(None, cart=cd,
+                                              grid_values=P.ops.grid_values_of_cartesian(cd))
         rv = (1.0 + lam) * v - op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
         if lam != 1.0:
             rv = rv + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)

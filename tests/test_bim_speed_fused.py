@@ -1,7 +1,9 @@
 """The fused few-column transforms of the GMRES products against the separate transforms
 they replace (bim.quadrature.synth_grad, the fused paths of vsh_synth and vsh_proj), the
 saddle-point product with one VSH analysis for both layers against its pieces, the
-cached thread decision, and the kernels' complex square roots against numpy's."""
+cached thread decision, the kernels' complex square roots against numpy's, the double
+layer's grid values from the Cartesian coefficients, and GMRES with Givens rotations
+against the least-squares GMRES it replaced."""
 
 import numpy as np
 import pytest
@@ -106,3 +108,61 @@ def test_kernel_complex_sqrt_matches_numpy():
     assert np.all(np.abs(s - np.sqrt(z)) <= 4e-16 * np.abs(np.sqrt(z)))
     assert np.all(np.abs(r - 1.0 / np.sqrt(z)) <= 8e-16 * np.abs(1.0 / np.sqrt(z)))
     assert np.all(np.abs(s.imag - np.sqrt(z).imag) <= 4e-16 * np.abs(np.sqrt(z).imag))
+
+
+def _gmres_lstsq(apply_A, apply_M, b, tol, maxiter):
+    """The GMRES before the Givens rotations: the least-squares problem solved anew each
+    iteration (numpy's lstsq); the reference of bim.solver._gmres."""
+    beta = np.linalg.norm(b)
+    dtype = np.result_type(b, complex) if np.iscomplexobj(b) else float
+    V = np.zeros((maxiter + 1, b.size), dtype=dtype)
+    H = np.zeros((maxiter + 1, maxiter), dtype=dtype)
+    V[0] = b / beta
+    hist = []
+    for k in range(maxiter):
+        w = apply_A(apply_M(V[k]))
+        for _ in range(2):
+            h = V[: k + 1].conj() @ w
+            w = w - h @ V[: k + 1]
+            H[: k + 1, k] += h
+        H[k + 1, k] = np.linalg.norm(w)
+        if H[k + 1, k] != 0:
+            V[k + 1] = w / H[k + 1, k]
+        e1 = np.zeros(k + 2, dtype=dtype)
+        e1[0] = beta
+        y = np.linalg.lstsq(H[: k + 2, : k + 1], e1, rcond=None)[0]
+        hist.append(float(np.linalg.norm(e1 - H[: k + 2, : k + 1] @ y) / beta))
+        if hist[-1] < tol or H[k + 1, k] == 0:
+            break
+    return apply_M(y @ V[: k + 1]), hist
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_givens_gmres_matches_lstsq(cplx):
+    rng = np.random.default_rng(5)
+    n = 60
+    A = np.eye(n) + 0.15 * rng.standard_normal((n, n)) / np.sqrt(n)
+    if cplx:
+        A = A + 0.1j * rng.standard_normal((n, n)) / np.sqrt(n)
+    D = np.diag(rng.uniform(0.5, 2.0, n))
+    b = rng.standard_normal(n) + (1j * rng.standard_normal(n) if cplx else 0.0)
+    x, hist, Ax = sv._gmres(lambda y: A @ y, lambda y: D @ y, b, 1e-13, 80)
+    x0, hist0 = _gmres_lstsq(lambda y: A @ y, lambda y: D @ y, b, 1e-13, 80)
+    assert len(hist) == len(hist0)
+    assert np.allclose(hist, hist0, rtol=1e-6, atol=1e-15)
+    assert _rel(x, x0) < 1e-13
+    assert _rel(Ax, A @ x) < 1e-13
+    # a happy breakdown: the identity is solved in one step
+    x, hist, _ = sv._gmres(lambda y: y, lambda y: y, b, 1e-13, 10)
+    assert len(hist) == 1 and _rel(x, b) < 1e-15
+
+
+@pytest.mark.parametrize("p", [6, 16])
+def test_grid_values_from_cartesian(p):
+    """v on the layer grid from its exact degree-(p + 1) Cartesian coefficients equals its
+    VSH synthesis (rounding of the coefficient sums: measured <= 6.5e-15 at p = 16)."""
+    ops = op.assemble_layers(np.zeros((p + 1) ** 2), p)
+    V = np.random.default_rng(0).standard_normal((3 * (p + 1) ** 2, 2)) * (1 + 0.5j)
+    V.reshape(3, -1, 2)[1:, 0] = 0.0
+    got = ops.grid_values_of_cartesian(ops.velocity_cartesian(V))
+    assert _rel(got, op._vsh_synth(ops.grid, V.reshape(3, -1, 2))) < 1e-13
