@@ -31,11 +31,13 @@ __all__ = ["DENOMINATORS", "INTEGER_TOL", "numerator_values", "recover_numerator
 
 #: distance to the nearest integer below which a fitted numerator coefficient counts as that
 #: integer. The distance is the extraction's relative error (~1e-12) times the size of the
-#: numerator's coefficients (up to 1e10 for the quartics b3, b4, b5, d5). Measured worst
-#: distances (b4 or b5): 2.7e-3 and 5.1e-3 (p = 8, the 8 λ of the headline job, 0..4, serial and
-#: through the sweep), 6.7e-3 (p = 10, the same λ, the stored reference), 1.8e-2 (p = 8, 7 λ from
-#: 0 to 2 only). The next integer is 1 away, so a distance below 0.02 is decisive.
-INTEGER_TOL = 0.02
+#: numerator's coefficients (up to 1e10 for the quartics b3, b4, b5, d5), so it is rounding
+#: noise: measured worst distances over the 26 numerators at p = 8, the 8 λ of the headline
+#: job, extraction seeds 1-6: 0.003-0.033 (b4, once a3/κ̄ at 0.027; the same spread, 0.006-
+#: 0.027, with the solver code before the issue-12 preconditioner commit). An earlier value of
+#: 0.02, set from single runs (2.7e-3, 5.1e-3), failed on 3 of these 12 runs. 0.1 is three times
+#: the worst measured; the next integer is 1 away, so a distance below 0.1 is still decisive.
+INTEGER_TOL = 0.1
 
 _A, _B, _C = (23, 32), (19, 20), (2, 5)  # factors (aλ + b)
 
