@@ -72,8 +72,11 @@ Z_EVEN = (0, 2, 4, 5, 7, 9, 11, 13)
 JAC_STEP = 1e-3
 #: Newton tolerance on the hybrid's residual (per unit of the state's rates)
 NEWTON_TOL = 1e-11
-#: relative accuracy of the exact volume and area of the degree-4 shape (grid upsampling)
+#: grid degree (× 4) of the degree-4 shape's geometry: 16 integrates the volume's (1+f)³
+#: (degree 12) exactly; the area's integrand is smooth, its quadrature spectrally accurate
 GEOMETRY_UPSAMPLE = 4
+#: volume residual (relative) at which f0's Newton iteration stops (rounding ~1e-16)
+VOLUME_TOL = 1e-14
 
 
 # ------------------------------------------------------------------ bases
@@ -126,7 +129,7 @@ def full_geometry(c, eps):
         s = Surface(x, 4, upsample=GEOMETRY_UPSAMPLE * 4)
         gV, gA = manifold_gradients(s)
         r = s.volume() - v0
-        if abs(r) < 1e-15 * v0:
+        if abs(r) < VOLUME_TOL * v0:
             break
         f0 -= r / (gV[0] * math.sqrt(4.0 * math.pi))
     else:
