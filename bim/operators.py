@@ -80,16 +80,16 @@ def _synth(grid, table, a, few=None):
     return _real_apply(lambda g, t, y: qd.synth(g, t, y, few), a, grid, table)
 
 
-def _synth_grad(grid, a, value=True):
+def _synth_grad(grid, a, value=True, ws=None):
     """:func:`bim.quadrature.synth_grad` of real or complex coefficients a (ncoef, B):
-    values (or None), ∂θ and (1/sinθ)∂φ, each (n, B)."""
+    values (or None), ∂θ and (1/sinθ)∂φ, each (n, B) (``ws``: its reusable buffers)."""
     n = grid.nlat * grid.nphi
     if np.iscomplexobj(a):
         B = a.shape[1]
-        out = _synth_grad(grid, np.concatenate([a.real, a.imag], axis=1), value)
+        out = _synth_grad(grid, np.concatenate([a.real, a.imag], axis=1), value, ws)
         return tuple(None if o is None else o[:, :B] + 1j * o[:, B:] for o in out)
     return tuple(None if o is None else o.reshape(n, -1)
-                 for o in qd.synth_grad(grid, np.asarray(a, dtype=float), value))
+                 for o in qd.synth_grad(grid, np.asarray(a, dtype=float), value, ws))
 
 
 def _proj(grid, tableT, g):
@@ -288,6 +288,14 @@ ASSEMBLY_CHUNK_BYTES = 16e6
 #: choice at every degree measured (serial CPU per assembly, side by side at load 8:
 #: p = 8, 12, 16, 24: 16.7, 53, 101, 398 ms grouped against 14.9, 40, 75, 335 ms)
 ASSEMBLY_GROUP = 1
+
+#: the assembly's shape synthesis on the rotated grids by one fused transform in the
+#: worker's reusable buffers (:func:`bim.quadrature.synth_grad`) instead of three
+#: separate syntheses, for at most :data:`bim.quadrature.FEW_COLUMNS` targets per call
+#: (serial CPU side by side, load 1.5: geometry p = 12 4.5-4.9 -> 3.5-3.6 ms, p = 16
+#: 10.5-14.2 -> 8.9-10.2 ms, p = 24 40.5-48.9 -> 40.4-41.1 ms; at p = 32, 66 targets, the
+#: separate loops were 4-7% faster)
+ASSEMBLY_FUSED_GEOMETRY = True
 
 #: smallest degree at which the GMRES layer products split their longitudes over threads
 PRODUCT_MIN_DEGREE = 24
@@ -815,10 +823,16 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             c = _wigner_lats([b[:p + 1] for b in blocks], a_z, transpose=True)  # shape at
             # the targets; the loop steps of the transforms whatever the group, so that
             # grouped, threaded and one-latitude assemblies give the same numbers
-            few = False
-            rho = 1.0 + _synth(rg_f, rg_f.P, c, few).reshape(nq, m * nphi)
-            g_t = _synth(rg_f, rg_f.dP, c, few).reshape(nq, m * nphi)
-            g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner], few).reshape(nq, m * nphi)
+            if ASSEMBLY_FUSED_GEOMETRY and m * nphi <= qd.FEW_COLUMNS:  # one fused
+                # synthesis in the worker's buffers
+                f_q, g_t, g_p = _synth_grad(rg_f, c, ws=ws)
+                rho = 1.0 + f_q
+            else:
+                few = False
+                rho = 1.0 + _synth(rg_f, rg_f.P, c, few).reshape(nq, m * nphi)
+                g_t = _synth(rg_f, rg_f.dP, c, few).reshape(nq, m * nphi)
+                g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner], few).reshape(
+                    nq, m * nphi)
             rho_t = rho_b[j0:j0 + m, :, 0].reshape(-1)
             t2 = time.perf_counter()
             for k0 in range(0, m * nphi, chunk):  # blocks of targets (bounded buffers)

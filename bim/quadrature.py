@@ -282,37 +282,46 @@ def _stacked_tables(p, nlat, nphi, value):
     return syn, ana
 
 
-def _both(p, a):
+def _both(p, a, ws=None):
     """Coefficients (ncoef, B) in the padded (m, l) layout (p+1, p+1, 2B): cos parts, then
-    sin parts (as :func:`synth` builds them)."""
+    sin parts (as :func:`synth` builds them); in the buffers ``ws`` when given."""
     rc, kc, rs, ks = _gather(p)
     B = a.shape[1]
-    both = np.zeros(((p + 1) * (p + 1), 2 * B))
+    if ws is None:
+        both = np.zeros(((p + 1) * (p + 1), 2 * B))
+    else:
+        both = _workspace(ws, "sg_both", ((p + 1) * (p + 1), 2 * B))
+        both.fill(0.0)
     both[rc, :B] = a[kc]
     both[rs, B:] = a[ks]
     return both.reshape(p + 1, p + 1, 2 * B)
 
 
-def synth_grad(grid, a, value=True):
+def synth_grad(grid, a, value=True, ws=None):
     """Values and unit-sphere derivatives on the grid of the scalars with coefficients a
     (ncoef, B) real: ``(f, ∂θ f, (1/sinθ) ∂φ f)``, each (nlat, nphi, B) (``value=False``:
     f is None). Equal to :func:`synth` with grid.P, grid.dP and with grid.Ps of
-    ``m a[partner]`` to rounding; one Legendre product and one DFT for all three."""
+    ``m a[partner]`` to rounding; one Legendre product and one DFT for all three. ``ws``:
+    reusable buffers (:func:`_workspace`; the results live in them until the next call
+    with them): many columns then stay clear of the page faults of fresh arrays."""
     p, nlat, nphi = grid.p, grid.nlat, grid.nphi
     B = a.shape[1]
     T = _stacked_tables(p, nlat, nphi, value)[0]
-    res = np.matmul(T, _both(p, a))  # (m, k·nlat, 2B)
     k = T.shape[1] // nlat
+    res = np.matmul(T, _both(p, a, ws),
+                    out=_workspace(ws, "sg_res", (p + 1, k * nlat, 2 * B)))  # (m, k·nlat, 2B)
     j = (k - 1) * nlat  # the Ps rows: their φ derivative
-    four = np.empty((2, p + 1, k * nlat, B))
+    four = _workspace(ws, "sg_four", (2, p + 1, k * nlat, B))
     four[0, :, :j] = res[:, :j, :B]
     four[1, :, :j] = res[:, :j, B:]
     m = np.arange(p + 1.0)[:, None, None]
     np.multiply(m, res[:, j:, B:], out=four[0, :, j:])
     np.multiply(-m, res[:, j:, :B], out=four[1, :, j:])
-    out = (_dft(p, nphi)[1] @ four.reshape(2 * (p + 1), -1)).reshape(nphi, k, nlat, B)
-    out = np.ascontiguousarray(np.transpose(out, (1, 2, 0, 3)))
-    return (out[0] if value else None,) + tuple(out[k - 2:])
+    out = np.matmul(_dft(p, nphi)[1], four.reshape(2 * (p + 1), -1),
+                    out=_workspace(ws, "sg_dft", (nphi, k * nlat * B)))
+    fin = _workspace(ws, "sg_out", (k, nlat, nphi, B))
+    np.copyto(fin, np.transpose(out.reshape(nphi, k, nlat, B), (1, 2, 0, 3)))
+    return (fin[0] if value else None,) + tuple(fin[k - 2:])
 
 
 def _vsh_synth_fused(grid, vr, b, c):

@@ -2,8 +2,9 @@
 they replace (bim.quadrature.synth_grad, the fused paths of vsh_synth and vsh_proj), the
 saddle-point product with one VSH analysis for both layers against its pieces, the
 cached thread decision, the kernels' complex square roots against numpy's, the double
-layer's grid values from the Cartesian coefficients, and GMRES with Givens rotations
-against the least-squares GMRES it replaced."""
+layer's grid values from the Cartesian coefficients, the assembly's fused geometry
+synthesis in reused buffers, and GMRES with Givens rotations against the least-squares
+GMRES it replaced."""
 
 import numpy as np
 import pytest
@@ -166,3 +167,30 @@ def test_grid_values_from_cartesian(p):
     V.reshape(3, -1, 2)[1:, 0] = 0.0
     got = ops.grid_values_of_cartesian(ops.velocity_cartesian(V))
     assert _rel(got, op._vsh_synth(ops.grid, V.reshape(3, -1, 2))) < 1e-13
+
+
+def test_synth_grad_in_reused_buffers():
+    """synth_grad in a worker's reusable buffers (the assembly's geometry) equals the fresh
+    one, also after a call with another column count (no stale padding), and the assembly
+    with it equals the separate syntheses to rounding."""
+    g = qd.sphere_grid(16, 18, 36)
+    rng = np.random.default_rng(9)
+    ws = {}
+    for B in (34, 3, 34):
+        a = rng.standard_normal((17 ** 2, B))
+        got = [x.copy() for x in qd.synth_grad(g, a, ws=ws)]
+        for x, y in zip(got, qd.synth_grad(g, a), strict=True):
+            assert np.array_equal(x, y)
+    f = 0.05 * rng.standard_normal(17 ** 2) / (1.0 + degree_order(16)[0]) ** 2
+    fused = op.assemble_layers(f, 16)
+    op.ASSEMBLY_FUSED_GEOMETRY = False
+    try:
+        sep = op.assemble_layers(f, 16)
+    finally:
+        op.ASSEMBLY_FUSED_GEOMETRY = True
+    assert _rel(fused.S_fun, sep.S_fun) < FUSED_TOL
+    assert _rel(fused.D_fun, sep.D_fun) < FUSED_TOL
+    # local = −Σ K N J W − I/2 is the small remainder of terms of size 1/2: compared on
+    # that scale (measured 2.2e-16; the solves then agree to 1e-15)
+    half = 0.5 * np.eye(3)
+    assert _rel(fused.local + half, sep.local + half) < FUSED_TOL
