@@ -549,8 +549,19 @@ class LayerOperators:
 
     @staticmethod
     def velocity_cartesian_of(p, V):
-        """:meth:`velocity_cartesian` at degree p (shape independent)."""
+        """:meth:`velocity_cartesian` at degree p (shape independent). Up to
+        :data:`bim.quadrature.FUSED_COLUMNS` columns by the sparse matrix of the map
+        (:func:`_velocity_cartesian_matrix`), more by the transforms."""
         V = np.asarray(V)
+        B = V.shape[1]
+        if B <= qd.FUSED_COLUMNS:
+            return _velocity_cartesian_matrix(p) @ V
+        return LayerOperators._velocity_cartesian_transforms(p, V)
+
+    @staticmethod
+    def _velocity_cartesian_transforms(p, V):
+        """:meth:`velocity_cartesian_of` by a VSH synthesis on the degree-(p + 1) grid and
+        its analysis."""
         B = V.shape[1]
         vals = _vsh_synth(qd.sphere_grid(p, p + 2, 2 * p + 4), V.reshape(3, -1, B))
         dg = qd.sphere_grid(p + 1)
@@ -611,6 +622,53 @@ class LayerOperators:
         out = _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None])
         return out.reshape(3 * (self.p + 1) ** 2, -1)
 
+
+
+#: entries of the VSH-to-Cartesian map below this fraction of its largest are rounding of
+#: exact zeros (measured: the map's entries are >= 1.1e-2 of the largest or <= 5.2e-15,
+#: p = 16 and 32)
+SPARSE_DROP = 1e-12
+
+
+@lru_cache(maxsize=8)
+def _velocity_cartesian_matrix(p):
+    """The sparse matrix (3·(p + 2)², 3·(p + 1)²) of :meth:`LayerOperators.velocity_cartesian_of`
+    (VSH coefficients to the exact degree-(p + 1) Cartesian ones; about 7 entries per
+    row). The VSH of degree l and order m has Cartesian components of degrees l − 1..l + 1
+    and orders |m| − 1..|m| + 1, so the columns of one class (component, l mod 3, |m| mod
+    3, sign of m) have disjoint supports: 54 probe columns through the transforms give the
+    whole map (the entries below :data:`SPARSE_DROP` of the largest, rounding of exact
+    zeros, dropped)."""
+    import scipy.sparse
+
+    l_of, m_of = degree_order(p)
+    ld, md = degree_order(p + 1)
+    ncoef, ncd = (p + 1) ** 2, (p + 2) ** 2
+    comp = np.repeat(np.arange(3), ncoef)
+    l3, m3 = np.tile(l_of, 3), np.tile(m_of, 3)
+    cls = ((comp * 3 + l3 % 3) * 3 + np.abs(m3) % 3) * 2 + (m3 < 0)  # the probe of each column
+    keep = ~((comp > 0) & (l3 == 0))  # the l = 0 Ψ and Φ entries are not unknowns
+    probes = np.zeros((3 * ncoef, 54))
+    probes[np.flatnonzero(keep), cls[keep]] = 1.0
+    out = LayerOperators._velocity_cartesian_transforms(p, probes)  # (3·ncd, 54)
+    # each nonzero (row, probe) belongs to the one column of that class whose support
+    # holds the row: its degree and |m| are the ones of the row's neighbours congruent to
+    # the class's residues
+    scale = np.abs(out).max()
+    r, k = np.nonzero(np.abs(out) > SPARSE_DROP * scale)
+    sign, rest = k % 2, k // 2
+    mres, rest = rest % 3, rest // 3
+    lres, c = rest % 3, rest // 3
+    lr, mr = np.tile(ld, 3)[r], np.tile(np.abs(md), 3)[r]
+    lj = lr - 1 + (lres - (lr - 1)) % 3
+    ma = mr - 1 + (mres - (mr - 1)) % 3  # |m| of the column (-1: none)
+    mj = np.where(sign == 1, -ma, ma)
+    ok = (lj >= 0) & (lj <= p) & (ma >= 0) & (ma <= lj) & ~((sign == 1) & (ma == 0))
+    j = c * ncoef + lj * lj + lj + mj
+    ok &= ~((c > 0) & (lj == 0))
+    mat = scipy.sparse.csr_matrix((out[r[ok], k[ok]], (r[ok], j[ok])),
+                                  shape=(3 * ncd, 3 * ncoef))
+    return mat
 
 
 @lru_cache(maxsize=16)

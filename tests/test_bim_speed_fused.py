@@ -3,8 +3,8 @@ they replace (bim.quadrature.synth_grad, the fused paths of vsh_synth and vsh_pr
 saddle-point product with one VSH analysis for both layers against its pieces, the
 cached thread decision, the kernels' complex square roots against numpy's, the double
 layer's grid values from the Cartesian coefficients, the assembly's fused geometry
-synthesis in reused buffers, and GMRES with Givens rotations against the least-squares
-GMRES it replaced."""
+synthesis in reused buffers, the sparse VSH-to-Cartesian map against the transforms, and
+GMRES with Givens rotations against the least-squares GMRES it replaced."""
 
 import numpy as np
 import pytest
@@ -194,3 +194,20 @@ def test_synth_grad_in_reused_buffers():
     # that scale (measured 2.2e-16; the solves then agree to 1e-15)
     half = 0.5 * np.eye(3)
     assert _rel(fused.local + half, sep.local + half) < FUSED_TOL
+
+
+@pytest.mark.parametrize("p", [1, 2, 3, 6, 11, 16])
+def test_sparse_velocity_cartesian(p):
+    """The sparse VSH-to-Cartesian map (54 probe columns through the transforms) equals
+    the transforms applied to the identity, entry by entry (measured <= 4.1e-15 of the
+    largest entry at p = 16), with the same pattern, and applies to complex columns."""
+    n = 3 * (p + 1) ** 2
+    S = op._velocity_cartesian_matrix(p)
+    M = op.LayerOperators._velocity_cartesian_transforms(p, np.eye(n))
+    M[:, [(p + 1) ** 2, 2 * (p + 1) ** 2]] = 0.0  # the l = 0 Ψ and Φ entries: not unknowns
+    assert np.abs(S.toarray() - M).max() < 1e-14 * np.abs(M).max()
+    assert np.array_equal(S.toarray() != 0, np.abs(M) > op.SPARSE_DROP * np.abs(M).max())
+    V = np.random.default_rng(p).standard_normal((n, 2)) * (1 + 0.3j)
+    V.reshape(3, -1, 2)[1:, 0] = 0.0
+    want = op.LayerOperators._velocity_cartesian_transforms(p, V)
+    assert _rel(op.LayerOperators.velocity_cartesian_of(p, V), want) < 1e-14
