@@ -224,8 +224,17 @@ def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_
     (row,) = full.lambda_cinf_from_scans(scans[:3])
     assert (row["kappa_bar"], row["degree"]) == (1e-3, 8)
     assert row["lambda_c"] == pytest.approx(5.5)
-    assert row["kappa_error"] == pytest.approx(0.2) and row["kappa_error_from"] == "p = 6"
+    assert row["kappa_error"] == pytest.approx(0.2)
+    assert row["kappa_error_from"] == "smaller κ̄ at p = 6"
     assert row["degree_error"] == pytest.approx(0.5)
+    # a smaller κ̄ that jumps (another pair unstable first, as at Δ = 0.43): the value at the
+    # highest degree carries that jump as its κ̄ error, not the change among the small κ̄
+    # (the change between the two smallest κ̄, 0.05 here, would hide it)
+    jump = scans[:2] + [_synthetic_scan(lambda x, s=s: x - s, [0.0, 10.0, 20.0], kappa_bar=kb,
+                                        degree=6) for kb, s in ((5e-4, 2.05), (2.5e-4, 2.0))]
+    (row,) = full.lambda_cinf_from_scans(jump)
+    assert (row["kappa_bar"], row["degree"]) == (1e-3, 8)
+    assert row["kappa_error"] == pytest.approx(3.0)  # 5.0 at κ̄ = 1e-3 to 2.0, p = 6
 
 
 def test_short_study_markdown_shows_the_f4_area_column_and_its_reading():

@@ -586,10 +586,12 @@ def scan_crossing(scan):
 
 def lambda_cinf_from_scans(scans, points=()) -> list:
     """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
-    at the highest degree (its smallest κ̄ there), with its errors: ``kappa_error`` (change from the
-    next larger κ̄, same degree, or else between the two smallest κ̄ at the highest degree
-    that has two; ``kappa_error_from`` says which), ``degree_error`` (change from the next
-    lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in quadrature.
+    at the highest degree (its smallest κ̄ there), with its errors: ``kappa_error`` (the larger
+    of the change from the next larger κ̄ at the same degree and the largest change to a
+    smaller κ̄ at the highest degree that has both; else between the two smallest κ̄ at the
+    highest degree that has two; ``kappa_error_from`` says which), ``degree_error`` (change
+    from the next lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in
+    quadrature.
     Each row also lists every (κ̄, p) crossing. ``points``: :func:`full_lambda_c_kappa`
     results (``bim.critical_lambda``) used like scan crossings, their location error as the
     interpolation error."""
@@ -625,6 +627,16 @@ def lambda_cinf_from_scans(scans, points=()) -> list:
         k_err = next((abs(best["lambda_c"] - found[(k, p)]["lambda_c"]) for k in kbs[1:]
                       if (k, p) in found), None)
         k_from = "same degree" if k_err is not None else None
+        # towards the limit: the largest change from κ̄ to any smaller κ̄ at a degree that has
+        # both (Δ = 0.43: 11.02 at κ̄ = 2e-3, 7.09 at 2.5e-4, p = 12)
+        for q in ps[::-1]:
+            smaller = [k for k, qq in found if qq == q and k < kb]
+            if (kb, q) in found and smaller:
+                down = max(abs(found[(k, q)]["lambda_c"] - found[(kb, q)]["lambda_c"])
+                           for k in smaller)
+                if k_err is None or down > k_err:
+                    k_err, k_from = down, f"smaller κ̄ at p = {q}"
+                break
         if k_err is None:  # the κ̄ change at this Δ at another degree
             for q in ps[::-1]:
                 ks = sorted(k for k, qq in found if qq == q)
