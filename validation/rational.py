@@ -35,8 +35,9 @@ __all__ = ["DENOMINATORS", "INTEGER_TOL", "numerator_values", "recover_numerator
 #: noise: measured worst distances over the 26 numerators at p = 8, the 8 λ of the headline
 #: job, extraction seeds 1-6: 0.003-0.033 (b4, once a3/κ̄ at 0.027; the same spread, 0.006-
 #: 0.027, with the solver code before the issue-12 preconditioner commit). An earlier value of
-#: 0.02, set from single runs (2.7e-3, 5.1e-3), failed on 3 of these 12 runs. 0.1 is three times
-#: the worst measured; the next integer is 1 away, so a distance below 0.1 is still decisive.
+#: 0.02, set from single runs (2.7e-3, 5.1e-3), failed on 5 of these 12 runs (2 of the 6
+#: with the code before). 0.1 is three times the worst measured; the next integer is 1 away,
+#: so a distance below 0.1 is still decisive.
 INTEGER_TOL = 0.1
 
 _A, _B, _C = (23, 32), (19, 20), (2, 5)  # factors (aλ + b)
