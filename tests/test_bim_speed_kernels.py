@@ -7,13 +7,13 @@ bim.surface, and the residual GMRES reports against a fresh product."""
 
 import numpy as np
 import pytest
+from _shapes import speed_shape
 
 import bim
 from bim import operators as op
 from bim import quadrature as qd
 from bim import solver as sv
 from bim.force import tension_force
-from bim.sh import degree_order
 
 # one product or transform against the same one in another summation order (rounding of
 # sums of a few thousand terms): measured <= 3.2e-15
@@ -28,14 +28,7 @@ RESIDUAL_TOL = 1e-13
 
 
 def _shape(p, seed, odd=True, cplx=False):
-    rng = np.random.default_rng(seed)
-    l_of = degree_order(p)[0]
-    a = 0.05 * rng.standard_normal((p + 1) ** 2) / (1.0 + l_of) ** 2
-    if not odd:
-        a[l_of % 2 == 1] = 0.0
-    if cplx:
-        a = a * np.exp(0.3j)
-    return a
+    return speed_shape(p, seed, odd, cplx)
 
 
 def _rel(x, y):

@@ -7,10 +7,10 @@ import warnings
 
 import numpy as np
 import pytest
+from _shapes import speed_shape
 
 import bim
 from bim import solver as sv
-from bim.sh import degree_order
 from validation.bench import bench_shape
 
 # the column and row of A M from one single layer and the adjoint transforms, against the
@@ -23,15 +23,7 @@ GMRES_LU_TOL = 2e-12
 
 
 def _shape(p, seed, odd=True, cplx=False, scale=0.05):
-    rng = np.random.default_rng(seed)
-    l_of = degree_order(p)[0]
-    a = scale * rng.standard_normal((p + 1) ** 2) / (1.0 + l_of) ** 2
-    a[0] = 0.0
-    if not odd:
-        a[l_of % 2 == 1] = 0.0
-    if cplx:
-        a = a * np.exp(0.3j)
-    return a
+    return speed_shape(p, seed, odd, cplx, scale, mean=False)
 
 
 def _rel(x, y):
