@@ -237,17 +237,13 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
           + e2 * (b["d2"] * p4("E2 f4") + b["d3"] * p4("f2^2 E2")
                   + b["d5"] * p4("f2 di f2 di E2"))) / e2 - t4rot
     model = ReducedModel(delta, coeffs=coeffs, kappa_bar=0.0, omega_in_f4=omega_in_f4)
-    norm, grad = model.excess_area_norm(c), model.excess_area_gradient(c)
-    # the f4 part of the excess area at the next order (area ε⁴(∫f4² + ½∫|∇f4|²), and the
-    # volume's −2ε⁴(∫f4² + ∫f2² f4) through f0): A = 4π + ε²(N + ε² N4 + ...) with
-    # N4 = 9∫f4² − 2∫f2² f4 + (f2-only terms, not kept)
-    q4 = t["f2^2"][1]
-    c4 = c[N2:]
-    n4 = 9.0 * float(c4 @ c4) - 2.0 * float(c4 @ q4)
-    g4n = np.concatenate([-4.0 * t["f2 f4"][0], 18.0 * c4 - 2.0 * q4])
+    # N with the f4 part of the excess area at the next order (ReducedModel's area_f4)
+    model4 = ReducedModel(delta, coeffs=coeffs, kappa_bar=0.0, omega_in_f4=omega_in_f4,
+                          area_f4=True)
     return {"G": np.concatenate([g2, g4]), "Z": np.concatenate([aff2(z), aff4(z)]),
-            "K": np.concatenate([aff2(k), aff4(k)]), "norm": norm, "grad_norm": grad,
-            "norm_f4": norm + e2 * n4, "grad_norm_f4": grad + e2 * g4n}
+            "K": np.concatenate([aff2(k), aff4(k)]),
+            "norm": model.excess_area_norm(c), "grad_norm": model.excess_area_gradient(c),
+            "norm_f4": model4.excess_area_norm(c), "grad_norm_f4": model4.excess_area_gradient(c)}
 
 
 # ------------------------------------------------------------------ hybrids
