@@ -47,6 +47,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg
 
+from . import _product
 from . import dense as dn
 from . import operators as op
 from . import quadrature as qd
@@ -301,6 +302,7 @@ class Prepared:
     near_sphere: bool = False
     _pw: object = None
     _zbar_coupling: object = None
+    _fused: object = None
     _lu: dict = field(default_factory=dict)
     _matrix: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
@@ -478,6 +480,10 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
 # ------------------------------------------------------------------ operator pieces
 def _single(P, F):
     """VSH coefficients (3, ncoef) of S[F] for a force F (n_g, 3) on the geometry grid."""
+    if not np.iscomplexobj(F):
+        fused = _product.fused_product(P)
+        if fused is not None:
+            return _product.single_fused(fused, P, F)
     return P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, F).reshape(-1))
 
 
@@ -598,7 +604,11 @@ def _full_ops(P, free):
     lam = P.lam
     l_of, _ = degree_order(P.degree)
 
+    fused = _product.fused_product(P)
+
     def apply_A(x):
+        if fused is not None and not np.iscomplexobj(x):  # one kernel call per stage
+            return _product.apply_fused(fused, P, x, free)
         v, z = x[:nv].reshape(3, ncoef).copy(), x[nv:]
         v[1:, 0] = 0.0
         cart = P.ops.velocity_cartesian(v.reshape(-1, 1))  # shared by D and the constraint
@@ -618,11 +628,13 @@ def _full_ops(P, free):
             rz[0] = z[0]
         return np.concatenate([rv.reshape(-1), rz])
 
+    inv3 = np.ascontiguousarray(np.transpose(P.inv3[l_of], (1, 2, 0)))  # (3, 3, ncoef)
+    tor = P.tor[l_of]
+
     def sphere_M(r):
         rv, rz = r[:nv].reshape(3, ncoef), r[nv:]
-        blk = np.stack([rv[0], rv[1], rz])  # (3, ncoef)
-        sol = np.einsum("kij,jk->ik", P.inv3[l_of], blk)
-        outv = np.stack([sol[0], sol[1], P.tor[l_of] * rv[2]])
+        sol = inv3[:, 0] * rv[0] + inv3[:, 1] * rv[1] + inv3[:, 2] * rz  # (3, ncoef)
+        outv = np.stack([sol[0], sol[1], tor * rv[2]])
         outv[1:, 0] = rv[1:, 0]
         z = sol[2]
         if free:
