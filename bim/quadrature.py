@@ -33,6 +33,8 @@ returns the weights with the factor ``|y − e_z| = 2 sin(θ/2)`` already folded
 from dataclasses import dataclass
 from functools import lru_cache
 
+import math
+
 import numpy as np
 
 from .sh import _dtheta_table, degree_order, gauss_legendre, legendre_table
@@ -471,7 +473,7 @@ def _workspace(ws, name, shape):
     """A C-contiguous float array of ``shape`` from the reusable buffers ``ws`` (a dict;
     None: a fresh array). Reusing the buffers of a worker avoids the page faults of fresh
     large allocations, a sizeable part of the assembly's adjoint transforms at p = 32."""
-    size = int(np.prod(shape))
+    size = math.prod(shape) if isinstance(shape, tuple) else int(shape)
     if ws is None:
         return np.empty(shape)
     buf = ws.get(name)

@@ -148,7 +148,8 @@ def _gmres(apply_A, apply_M, b, tol, maxiter):
     beta = np.linalg.norm(b)
     if beta == 0.0:
         return np.zeros_like(b), [0.0], np.zeros_like(b)
-    dtype = np.result_type(b, complex) if np.iscomplexobj(b) else float
+    cplx = np.iscomplexobj(b)
+    dtype = np.result_type(b, complex) if cplx else float
     V = np.zeros((maxiter + 1, b.size), dtype=dtype)
     W = np.zeros((maxiter, b.size), dtype=dtype)  # A M V_k
     R = np.zeros((maxiter + 1, maxiter), dtype=dtype)  # H, rotated to upper triangular
@@ -163,8 +164,9 @@ def _gmres(apply_A, apply_M, b, tol, maxiter):
         w = apply_A(apply_M(V[k]))
         W[k] = w
         h = np.zeros(k + 2, dtype=dtype)
+        Vk = V[: k + 1].conj() if cplx else V[: k + 1]
         for _ in range(2):  # Gram–Schmidt twice: orthogonality to machine precision
-            hk = V[: k + 1].conj() @ w
+            hk = Vk @ w
             w = w - hk @ V[: k + 1]
             h[: k + 1] += hk
         h[k + 1] = np.linalg.norm(w)
