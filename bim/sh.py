@@ -289,6 +289,8 @@ class SHGrid:
         self._plm = legendre_table(p, self._cost, self._sint)  # (m, i, l)
         self._dplm = None  # lazily: d/dθ table and table / sinθ for gradients
         self._plm_over_sint = None
+        self._dplm_over_sint = None  # lazily: the tables of hessian_along
+        self._plm_over_sint2 = None
         # analysis operator: weights and √2 folded in, transposed to (m, l, i)
         wphi = 2.0 * np.pi / nphi
         self._plm_analysis = np.ascontiguousarray(
@@ -467,6 +469,68 @@ class SHGrid:
         cgrad = self._aux.analysis(grad_aux)  # exact: degree p+1
         q = self._ext.gradient(cgrad)  # (n, 3 [j], 3 [i], ...)
         return np.swapaxes(q, 1, 2)
+
+    def _hessian_tables(self):
+        """``dPbar/dθ / sinθ`` and ``Pbar / sin²θ`` (lazily; :meth:`hessian_along`)."""
+        if self._dplm_over_sint is None:
+            dtab, stab = self._gradient_tables()
+            self._dplm_over_sint = dtab / self._sint[None, :, None]
+            self._plm_over_sint2 = stab / self._sint[None, :, None]
+        return self._dplm_over_sint, self._plm_over_sint2
+
+    def hessian_along(self, coeffs, t):
+        """``tᵀ Q t``, ``∇_S h`` and ``Δ_S h`` on the grid for a scalar h of this degree.
+
+        ``Q`` is the tangential Hessian of :meth:`hessian`, contracted with tangent vectors
+        t (n, 3) (real or complex): for tangent t only the covariant Hessian enters,
+        ``tᵀQt = t_θ² h_θθ + 2 t_θ t_φ (h_θφ − cotθ h_φ)/sinθ + t_φ² (h_φφ/sin²θ +
+        cotθ h_θ)`` with ``t_θ = t·ê_θ``, ``t_φ = t·ê_φ`` and, from the Laplacian,
+        ``h_θθ = Δ_S h − cotθ h_θ − h_φφ/sin²θ`` (the ê_θ, ê_φ derivatives along t bring the
+        cotθ terms; their x components are normal to t). Exact for the band-limited field,
+        from the grid's own tables (no auxiliary grids: :meth:`hessian` at degree 128 holds
+        about 140 MB of them).
+
+        Parameters
+        ----------
+        coeffs : array (ncoef,), real or complex
+        t : array (n, 3), tangent to the unit sphere at the grid points
+
+        Returns
+        -------
+        (tQt (n,), gradient (n, 3), laplacian (n,))
+        """
+        coeffs = np.asarray(coeffs)
+        t = np.asarray(t)
+        if coeffs.shape != (self.ncoef,):
+            raise ValueError(f"expected {self.ncoef} coefficients, got shape {coeffs.shape}")
+        if t.shape != (self.n, 3):
+            raise ValueError(f"t must have shape ({self.n}, 3), got {t.shape}")
+        flat, restore = self._split_columns(coeffs[:, None], self.ncoef)
+        dtab, stab = self._gradient_tables()
+        dstab, s2tab = self._hessian_tables()
+        m = np.arange(self.degree + 1, dtype=float)[:, None, None]
+
+        def grid(table, phi_order):
+            a, b = self._coeffs_to_fourier(flat, table)
+            if phi_order == 1:  # ∂φ: cos mφ -> −m sin mφ, sin mφ -> m cos mφ
+                a, b = m * b, -m * a
+            elif phi_order == 2:
+                a, b = -m * m * a, -m * m * b
+            return restore(self._fourier_to_grid(a, b))[:, 0]
+
+        h_t = grid(dtab, 0)  # ∂θ h
+        h_p = grid(stab, 1)  # (1/sinθ) ∂φ h
+        h_pp = grid(s2tab, 2)  # (1/sin²θ) ∂φφ h
+        h_tp = grid(dstab, 1)  # (1/sinθ) ∂θφ h
+        lap = restore(self._fourier_to_grid(*self._coeffs_to_fourier(
+            self.laplacian_eigenvalues()[:, None] * flat, self._plm)))[:, 0]
+        cot = np.repeat(self._cost / self._sint, self.nphi)
+        h_tt = lap - cot * h_t - h_pp
+        tt = np.sum(t * self._e_theta, axis=1)
+        tp = np.sum(t * self._e_phi, axis=1)
+        tqt = tt * tt * h_tt + 2.0 * tt * tp * (h_tp - cot * h_p) + tp * tp * (h_pp + cot * h_t)
+        grad = self._e_theta * h_t[:, None] + self._e_phi * h_p[:, None]
+        return tqt, grad, lap
 
     def laplacian_eigenvalues(self):
         """``−l(l+1)`` for each coefficient index (unit-sphere Laplace–Beltrami)."""

@@ -324,13 +324,11 @@ class Surface:
         if values.ndim != 1:
             raise ValueError(f"values must have shape (n,), got {values.shape}")
         dgrid = self._dgrid
-        ah = dgrid.analysis(values)
-        s = dgrid.gradient(ah)
-        qh = dgrid.hessian(ah)
-        lap_h = dgrid.synthesis(dgrid.laplacian_eigenvalues() * ah)
         g, u, w = self.grad_f, self.u, self._w
+        # gᵀQ_h g (g tangent: the covariant Hessian), ∇_S h and Δ_S h from one set of
+        # syntheses on this grid (SHGrid.hessian_along)
+        gqhg, s, lap_h = dgrid.hessian_along(dgrid.analysis(values), g)
         c = _dot(g, s) / w
-        gqhg = np.einsum("ki,kij,kj->k", g, qh, g)
         gqg = np.einsum("ki,kij,kj->k", g, self.hess_f, g)
         return (lap_h - c * self.lap_f + c * u * self._g2 / w - (gqhg - c * gqg) / w) / (u * u)
 

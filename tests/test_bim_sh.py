@@ -198,6 +198,29 @@ def test_hessian_of_polynomial(p, nlat, nphi):
         SHGrid(p, nphi=2 * p + 1).hessian(np.zeros(grid.ncoef))
 
 
+@pytest.mark.parametrize("p,nlat,nphi", [(4, None, None), (4, 9, 18), (9, None, None),
+                                         (32, 65, 130)])
+@pytest.mark.parametrize("cplx", [False, True])
+def test_hessian_along_matches_hessian(p, nlat, nphi, cplx):
+    # the covariant form tᵀQt (no auxiliary grids) against the Cartesian Hessian, the
+    # gradient and the Laplacian of every degree and order up to p (coefficients ~ 1/(1+l))
+    grid = SHGrid(p, nlat=nlat, nphi=nphi)
+    rng = np.random.default_rng(p)
+    a = rng.standard_normal(grid.ncoef) / (1.0 + grid.l_of)
+    t = rng.standard_normal((grid.n, 3))
+    t = t - grid.points * np.sum(t * grid.points, axis=1)[:, None]  # tangent
+    if cplx:
+        a, t = a * np.exp(0.3j), t * (1.0 + 0.2j)
+    tqt, grad, lap = grid.hessian_along(a, t)
+    want = np.einsum("ki,kij,kj->k", t, grid.hessian(a), t)
+    assert np.abs(tqt - want).max() < SH_HESSIAN_TOL * np.abs(want).max()
+    assert np.abs(grad - grid.gradient(a)).max() < SH_GRADIENT_TOL * np.abs(grad).max()
+    assert np.abs(lap - grid.synthesis(grid.laplacian_eigenvalues() * a)).max() \
+        < SH_HESSIAN_TOL * np.abs(lap).max()
+    with pytest.raises(ValueError, match="tangent|shape"):
+        grid.hessian_along(a, t[:-1])
+
+
 def test_upsampled_grid_projects_onto_degree_p():
     p, q = 6, 10
     rng = np.random.default_rng(3)
