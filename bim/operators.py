@@ -297,6 +297,12 @@ ASSEMBLY_GROUP = 1
 #: separate loops were 4-7% faster)
 ASSEMBLY_FUSED_GEOMETRY = True
 
+#: degree from which the assembly synthesises the shape on the rotated grids per block of
+#: targets (the kernel's buffer, :data:`ASSEMBLY_CHUNK_BYTES`) instead of for a whole target
+#: latitude at once: p = 64, 130 targets of 9: the three (8712, 130) arrays are 27 MB per
+#: worker; the peak resident size of a p = 64 prepare fell from 1.99 to 1.83 GB
+GEOMETRY_BLOCKS_MIN_DEGREE = 48
+
 #: smallest degree at which the GMRES layer products split their longitudes over threads
 PRODUCT_MIN_DEGREE = 24
 
@@ -881,16 +887,20 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             c = _wigner_lats([b[:p + 1] for b in blocks], a_z, transpose=True)  # shape at
             # the targets; the loop steps of the transforms whatever the group, so that
             # grouped, threaded and one-latitude assemblies give the same numbers
-            if ASSEMBLY_FUSED_GEOMETRY and m * nphi <= qd.FEW_COLUMNS:  # one fused
-                # synthesis in the worker's buffers
-                f_q, g_t, g_p = _synth_grad(rg_f, c, ws=ws)
-                rho = 1.0 + f_q
-            else:
-                few = False
-                rho = 1.0 + _synth(rg_f, rg_f.P, c, few).reshape(nq, m * nphi)
-                g_t = _synth(rg_f, rg_f.dP, c, few).reshape(nq, m * nphi)
-                g_p = _synth(rg_f, rg_f.Ps, m_of[:, None] * c[partner], few).reshape(
-                    nq, m * nphi)
+
+            def geometry(cols):
+                """ρ, ∂θρ, (1/sinθ)∂φρ (nq, targets) of the targets ``cols``."""
+                cc = c[:, cols]
+                if ASSEMBLY_FUSED_GEOMETRY and cc.shape[1] <= qd.FEW_COLUMNS:  # one fused
+                    # synthesis in the worker's buffers
+                    f_q, g_t, g_p = _synth_grad(rg_f, cc, ws=ws)
+                    return 1.0 + f_q, g_t, g_p
+                few, nt = False, cc.shape[1]
+                return (1.0 + _synth(rg_f, rg_f.P, cc, few).reshape(nq, nt),
+                        _synth(rg_f, rg_f.dP, cc, few).reshape(nq, nt),
+                        _synth(rg_f, rg_f.Ps, m_of[:, None] * cc[partner], few).reshape(nq, nt))
+
+            whole = None if p >= GEOMETRY_BLOCKS_MIN_DEGREE else geometry(slice(0, m * nphi))
             rho_t = rho_b[j0:j0 + m, :, 0].reshape(-1)
             t2 = time.perf_counter()
             for k0 in range(0, m * nphi, chunk):  # blocks of targets (bounded buffers)
@@ -898,10 +908,17 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 nb = ks.stop - ks.start
                 wt = WT[..., :ncols * nb] if nb < chunk else WT
                 ksb = KS[..., :nb] if double else KS
+                if whole is None:
+                    tg = time.perf_counter()
+                    rho, g_t, g_p = geometry(ks)
+                    tim["geometry"] += time.perf_counter() - tg
+                    cols = slice(0, nb)
+                else:
+                    (rho, g_t, g_p), cols = whole, ks
                 t3 = time.perf_counter()
                 layer_weights_t_serial(
-                    np.ascontiguousarray(rho_t[ks]), np.ascontiguousarray(rho[:, ks]),
-                    np.ascontiguousarray(g_t[:, ks]), np.ascontiguousarray(g_p[:, ks]), Wq,
+                    np.ascontiguousarray(rho_t[ks]), np.ascontiguousarray(rho[:, cols]),
+                    np.ascontiguousarray(g_t[:, cols]), np.ascontiguousarray(g_p[:, cols]), Wq,
                     np.ascontiguousarray(Q[ks]), frame, rg.nphi, double, wt, ksb, True)
                 t4 = time.perf_counter()
                 # adjoint transform on the rotated grid (one for all columns), then the

@@ -274,14 +274,21 @@ FUSED_COLUMNS = 4
 
 @lru_cache(maxsize=32)
 @_freeze
-def _stacked_tables(p, nlat, nphi, value):
-    """``[P;] dP; Ps`` of ``sphere_grid(p, nlat, nphi)`` stacked along the latitude axis
-    ((p+1, k·nlat, p+1), k = 3 or 2), and ``PT; dPT; PsT`` along the degree axis
-    ((p+1, 3(p+1), nlat))."""
+def _stacked_synthesis(p, nlat, nphi, value):
+    """``[P;] dP; Ps`` of ``sphere_grid(p, nlat, nphi)`` stacked along the latitude axis:
+    (p+1, k·nlat, p+1), k = 3 or 2 (cached on its own: :func:`_stacked_analysis` is used by
+    other callers)."""
     g = sphere_grid(p, nlat, nphi)
-    syn = np.ascontiguousarray(np.concatenate(([g.P] if value else []) + [g.dP, g.Ps], axis=1))
-    ana = np.ascontiguousarray(np.concatenate([g.PT, g.dPT, g.PsT], axis=1))
-    return syn, ana
+    return np.ascontiguousarray(np.concatenate(([g.P] if value else []) + [g.dP, g.Ps], axis=1))
+
+
+@lru_cache(maxsize=32)
+@_freeze
+def _stacked_analysis(p, nlat, nphi):
+    """``PT; dPT; PsT`` of ``sphere_grid(p, nlat, nphi)`` stacked along the degree axis:
+    (p+1, 3(p+1), nlat)."""
+    g = sphere_grid(p, nlat, nphi)
+    return np.ascontiguousarray(np.concatenate([g.PT, g.dPT, g.PsT], axis=1))
 
 
 def _both(p, a, ws=None):
@@ -308,7 +315,7 @@ def synth_grad(grid, a, value=True, ws=None):
     with them): many columns then stay clear of the page faults of fresh arrays."""
     p, nlat, nphi = grid.p, grid.nlat, grid.nphi
     B = a.shape[1]
-    T = _stacked_tables(p, nlat, nphi, value)[0]
+    T = _stacked_synthesis(p, nlat, nphi, value)
     k = T.shape[1] // nlat
     res = np.matmul(T, _both(p, a, ws),
                     out=_workspace(ws, "sg_res", (p + 1, k * nlat, 2 * B)))  # (m, k·nlat, 2B)
@@ -332,7 +339,7 @@ def _vsh_synth_fused(grid, vr, b, c):
     product and one DFT."""
     p, nlat, nphi = grid.p, grid.nlat, grid.nphi
     B = vr.shape[1]
-    T = _stacked_tables(p, nlat, nphi, True)[0]
+    T = _stacked_synthesis(p, nlat, nphi, True)
     res = np.matmul(T, _both(p, np.concatenate([vr, b, c], axis=1)))  # (m, 3nlat, 6B)
     B3 = 3 * B
     P_, D_, S_ = res[:, :nlat], res[:, nlat:2 * nlat], res[:, 2 * nlat:]
@@ -366,7 +373,7 @@ def _vsh_proj_fused(grid, g_r, tt, tp):
     E = _dft(p, nphi)[0]
     four = (E @ X.reshape(nphi, -1)).reshape(2, p + 1, nlat, 3 * B)
     both = np.concatenate([four[0], four[1]], axis=2)  # (m, nlat, 6B): cos, then sin
-    T = _stacked_tables(p, nlat, nphi, True)[1]
+    T = _stacked_analysis(p, nlat, nphi)
     res = np.matmul(T, both)  # (m, 3(p+1), 6B)
     B3 = 3 * B
     q = p + 1

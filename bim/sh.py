@@ -52,6 +52,13 @@ __all__ = ["SHGrid", "get_grid", "resample", "lm_index", "degree_order", "legend
            "gauss_legendre"]
 
 
+#: largest Legendre table (bytes) whose derived tables (d/dθ, /sinθ, /sin²θ) a grid keeps
+#: after first use; larger grids rebuild them per call (p = 64: the degree-128 geometry
+#: grid's four derived tables are 17 MB each, about a hundredth of a solve's time to rebuild,
+#: while the stored layer functionals fill the memory budget)
+DERIVED_TABLE_BYTES = 8e6
+
+
 def lm_index(l, m):
     """Coefficient index ``k = l*l + l + m`` of ``Y_lm`` (``|m| <= l``)."""
     l = np.asarray(l)
@@ -123,7 +130,8 @@ def _dtheta_table(table):
             out[m] -= 0.5 * up * table[m + 1]
     # entries l < m must stay exactly zero
     mask = np.arange(p + 1)[None, :] >= np.arange(p + 1)[:, None]
-    return out * mask[:, None, :]
+    out *= mask[:, None, :]
+    return out
 
 
 def _legendre_and_derivative(n, x):
@@ -411,10 +419,13 @@ class SHGrid:
         return restore(self._fourier_to_grid(acos, asin))
 
     def _gradient_tables(self):
-        if self._dplm is None:
-            self._dplm = _dtheta_table(self._plm)
-            self._plm_over_sint = self._plm / self._sint[None, :, None]
-        return self._dplm, self._plm_over_sint
+        """``dPbar/dθ`` and ``Pbar/sinθ`` (kept when small: :data:`DERIVED_TABLE_BYTES`)."""
+        if self._dplm is not None:
+            return self._dplm, self._plm_over_sint
+        out = _dtheta_table(self._plm), self._plm / self._sint[None, :, None]
+        if self._plm.nbytes <= DERIVED_TABLE_BYTES:
+            self._dplm, self._plm_over_sint = out
+        return out
 
     def gradient(self, coeffs):
         """Tangential gradient ∇_S on the unit sphere, Cartesian components.
@@ -472,11 +483,13 @@ class SHGrid:
 
     def _hessian_tables(self):
         """``dPbar/dθ / sinθ`` and ``Pbar / sin²θ`` (lazily; :meth:`hessian_along`)."""
-        if self._dplm_over_sint is None:
-            dtab, stab = self._gradient_tables()
-            self._dplm_over_sint = dtab / self._sint[None, :, None]
-            self._plm_over_sint2 = stab / self._sint[None, :, None]
-        return self._dplm_over_sint, self._plm_over_sint2
+        if self._dplm_over_sint is not None:
+            return self._dplm_over_sint, self._plm_over_sint2
+        dtab, stab = self._gradient_tables()
+        out = dtab / self._sint[None, :, None], stab / self._sint[None, :, None]
+        if self._plm.nbytes <= DERIVED_TABLE_BYTES:
+            self._dplm_over_sint, self._plm_over_sint2 = out
+        return out
 
     def hessian_along(self, coeffs, t):
         """``tᵀ Q t``, ``∇_S h`` and ``Δ_S h`` on the grid for a scalar h of this degree.
@@ -506,9 +519,8 @@ class SHGrid:
         if t.shape != (self.n, 3):
             raise ValueError(f"t must have shape ({self.n}, 3), got {t.shape}")
         flat, restore = self._split_columns(coeffs[:, None], self.ncoef)
-        dtab, stab = self._gradient_tables()
-        dstab, s2tab = self._hessian_tables()
         m = np.arange(self.degree + 1, dtype=float)[:, None, None]
+        sint = self._sint[None, :, None]
 
         def grid(table, phi_order):
             a, b = self._coeffs_to_fourier(flat, table)
@@ -518,10 +530,21 @@ class SHGrid:
                 a, b = -m * m * a, -m * m * b
             return restore(self._fourier_to_grid(a, b))[:, 0]
 
-        h_t = grid(dtab, 0)  # ∂θ h
-        h_p = grid(stab, 1)  # (1/sinθ) ∂φ h
-        h_pp = grid(s2tab, 2)  # (1/sin²θ) ∂φφ h
-        h_tp = grid(dstab, 1)  # (1/sinθ) ∂θφ h
+        if self._plm.nbytes <= DERIVED_TABLE_BYTES:  # small: the tables are kept
+            dtab, stab = self._gradient_tables()
+            dstab, s2tab = self._hessian_tables()
+            h_t, h_p = grid(dtab, 0), grid(stab, 1)
+            h_pp, h_tp = grid(s2tab, 2), grid(dstab, 1)
+        else:  # large: one derived table at a time, each dropped after use
+            tab = _dtheta_table(self._plm)
+            h_t = grid(tab, 0)  # ∂θ h
+            tab /= sint
+            h_tp = grid(tab, 1)  # (1/sinθ) ∂θφ h
+            tab = self._plm / sint
+            h_p = grid(tab, 1)  # (1/sinθ) ∂φ h
+            tab /= sint
+            h_pp = grid(tab, 2)  # (1/sin²θ) ∂φφ h
+            del tab
         lap = restore(self._fourier_to_grid(*self._coeffs_to_fourier(
             self.laplacian_eigenvalues()[:, None] * flat, self._plm)))[:, 0]
         cot = np.repeat(self._cost / self._sint, self.nphi)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.special import gamma, sph_harm_y
 
+from bim import sh
 from bim.sh import SHGrid, lm_index, resample
 
 # relative round-trip error ||analysis(synthesis(a)) - a|| / ||a|| (reached: ~1e-15 .. 5e-15)
@@ -219,6 +220,22 @@ def test_hessian_along_matches_hessian(p, nlat, nphi, cplx):
         < SH_HESSIAN_TOL * np.abs(lap).max()
     with pytest.raises(ValueError, match="tangent|shape"):
         grid.hessian_along(a, t[:-1])
+
+
+def test_hessian_along_large_grid_path(monkeypatch):
+    # above DERIVED_TABLE_BYTES the derived tables are built one at a time and dropped:
+    # the same numbers as the kept tables
+    grid = SHGrid(12, nlat=25, nphi=50)
+    rng = np.random.default_rng(2)
+    a = rng.standard_normal(grid.ncoef)
+    t = rng.standard_normal((grid.n, 3))
+    t = t - grid.points * np.sum(t * grid.points, axis=1)[:, None]
+    kept = grid.hessian_along(a, t)
+    monkeypatch.setattr(sh, "DERIVED_TABLE_BYTES", 0)
+    fresh = SHGrid(12, nlat=25, nphi=50)
+    for x, y in zip(fresh.hessian_along(a, t), kept):
+        assert np.array_equal(x, y)
+    assert fresh._dplm is None and fresh._dplm_over_sint is None  # nothing kept
 
 
 def test_upsampled_grid_projects_onto_degree_p():

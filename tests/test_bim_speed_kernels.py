@@ -135,3 +135,19 @@ def test_gmres_residual_from_its_products():
     x, hist, Ax = sv._gmres(A, M, b, sv.GMRES_TOL, 100)
     assert hist[-1] < sv.GMRES_TOL
     assert np.abs(Ax - A(x)).max() < RESIDUAL_TOL * np.linalg.norm(b)
+
+
+@pytest.mark.parametrize("odd", [False, True])
+def test_assembly_geometry_per_block(odd, monkeypatch):
+    """From GEOMETRY_BLOCKS_MIN_DEGREE the shape is synthesised on the rotated grids per
+    block of targets (the kernel's buffer), not per target latitude: the same functionals
+    (forced here at p = 10, with a buffer of 7 targets so that each latitude of 22 takes
+    several blocks, the last one short)."""
+    p = 10
+    a = speed_shape(p, 6, odd=odd)
+    monkeypatch.setattr(op, "ASSEMBLY_CHUNK_BYTES", 7 * 12 * 8 * 12 * 24 + 1)
+    ref = op.assemble_layers(a, p)
+    monkeypatch.setattr(op, "GEOMETRY_BLOCKS_MIN_DEGREE", 0)
+    got = op.assemble_layers(a, p)
+    for x, y in ((got.S_fun, ref.S_fun), (got.D_fun, ref.D_fun), (got.local, ref.local)):
+        assert _rel(x, y) < KERNEL_TOL
