@@ -1,9 +1,10 @@
 """The free-tension saddle-point product by the fused kernels of :mod:`bim._transforms`.
 
 :func:`fused_product` gathers, once per preparation, the contiguous tables and geometry the
-kernels read, and returns None where the fused path does not apply (complex shapes or
-vectors, mixed-precision storage from :data:`bim.operators.MIXED_MIN_DEGREE`): the caller
-then keeps the numpy path. :func:`apply_fused` is the product ``A x`` of
+kernels read, and returns None where the fused path does not apply (the λ = 1 Schur
+shortcut, mixed-precision storage from :data:`bim.operators.MIXED_MIN_DEGREE`): the caller
+then keeps the numpy path, as it does for vectors whose kind (real or complex) is not the
+shape's (:func:`applies`). :func:`apply_fused` is the product ``A x`` of
 :func:`bim.solver._full_ops` on the same unknowns, equal to it to rounding
 (tests/test_bim_transforms.py).
 """
@@ -22,7 +23,7 @@ FUSED_PRODUCT = True
 
 
 def _c(a):
-    return np.ascontiguousarray(a, dtype=float)
+    return np.ascontiguousarray(a)
 
 
 @lru_cache(maxsize=8)
@@ -56,8 +57,7 @@ def fused_product(P):
     if P._fused is not None:
         return P._fused or None
     ops = P.ops
-    ok = (FUSED_PRODUCT and not P.is_complex and not P.shortcut and ops.S_hi is None
-          and not np.iscomplexobj(ops.S_fun))
+    ok = FUSED_PRODUCT and not P.shortcut and ops.S_hi is None
     if not ok:
         P._fused = False
         return None
@@ -75,11 +75,17 @@ def fused_product(P):
     return P._fused
 
 
+def applies(fp, P, x):
+    """Whether the fused kernels take x: a fused preparation and x of the shape's kind (real
+    or complex; the kernels allocate in the dtype of the geometry)."""
+    return fp is not None and np.iscomplexobj(x) == P.is_complex
+
+
 def single_fused(fp, P, F):
-    """VSH coefficients (3, ncoef) of the single layer of the force F (n, 3) (real) on the
+    """VSH coefficients (3, ncoef) of the single layer of the force F (n, 3) on the
     geometry grid: :func:`bim.solver._single` by the fused kernels."""
     dens = tk.cart_analysis(_c(F), fp.w, fp.tabT_d, fp.E_d, fp.nphi_g).reshape(-1)
-    vals = np.empty((fp.nlat, fp.nphi, 3))
+    vals = np.empty((fp.nlat, fp.nphi, 3), dtype=dens.dtype)
     _layer(fp, P, fp.S, dens, 1.0, vals, False)
     return tk.vsh_analysis(vals, fp.points, fp.te, fp.tp, fp.tw, fp.tabT_v, fp.E_v,
                            fp.inv_sqrtL)
@@ -100,8 +106,8 @@ def _layer(fp, P, F, x, scale, out, accumulate):
 
 
 def apply_fused(fp, P, x, free):
-    """The saddle-point product ``A x`` of :func:`bim.solver._full_ops` (x real, (4·ncoef,))
-    by the fused kernels."""
+    """The saddle-point product ``A x`` of :func:`bim.solver._full_ops` (x (4·ncoef,), of
+    the shape's kind) by the fused kernels."""
     p, lam = P.degree, P.lam
     ncoef = (p + 1) ** 2
     nv = 3 * ncoef
@@ -111,7 +117,7 @@ def apply_fused(fp, P, x, free):
     cart = tk.csr_matvec(fp.indptr, fp.indices, fp.data, v.reshape(-1))
     dens = tk.tension_density(z, fp.tabs_z, fp.Et_z, fp.H, fp.N, fp.u, fp.e_t, fp.e_p, fp.w,
                               fp.tabT_d, fp.E_d).reshape(-1)
-    vals = np.empty((fp.nlat, fp.nphi, 3))
+    vals = np.empty((fp.nlat, fp.nphi, 3), dtype=dens.dtype)
     _layer(fp, P, fp.S, dens, 2.0, vals, False)
     if lam != 1.0:
         s = 2.0 * (1.0 - lam)

@@ -1,11 +1,11 @@
-"""Fused one-column transforms of the free-tension GMRES product (numba kernels, real data).
+"""Fused one-column transforms of the free-tension GMRES product (numba kernels).
 
 The matrix-free product of :func:`bim.solver._full_ops` applies, per Krylov vector, a chain
 of small spherical-harmonic transforms on the geometry grid and on the target grid around
 the two layer products. For one column each numpy step costs more in its call than in its
 arithmetic; these kernels run each stage of the chain as one call (the φ step as one BLAS
-product, ``np.dot``, the rest as loops) and are used for real data (the complex shapes keep
-the numpy path of :mod:`bim.quadrature`).
+product, ``np.dot``, the rest as loops). Real and complex data alike: the tables are real,
+and complex columns go through the φ step as their real view (:func:`_rdot`).
 
 Conventions (those of :mod:`bim.sh` and :mod:`bim.quadrature`, nothing new):
 
@@ -26,15 +26,30 @@ tests/test_bim_transforms.py compares each kernel with its numpy counterpart.
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
+
+
+def _rdot(E, X):
+    """``E @ X`` for a real table E and a real or complex (C-contiguous) X."""
+    return E @ X
+
+
+@overload(_rdot, inline="always")
+def _rdot_numba(E, X):
+    if isinstance(X.dtype, types.Complex):  # real-linear: on the real view of X
+        def impl(E, X):
+            return np.dot(E, X.view(np.float64)).view(np.complex128)
+        return impl
+    return lambda E, X: np.dot(E, X)
 
 
 @njit(cache=True, nogil=True)
 def _pad(a, q):
     """Cos and sin coefficients in the padded layout (m, c, l) from columns a (q², nc)."""
     nc = a.shape[1]
-    cp = np.zeros((q, nc, q))
-    sp = np.zeros((q, nc, q))
+    cp = np.zeros((q, nc, q), dtype=a.dtype)
+    sp = np.zeros((q, nc, q), dtype=a.dtype)
     for l in range(q):
         base = l * l + l
         for c in range(nc):
@@ -58,8 +73,8 @@ def _legendre_synth(tab, mode, cp, sp, four, col0):
             srow = sp[m, c]
             for i in range(nlat):
                 row = tab[m, i]
-                sc = 0.0
-                ss = 0.0
+                sc = 0.0 * crow[0]
+                ss = 0.0 * crow[0]
                 for l in range(m, q):
                     sc += row[l] * crow[l]
                     ss += row[l] * srow[l]
@@ -85,8 +100,8 @@ def _legendre_analysis(tabT, F, col0, nc, out, mode, sign):
             fs = F[q + m, j0:j0 + nlat]
             for l in range(m, q):
                 row = tabT[m, l]
-                sc = 0.0
-                ss = 0.0
+                sc = 0.0 * fc[0]
+                ss = 0.0 * fc[0]
                 for i in range(nlat):
                     sc += row[i] * fc[i]
                     ss += row[i] * fs[i]
@@ -105,8 +120,8 @@ def _legendre_analysis(tabT, F, col0, nc, out, mode, sign):
 def _analysis3(X, tabT_d, E_d):
     """Coefficients (3, qd²) of three weighted grid columns ``X[k, c·nlat + i]``."""
     qd = tabT_d.shape[0]
-    F = np.dot(E_d, X)  # (2qd, 3·nlat)
-    out = np.zeros((qd * qd, 3))
+    F = _rdot(E_d, X)  # (2qd, 3·nlat)
+    out = np.zeros((qd * qd, 3), dtype=X.dtype)
     _legendre_analysis(tabT_d, F, 0, 3, out, 0, 1.0)
     return out.T.copy()
 
@@ -117,7 +132,7 @@ def cart_analysis(Fn, w, tabT_d, E_d, nphi):
     geometry nodes (:func:`bim.operators.cart_analysis`: weights w, ``tabT_d`` (qd, qd,
     nlat) the transposed P table of degree qd − 1, ``E_d`` its φ table)."""
     nlat = tabT_d.shape[2]
-    X = np.empty((nphi, 3 * nlat))
+    X = np.empty((nphi, 3 * nlat), dtype=Fn.dtype)
     for i in range(nlat):
         for k in range(nphi):
             n = i * nphi + k
@@ -144,11 +159,11 @@ def tension_density(z, tabs, Et, H, N, u, e_t, e_p, w, tabT_d, E_d):
     zbar = a[0, 0] / np.sqrt(4.0 * np.pi)
     a[0, 0] = 0.0
     cp, sp = _pad(a, q)
-    four = np.empty((2 * q, 3 * nlat))
+    four = np.empty((2 * q, 3 * nlat), dtype=a.dtype)
     for t in range(3):
         _legendre_synth(tabs[t], 1 if t == 2 else 0, cp, sp, four, t * nlat)
-    g = np.dot(Et, four)  # (nphi, 3·nlat): value, ∂θ, (1/sinθ)∂φ
-    X = np.empty((nphi, 3 * nlat))
+    g = _rdot(Et, four)  # (nphi, 3·nlat): value, ∂θ, (1/sinθ)∂φ
+    X = np.empty((nphi, 3 * nlat), dtype=N.dtype)
     for i in range(nlat):
         for k in range(nphi):
             n = i * nphi + k
@@ -180,20 +195,20 @@ def constraint(cart, tabs, Et, a_t, a_p, w, tabT, E):
     q = tabT.shape[0]
     a = cart.reshape(3, qd * qd).T.copy()
     cp, sp = _pad(a, qd)
-    four = np.empty((2 * qd, 6 * nlat))
+    four = np.empty((2 * qd, 6 * nlat), dtype=a.dtype)
     _legendre_synth(tabs[0], 0, cp, sp, four, 0)
     _legendre_synth(tabs[1], 1, cp, sp, four, 3 * nlat)
-    g = np.dot(Et, four)  # (nphi, 6·nlat): ∂θ of the 3 components, then (1/sinθ)∂φ
-    X = np.empty((nphi, nlat))
+    g = _rdot(Et, four)  # (nphi, 6·nlat): ∂θ of the 3 components, then (1/sinθ)∂φ
+    X = np.empty((nphi, nlat), dtype=a_t.dtype)
     for i in range(nlat):
         for k in range(nphi):
             n = i * nphi + k
-            s = 0.0
+            s = 0.0 * a_t[n, 0]
             for c in range(3):
                 s += a_t[n, c] * g[k, c * nlat + i] + a_p[n, c] * g[k, (3 + c) * nlat + i]
             X[k, i] = s * w[n]
-    F = np.dot(E, X)
-    out = np.zeros((q * q, 1))
+    F = _rdot(E, X)
+    out = np.zeros((q * q, 1), dtype=X.dtype)
     _legendre_analysis(tabT, F, 0, 1, out, 0, 1.0)
     return out[:, 0].copy()
 
@@ -212,8 +227,9 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
     T, K = F.shape[0], F.shape[2]
     nst = T // nphi
     half = nlat // 2
-    xs = np.empty((3, K))
-    xp = np.empty((3, K))
+    xs = np.empty((3, K), dtype=x.dtype)
+    xp = np.empty((3, K), dtype=x.dtype)
+    zero = 0.0 * F[0, 0, 0] * x[0]
     for c in range(3):
         for n in range(K):
             xs[c, n] = scale * x[c * K + n]
@@ -223,8 +239,8 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
         j = t - k * nst
         inv = sym and j < half
         f = F[t]
-        a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = 0.0
-        b00 = b10 = b20 = b30 = b31 = b40 = b42 = b51 = b52 = 0.0
+        a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = zero
+        b00 = b10 = b20 = b30 = b31 = b40 = b42 = b51 = b52 = zero
         if inv:
             for n in range(K):
                 f0, f1, f2, f3, f4, f5 = f[0, n], f[1, n], f[2, n], f[3, n], f[4, n], f[5, n]
@@ -293,9 +309,9 @@ def add_local(cart, scale, tab, Et, local, out):
     nphi = Et.shape[0]
     a = cart.reshape(3, qd * qd).T.copy()
     cp, sp = _pad(a, qd)
-    four = np.empty((2 * qd, 3 * nlat))
+    four = np.empty((2 * qd, 3 * nlat), dtype=a.dtype)
     _legendre_synth(tab, 0, cp, sp, four, 0)
-    g = np.dot(Et, four)
+    g = _rdot(Et, four)
     for i in range(nlat):
         for k in range(nphi):
             v0 = scale * g[k, i]
@@ -314,7 +330,7 @@ def vsh_analysis(vals, points, e_t, e_p, w, tabT, E, inv_sqrtL):
     (nlat, nphi), ``inv_sqrtL`` (q²,) = 1/√(l(l + 1)), 0 at l = 0)."""
     q, nlat = tabT.shape[1], tabT.shape[3]
     nphi = E.shape[1]
-    X = np.empty((nphi, 3 * nlat))
+    X = np.empty((nphi, 3 * nlat), dtype=vals.dtype)
     for i in range(nlat):
         for k in range(nphi):
             v0, v1, v2 = vals[i, k, 0], vals[i, k, 1], vals[i, k, 2]
@@ -323,17 +339,17 @@ def vsh_analysis(vals, points, e_t, e_p, w, tabT, E, inv_sqrtL):
             X[k, nlat + i] = ww * (e_t[i, k, 0] * v0 + e_t[i, k, 1] * v1 + e_t[i, k, 2] * v2)
             X[k, 2 * nlat + i] = ww * (e_p[i, k, 0] * v0 + e_p[i, k, 1] * v1
                                        + e_p[i, k, 2] * v2)
-    F = np.dot(E, X)  # (2q, 3·nlat): radial, θ and φ components
-    r = np.zeros((q * q, 1))
-    psi = np.zeros((q * q, 1))
-    phi = np.zeros((q * q, 1))
+    F = _rdot(E, X)  # (2q, 3·nlat): radial, θ and φ components
+    r = np.zeros((q * q, 1), dtype=X.dtype)
+    psi = np.zeros((q * q, 1), dtype=X.dtype)
+    phi = np.zeros((q * q, 1), dtype=X.dtype)
     _legendre_analysis(tabT[0], F, 0, 1, r, 0, 1.0)
     # Ψ = dP·t_θ + (adjoint ∂φ) Ps·t_φ ; Φ = dP·t_φ − (adjoint ∂φ) Ps·t_θ
     _legendre_analysis(tabT[1], F, nlat, 1, psi, 0, 1.0)
     _legendre_analysis(tabT[2], F, 2 * nlat, 1, psi, 1, 1.0)
     _legendre_analysis(tabT[1], F, 2 * nlat, 1, phi, 0, 1.0)
     _legendre_analysis(tabT[2], F, nlat, 1, phi, 1, -1.0)
-    out = np.empty((3, q * q))
+    out = np.empty((3, q * q), dtype=X.dtype)
     for n in range(q * q):
         out[0, n] = r[n, 0]
         out[1, n] = psi[n, 0] * inv_sqrtL[n]
@@ -345,9 +361,9 @@ def vsh_analysis(vals, points, e_t, e_p, w, tabT, E, inv_sqrtL):
 def csr_matvec(indptr, indices, data, x):
     """``A x`` for a CSR matrix (indptr, indices, data) and a vector x."""
     nrow = indptr.shape[0] - 1
-    out = np.empty(nrow)
+    out = np.empty(nrow, dtype=x.dtype)
     for r in range(nrow):
-        s = 0.0
+        s = 0.0 * x[0]
         for j in range(indptr[r], indptr[r + 1]):
             s += data[j] * x[indices[j]]
         out[r] = s

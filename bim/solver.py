@@ -483,10 +483,9 @@ def prepare(surf, lam, quad_degree=None, geometry_degree=None, method="auto",
 # ------------------------------------------------------------------ operator pieces
 def _single(P, F):
     """VSH coefficients (3, ncoef) of S[F] for a force F (n_g, 3) on the geometry grid."""
-    if not np.iscomplexobj(F):
-        fused = _product.fused_product(P)
-        if fused is not None:
-            return _product.single_fused(fused, P, F)
+    fused = _product.fused_product(P)
+    if _product.applies(fused, P, F):
+        return _product.single_fused(fused, P, F)
     return P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, F).reshape(-1))
 
 
@@ -610,7 +609,7 @@ def _full_ops(P, free):
     fused = _product.fused_product(P)
 
     def apply_A(x):
-        if fused is not None and not np.iscomplexobj(x):  # one kernel call per stage
+        if _product.applies(fused, P, x):  # one kernel call per stage
             return _product.apply_fused(fused, P, x, free)
         v, z = x[:nv].reshape(3, ncoef).copy(), x[nv:]
         v[1:, 0] = 0.0
