@@ -833,6 +833,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
     # per target latitude by its worker (100 MB less at p = 64, about 10 ms per latitude)
     big = p >= MIXED_MIN_DEGREE
     wig = None if big else qd.grid_wigner(pd, p, nst)
+    wig_split = None if big else qd.grid_wigner_split(pd, p, nst)
     lats = list(range(nst))
     nlo = mixed_split(p)  # columns stored in double precision (the rest: single)
     low = np.complex64 if dtype is complex else np.float32
@@ -925,7 +926,8 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
                 # rotation back to the original frame: functionals on the density (and
                 # velocity) Cartesian coefficients, degree p + 1
                 if m == 1:  # the Wigner rotation fused into the Legendre step
-                    h = _proj_wigner_t(rg, wt, blocks[0], ws, folded=True)
+                    h = _proj_wigner_t(rg, wt, blocks[0] if wig_split is None
+                                       else wig_split[j0], ws, folded=True)
                     # one 2-D transpose (rows (c, k)), then contiguous row copies: 10x
                     # faster than storing the 3-D transpose into the strided destination
                     hT = qd._workspace(ws, "hT", (2 if dtype is complex else 1)

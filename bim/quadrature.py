@@ -507,14 +507,16 @@ def proj_wigner_t(grid, out, blocks, ws=None, folded=False):
         np.matmul(tableT[m, m:], F[pos[m]], out=rcos[m, m:])
         np.matmul(tableT[m, m:], F[pos[p + 1 + m]], out=rsin[m, m:])
     h = _workspace(ws, "h", ((p + 1) ** 2, B))
-    for l, D in enumerate(blocks):
-        # block rows m = −l..l: sin parts (|m| = l..1), then cos parts (m = 0..l)
-        s = slice(l * l, (l + 1) * (l + 1))
+    split = blocks if isinstance(blocks[0], tuple) else split_wigner(blocks)
+    for l, (Dss, Dcc) in enumerate(split):
+        # rows m = −l..l: sin parts (|m| = l..1) from the sin block, then cos parts
+        # (m = 0..l) from the cos block (a rotation about y keeps the two apart)
+        k = l * l
         if l == 0:
-            np.multiply(D[0, 0], rcos[0, 0], out=h[0])
+            np.multiply(Dcc[0, 0], rcos[0, 0], out=h[0])
             continue
-        np.matmul(D[:, l:], rcos[:l + 1, l], out=h[s])
-        h[s] += D[:, l - 1::-1] @ rsin[1:l + 1, l]
+        np.matmul(Dss, rsin[1:l + 1, l], out=h[k:k + l])
+        np.matmul(Dcc, rcos[:l + 1, l], out=h[k + l:k + 2 * l + 1])
     return h
 
 
@@ -662,7 +664,8 @@ def wigner_y(p, angles):
     degree l in the order m = −l..l. Built as ``U exp(iθJ_y)ᵀ U†`` from the spectral
     decomposition of the angular-momentum matrix J_y (exact integer eigenvalues), which is
     stable at every degree; per degree the factors are cached and the matrices at all
-    angles come from two real products.
+    angles come from two real products. The blocks between the sin (m < 0) and cos
+    (m >= 0) parts are exactly zero (:func:`split_wigner`).
     """
     angles = np.atleast_1d(np.asarray(angles, dtype=float))
     out = []
@@ -672,7 +675,13 @@ def wigner_y(p, angles):
         ph = np.exp(1j * angles[:, None] * w[None, :])  # (nang, n)
         Aph = A[None, :, :] * ph[:, None, :]
         D = Aph.real.reshape(-1, n) @ C.real - Aph.imag.reshape(-1, n) @ C.imag
-        out.append(np.ascontiguousarray(D.reshape(angles.size, n, n)))
+        D = np.ascontiguousarray(D.reshape(angles.size, n, n))
+        # the blocks between sin (rows/columns < l) and cos parts are zero (a rotation
+        # about y commutes with y -> −y, :func:`split_wigner`): set, not left at the
+        # rounding (<= 1e-14) of the products above
+        D[:, :l, l:] = 0.0
+        D[:, l:, :l] = 0.0
+        out.append(D)
     return out
 
 
@@ -687,6 +696,28 @@ def grid_wigner(p, lat_degree=None, count=None):
     n = lat + 1 if count is None else min(lat + 1, int(count))
     blocks = wigner_y(p, sphere_grid(lat).theta[:n])
     return [[b[j] for b in blocks] for j in range(n)]
+
+
+def split_wigner(blocks):
+    """The two diagonal blocks of each real Wigner matrix about y (list over l of
+    (2l+1, 2l+1), rows and columns m = −l..l): ``(D_ss, D_cc)``, D_ss (l, l) on the sin
+    parts ordered |m| = 1..l (columns) and |m| = l..1 (rows, as in the coefficient order),
+    D_cc (l+1, l+1) on the cos parts m = 0..l. A rotation about y commutes with the
+    reflection y -> −y, under which cos mφ is even and sin mφ odd, so the blocks between
+    them vanish (:func:`wigner_y` sets them to zero): dropping them halves the products
+    (tests/test_bim_speed_kernels.py)."""
+    out = []
+    for l, D in enumerate(blocks):
+        out.append((np.ascontiguousarray(D[:l, l - 1::-1]) if l else np.zeros((0, 0)),
+                    np.ascontiguousarray(D[l:, l:])))
+    return out
+
+
+@lru_cache(maxsize=8)
+@_freeze
+def grid_wigner_split(p, lat_degree=None, count=None):
+    """:func:`split_wigner` of each latitude's :func:`grid_wigner` blocks (cached)."""
+    return [split_wigner(b) for b in grid_wigner(p, lat_degree, count)]
 
 
 def apply_wigner(blocks, a, transpose):

@@ -14,10 +14,14 @@ from bim import operators as op
 from bim import quadrature as qd
 from bim import solver as sv
 from bim.force import tension_force
+from bim.sh import SHGrid
 
 # one product or transform against the same one in another summation order (rounding of
 # sums of a few thousand terms): measured <= 3.2e-15
 KERNEL_TOL = 1e-13
+# entries of the real Wigner matrices about y between cos and sin parts (exactly zero):
+# rounding of their construction, measured <= 9.8e-15 up to l = 65
+WIGNER_OFF_BLOCK_TOL = 3e-14
 # the solver's constraint and tension force against the surface's analysis-then-gradient
 # on the finer geometry grid (the same band-limited fields, other transforms): measured
 # <= 8.4e-15 relative (max over the grid, relative to the largest value)
@@ -151,3 +155,42 @@ def test_assembly_geometry_per_block(odd, monkeypatch):
     got = op.assemble_layers(a, p)
     for x, y in ((got.S_fun, ref.S_fun), (got.D_fun, ref.D_fun), (got.local, ref.local)):
         assert _rel(x, y) < KERNEL_TOL
+
+
+def test_wigner_about_y_keeps_cos_and_sin_apart():
+    """A rotation about y commutes with the reflection y -> −y (cos mφ even, sin mφ odd):
+    the real Wigner matrices are block diagonal. The products that build them leave
+    rounding in the off blocks (measured <= 9.8e-15 up to l = 65), which wigner_y sets to
+    zero; the rotations stay orthogonal, Y_l(Ry(θ)u) = D_l Y_l(u) holds at random points,
+    and the two blocks of split_wigner rebuild the rotation."""
+    angles = np.array([0.3, 1.2, 2.9])
+    blocks = qd.wigner_y(65, angles)
+    for l, D in enumerate(blocks):
+        w, A, C = qd._wigner_factors(l)
+        raw = np.real(A[None] * np.exp(1j * angles[:, None, None] * w[None, None, :]) @ C)
+        if l:
+            assert np.abs(raw[:, :l, l:]).max() < WIGNER_OFF_BLOCK_TOL
+            assert np.abs(raw[:, l:, :l]).max() < WIGNER_OFF_BLOCK_TOL
+            assert not D[:, :l, l:].any() and not D[:, l:, :l].any()
+        assert np.abs(np.einsum("aij,akj->aik", D, D) - np.eye(2 * l + 1)).max() < KERNEL_TOL
+    grid = SHGrid(12)
+    u = np.random.default_rng(3).standard_normal((7, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    c, s = np.cos(1.2), np.sin(1.2)
+    Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    Yu, Yr = grid.basis(u), grid.basis(u @ Ry.T)  # (7, ncoef)
+    for l in range(13):
+        k = slice(l * l, (l + 1) * (l + 1))
+        assert np.abs(Yr[:, k] - Yu[:, k] @ blocks[l][1].T).max() < KERNEL_TOL
+    j = 1
+    split = qd.split_wigner([b[j] for b in blocks[:13]])
+    a = np.random.default_rng(8).standard_normal((13 ** 2, 5))
+    want = qd.apply_wigner([b[j] for b in blocks[:13]], a, transpose=False)
+    # apply_wigner acts on coefficients in the order m = −l..l; the sin block's columns
+    # are |m| = 1..l, i.e. the reversed sin coefficients
+    got = np.empty_like(a)
+    for l, (Dss, Dcc) in enumerate(split):
+        k = l * l
+        got[k:k + l] = Dss @ a[k:k + l][::-1]
+        got[k + l:k + 2 * l + 1] = Dcc @ a[k + l:k + 2 * l + 1]
+    assert _rel(got, want) < KERNEL_TOL
