@@ -13,7 +13,9 @@ with an odd part (real, no inversion symmetry) and with a complex step 1e-20i al
 with a yardstick measured in the same run (the best of 5 products of two 1500×1500
 matrices on one BLAS thread), the process CPU time (least of the runs; on the shared
 machine less sensitive to other processes than the wall clock), the 1-minute load average
-and the peak resident memory; it adds a "speed" entry to data/bim_bench.json.
+and the peak resident memory (cumulative over the cases of the run, and for p ≥ 48 that of
+a fresh process making the real solve alone); it adds a "speed" entry to
+data/bim_bench.json.
 
 Writes data/bim_bench.json (or data/bim_solvers.json) with the machine and load, and
 out/bench.png (work-precision plot). OpenBLAS is limited to one thread unless
@@ -48,6 +50,30 @@ def _yardstick():
     from validation.bench import yardstick
 
     return yardstick()
+
+
+_FRESH = """
+import resource, sys, warnings
+sys.path.insert(0, {root!r})
+import bim
+from validation.bench import bench_shape
+surf = bim.Surface.from_function(bench_shape(0.2), {p})
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore", bim.ConvergenceWarning)
+    sol = bim.solve(surf, 5.0, 1.0, bim.SHEAR, method="gmres")
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, sol.iterations)
+"""
+
+
+def _fresh_peak(p):
+    """Peak resident memory (GB) of a fresh process that makes one real free-tension solve
+    of the bench shape at degree p (the issue's memory target: not the cumulative peak of
+    the --speed process, which keeps the tables of the earlier cases)."""
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _FRESH.format(root=ROOT, p=p)],
+                         capture_output=True, text=True, check=True).stdout.split()
+    return float(out[0])
 
 
 def speed(degrees):
@@ -101,6 +127,13 @@ def speed(degrees):
                   f"{parts[1]:.3f}, {parts[2]} it.; CPU {cpu:.3f} s, load "
                   f"{row['load_average']:.1f})  peak RSS so far {row['peak_rss_GB']:.2f} "
                   f"GB, estimate {row['estimate_GB']:.2f} GB", flush=True)
+    out["fresh_peak_rss_GB"] = {}
+    for p in degrees:
+        if p >= 48:  # where the memory target bites
+            out["fresh_peak_rss_GB"][str(p)] = gb = _fresh_peak(p)
+            print(f"p={p:3d} real, fresh process: peak RSS {gb:.3f} GB, estimate "
+                  f"{bim.solver.memory_estimate(p, 5.0, False, symmetric=True) / 1e9:.3f} GB",
+                  flush=True)
     return out
 
 
