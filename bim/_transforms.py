@@ -299,6 +299,89 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
                 out[js, ks, 2] = v2
 
 
+@njit(cache=True, nogil=True, fastmath=True)
+def _sym6_pass_c(f, xr, xi, K):
+    """The three values ``Σ_c F_ic x_c`` of one target for complex F given as its real view
+    f (6, 2K) (real and imaginary parts interleaved) and x as real and imaginary parts
+    (3, K): real arithmetic, 18 scalar sums."""
+    a0r = a1r = a2r = a3r = a4r = a5r = a6r = a7r = a8r = 0.0
+    a0i = a1i = a2i = a3i = a4i = a5i = a6i = a7i = a8i = 0.0
+    for n in range(K):
+        f0r, f1r, f2r = f[0, 2 * n], f[1, 2 * n], f[2, 2 * n]
+        f3r, f4r, f5r = f[3, 2 * n], f[4, 2 * n], f[5, 2 * n]
+        f0i, f1i, f2i = f[0, 2 * n + 1], f[1, 2 * n + 1], f[2, 2 * n + 1]
+        f3i, f4i, f5i = f[3, 2 * n + 1], f[4, 2 * n + 1], f[5, 2 * n + 1]
+        x0r, x1r, x2r = xr[0, n], xr[1, n], xr[2, n]
+        x0i, x1i, x2i = xi[0, n], xi[1, n], xi[2, n]
+        a0r += f0r * x0r - f0i * x0i
+        a0i += f0r * x0i + f0i * x0r
+        a1r += f1r * x1r - f1i * x1i
+        a1i += f1r * x1i + f1i * x1r
+        a2r += f2r * x2r - f2i * x2i
+        a2i += f2r * x2i + f2i * x2r
+        a3r += f3r * x0r - f3i * x0i  # xy on x
+        a3i += f3r * x0i + f3i * x0r
+        a4r += f3r * x1r - f3i * x1i  # xy on y
+        a4i += f3r * x1i + f3i * x1r
+        a5r += f4r * x0r - f4i * x0i  # xz on x
+        a5i += f4r * x0i + f4i * x0r
+        a6r += f4r * x2r - f4i * x2i  # xz on z
+        a6i += f4r * x2i + f4i * x2r
+        a7r += f5r * x1r - f5i * x1i  # yz on y
+        a7i += f5r * x1i + f5i * x1r
+        a8r += f5r * x2r - f5i * x2i  # yz on z
+        a8i += f5r * x2i + f5i * x2r
+    return (complex(a0r + a4r + a6r, a0i + a4i + a6i),
+            complex(a3r + a1r + a8r, a3i + a1i + a8i),
+            complex(a5r + a7r + a2r, a5i + a7i + a2i))
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def sym6_grid_c(Fv, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
+    """:func:`sym6_grid` for complex functionals, given as their real view Fv (nphi·nst, 6,
+    2K), and complex x, out: real arithmetic on the interleaved parts (numba's complex
+    products did not vectorise: 0.95 -> 0.75 ms at p = 16 in isolation), one pass over a
+    target's functionals per input (the inverted target's second pass reads them from the
+    cache)."""
+    T, K = Fv.shape[0], Fv.shape[2] // 2
+    nst = T // nphi
+    half = nlat // 2
+    xr = np.empty((3, K))
+    xi = np.empty((3, K))
+    pr = np.empty((3, K))
+    pi = np.empty((3, K))
+    for c in range(3):
+        for n in range(K):
+            v = scale * x[c * K + n]
+            xr[c, n] = v.real
+            xi[c, n] = v.imag
+            pr[c, n] = v.real * par[n]
+            pi[c, n] = v.imag * par[n]
+    for t in range(t0, t1):
+        k = t // nst
+        j = t - k * nst
+        v0, v1, v2 = _sym6_pass_c(Fv[t], xr, xi, K)
+        if accumulate:
+            out[j, k, 0] += v0
+            out[j, k, 1] += v1
+            out[j, k, 2] += v2
+        else:
+            out[j, k, 0] = v0
+            out[j, k, 1] = v1
+            out[j, k, 2] = v2
+        if sym and j < half:
+            js, ks = nlat - 1 - j, (k + nphi // 2) % nphi
+            v0, v1, v2 = _sym6_pass_c(Fv[t], pr, pi, K)
+            if accumulate:
+                out[js, ks, 0] += v0
+                out[js, ks, 1] += v1
+                out[js, ks, 2] += v2
+            else:
+                out[js, ks, 0] = v0
+                out[js, ks, 1] = v1
+                out[js, ks, 2] = v2
+
+
 @njit(cache=True, nogil=True)
 def add_local(cart, scale, tab, Et, local, out):
     """``out += local · v`` on the target grid (nlat, nphi, 3): v the grid values of the
