@@ -364,9 +364,9 @@ def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=
     nq = (q + 1) * (2 * q + 2)
     chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES * item // 8, 3 * 12 * nq * (2 * p + 2) * item)
     total += threads * chunk
-    # geometry grid (2p) surface and fields, rotated-grid and Wigner tables: ~ 150 p³
+    # geometry grid (2p) surface and fields, rotated-grid and Wigner tables: ~ 170 p³
     # doubles (fitted to the measured peaks at p = 48 and 64, docs/bim.md "Speed")
-    total += 150 * (p + 2) ** 3 * 8
+    total += 170 * (p + 2) ** 3 * 8
     if method == "direct":
         nsys = ncoef if (lam == 1.0 and lam1_shortcut) else 4 * ncoef
         total += 2 * nsys * nsys * item

@@ -13,9 +13,9 @@ with an odd part (real, no inversion symmetry) and with a complex step 1e-20i al
 with a yardstick measured in the same run (the best of 5 products of two 1500×1500
 matrices on one BLAS thread), the process CPU time (least of the runs; on the shared
 machine less sensitive to other processes than the wall clock), the 1-minute load average
-and the peak resident memory (cumulative over the cases of the run, and for p ≥ 48 that of
-a fresh process making the real solve alone); it adds a "speed" entry to
-data/bim_bench.json.
+and the peak resident memory in GB of 1e9 bytes (cumulative over the cases of the run, and
+for p ≥ 48 that of a fresh process making the real solve alone); it adds a "speed" entry
+to data/bim_bench.json.
 
 Writes data/bim_bench.json (or data/bim_solvers.json) with the machine and load, and
 out/bench.png (work-precision plot). OpenBLAS is limited to one thread unless
@@ -53,7 +53,7 @@ def _yardstick():
 
 
 _FRESH = """
-import resource, sys, warnings
+import sys, warnings
 sys.path.insert(0, {root!r})
 import bim
 from validation.bench import bench_shape
@@ -61,7 +61,9 @@ surf = bim.Surface.from_function(bench_shape(0.2), {p})
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", bim.ConvergenceWarning)
     sol = bim.solve(surf, 5.0, 1.0, bim.SHEAR, method="gmres")
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, sol.iterations)
+with open("/proc/self/status") as fh:  # VmHWM: this program's own peak (ru_maxrss keeps
+    hwm = [l for l in fh if l.startswith("VmHWM")][0]  # the parent's across fork/exec)
+print(int(hwm.split()[1]) * 1024 / 1e9, sol.iterations)
 """
 
 
@@ -119,7 +121,7 @@ def speed(degrees):
             row = dict(degree=p, kind=kind, seconds=best, cpu_seconds=cpu,
                        load_average=os.getloadavg()[0], prepare=parts[0], solve=parts[1],
                        iterations=parts[2], assembly_detail=parts[3],
-                       peak_rss_GB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
+                       peak_rss_GB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9,
                        estimate_GB=bim.solver.memory_estimate(
                            p, 5.0, s.is_complex, symmetric=P_sym) / 1e9)
             out["rows"].append(row)

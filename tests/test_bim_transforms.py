@@ -21,7 +21,7 @@ from validation.bench import bench_shape
 # p = 6..20, whole products at p = 9; real and complex)
 KERNEL_TOL = 1e-14
 # GMRES solves with the fused against the numpy product, both to the 1e-13 tolerance from
-# the same start: the Krylov paths differ by rounding only; measured <= 1.6e-15 (p = 12, 16)
+# the same start: the Krylov paths differ by rounding only; measured <= 2.1e-15 (p = 12, 16)
 SOLVE_TOL = 1e-14
 
 
