@@ -889,7 +889,7 @@ def assemble_layers(f_coeffs, p, q=None, double=True, symmetry="auto"):
             # the targets; the loop steps of the transforms whatever the group, so that
             # grouped, threaded and one-latitude assemblies give the same numbers
 
-            def geometry(cols):
+            def geometry(cols, c=c):
                 """ρ, ∂θρ, (1/sinθ)∂φρ (nq, targets) of the targets ``cols``."""
                 cc = c[:, cols]
                 if ASSEMBLY_FUSED_GEOMETRY and cc.shape[1] <= qd.FEW_COLUMNS:  # one fused

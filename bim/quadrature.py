@@ -30,10 +30,9 @@ integrals are written ``∫ [kernel·density·J |y − e_z|] / |y − e_z|``; :f
 returns the weights with the factor ``|y − e_z| = 2 sin(θ/2)`` already folded in.
 """
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
-
-import math
 
 import numpy as np
 

@@ -233,7 +233,7 @@ def test_hessian_along_large_grid_path(monkeypatch):
     kept = grid.hessian_along(a, t)
     monkeypatch.setattr(sh, "DERIVED_TABLE_BYTES", 0)
     fresh = SHGrid(12, nlat=25, nphi=50)
-    for x, y in zip(fresh.hessian_along(a, t), kept):
+    for x, y in zip(fresh.hessian_along(a, t), kept, strict=True):
         assert np.array_equal(x, y)
     assert fresh._dplm is None and fresh._dplm_over_sint is None  # nothing kept
 

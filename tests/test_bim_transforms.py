@@ -10,9 +10,9 @@ import pytest
 from _shapes import speed_shape
 
 import bim
-from bim import _product, _transforms as tk
+from bim import _product
+from bim import _transforms as tk
 from bim import operators as op
-from bim import quadrature as qd
 from bim import solver as sv
 from validation.bench import bench_shape
 
