@@ -209,6 +209,32 @@ def store_rotated(h, col0, k0, j0, c, s, partner, lo, hi, w):
 
 
 @njit(cache=True, nogil=True, fastmath=True)
+def sym6_sum(f, x):
+    """``(Σ_c F_0c x_c, Σ_c F_1c x_c, Σ_c F_2c x_c)`` of one target: f (6, K) its six
+    symmetric components (xx, yy, zz, xy, xz, yz) on K coefficients, x (3, K) the Cartesian
+    components' coefficients; nine sums in one pass (fastmath: any summation order)."""
+    K = f.shape[1]
+    a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = 0.0 * f[0, 0] * x[0, 0]
+    for n in range(K):
+        x0 = x[0, n]
+        x1 = x[1, n]
+        x2 = x[2, n]
+        f3 = f[3, n]
+        f4 = f[4, n]
+        f5 = f[5, n]
+        a00 += f[0, n] * x0
+        a10 += f[1, n] * x1
+        a20 += f[2, n] * x2
+        a30 += f3 * x0
+        a31 += f3 * x1
+        a40 += f4 * x0
+        a42 += f4 * x2
+        a51 += f5 * x1
+        a52 += f5 * x2
+    return a00 + a31 + a42, a30 + a10 + a52, a40 + a51 + a20
+
+
+@njit(cache=True, nogil=True, fastmath=True)
 def sym6_apply(F, X, t0, t1, out, accumulate):
     """Grid values of the stored symmetric layer functionals applied to Cartesian
     coefficients, for the targets ``t0 <= t < t1``.
@@ -217,35 +243,21 @@ def sym6_apply(F, X, t0, t1, out, accumulate):
     symmetric kernel functional on K coefficients; ``X`` (R, 3, B, K): R input sets of B
     columns of the Cartesian components' coefficients. ``out`` (T, R, 3, B):
     ``out[t, r, i, b] = Σ_c Σ_n F[t, (ic), n] X[r, c, b, n]`` (added to ``out`` with
-    ``accumulate``). One pass over F (the memory traffic of a product); the summation
-    order is free (fastmath), so the results agree with a BLAS product to rounding.
+    ``accumulate``). One pass over F (the memory traffic of a product; the R·B passes of
+    one target read it from the cache); the summation order is free (fastmath), so the
+    results agree with a BLAS product to rounding.
     """
-    R, B, K = X.shape[0], X.shape[2], X.shape[3]
+    R, B = X.shape[0], X.shape[2]
+    Xc = np.ascontiguousarray(X.transpose(0, 2, 1, 3))  # (R, B, 3, K): C-contiguous rows
     for t in range(t0, t1):
         for r in range(R):
             for b in range(B):
-                a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = 0.0 * F[t, 0, 0]
-                for n in range(K):
-                    x0 = X[r, 0, b, n]
-                    x1 = X[r, 1, b, n]
-                    x2 = X[r, 2, b, n]
-                    f3 = F[t, 3, n]
-                    f4 = F[t, 4, n]
-                    f5 = F[t, 5, n]
-                    a00 += F[t, 0, n] * x0
-                    a10 += F[t, 1, n] * x1
-                    a20 += F[t, 2, n] * x2
-                    a30 += f3 * x0
-                    a31 += f3 * x1
-                    a40 += f4 * x0
-                    a42 += f4 * x2
-                    a51 += f5 * x1
-                    a52 += f5 * x2
+                v0, v1, v2 = sym6_sum(F[t], Xc[r, b])
                 if accumulate:
-                    out[t, r, 0, b] += a00 + a31 + a42
-                    out[t, r, 1, b] += a30 + a10 + a52
-                    out[t, r, 2, b] += a40 + a51 + a20
+                    out[t, r, 0, b] += v0
+                    out[t, r, 1, b] += v1
+                    out[t, r, 2, b] += v2
                 else:
-                    out[t, r, 0, b] = a00 + a31 + a42
-                    out[t, r, 1, b] = a30 + a10 + a52
-                    out[t, r, 2, b] = a40 + a51 + a20
+                    out[t, r, 0, b] = v0
+                    out[t, r, 1, b] = v1
+                    out[t, r, 2, b] = v2

@@ -29,6 +29,8 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from ._kernels import sym6_sum
+
 
 def _rdot(E, X):
     """``E @ X`` for a real table E and a real or complex (C-contiguous) X."""
@@ -229,7 +231,6 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
     half = nlat // 2
     xs = np.empty((3, K), dtype=x.dtype)
     xp = np.empty((3, K), dtype=x.dtype)
-    zero = 0.0 * F[0, 0, 0] * x[0]
     for c in range(3):
         for n in range(K):
             xs[c, n] = scale * x[c * K + n]
@@ -237,66 +238,24 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
     for t in range(t0, t1):
         k = t // nst
         j = t - k * nst
-        inv = sym and j < half
-        f = F[t]
-        a00 = a10 = a20 = a30 = a31 = a40 = a42 = a51 = a52 = zero
-        b00 = b10 = b20 = b30 = b31 = b40 = b42 = b51 = b52 = zero
-        if inv:
-            for n in range(K):
-                f0, f1, f2, f3, f4, f5 = f[0, n], f[1, n], f[2, n], f[3, n], f[4, n], f[5, n]
-                x0, x1, x2 = xs[0, n], xs[1, n], xs[2, n]
-                y0, y1, y2 = xp[0, n], xp[1, n], xp[2, n]
-                a00 += f0 * x0
-                a10 += f1 * x1
-                a20 += f2 * x2
-                a30 += f3 * x0
-                a31 += f3 * x1
-                a40 += f4 * x0
-                a42 += f4 * x2
-                a51 += f5 * x1
-                a52 += f5 * x2
-                b00 += f0 * y0
-                b10 += f1 * y1
-                b20 += f2 * y2
-                b30 += f3 * y0
-                b31 += f3 * y1
-                b40 += f4 * y0
-                b42 += f4 * y2
-                b51 += f5 * y1
-                b52 += f5 * y2
-        else:
-            for n in range(K):
-                f3, f4, f5 = f[3, n], f[4, n], f[5, n]
-                x0, x1, x2 = xs[0, n], xs[1, n], xs[2, n]
-                a00 += f[0, n] * x0
-                a10 += f[1, n] * x1
-                a20 += f[2, n] * x2
-                a30 += f3 * x0
-                a31 += f3 * x1
-                a40 += f4 * x0
-                a42 += f4 * x2
-                a51 += f5 * x1
-                a52 += f5 * x2
-        v0, v1, v2 = a00 + a31 + a42, a30 + a10 + a52, a40 + a51 + a20
-        if accumulate:
-            out[j, k, 0] += v0
-            out[j, k, 1] += v1
-            out[j, k, 2] += v2
-        else:
-            out[j, k, 0] = v0
-            out[j, k, 1] = v1
-            out[j, k, 2] = v2
-        if inv:
-            js, ks = nlat - 1 - j, (k + nphi // 2) % nphi
-            v0, v1, v2 = b00 + b31 + b42, b30 + b10 + b52, b40 + b51 + b20
-            if accumulate:
-                out[js, ks, 0] += v0
-                out[js, ks, 1] += v1
-                out[js, ks, 2] += v2
-            else:
-                out[js, ks, 0] = v0
-                out[js, ks, 1] = v1
-                out[js, ks, 2] = v2
+        v0, v1, v2 = sym6_sum(F[t], xs)
+        _put(out, j, k, v0, v1, v2, accumulate)
+        if sym and j < half:  # the second pass reads F[t] from the cache
+            v0, v1, v2 = sym6_sum(F[t], xp)
+            _put(out, nlat - 1 - j, (k + nphi // 2) % nphi, v0, v1, v2, accumulate)
+
+
+@njit(cache=True, nogil=True)
+def _put(out, j, k, v0, v1, v2, accumulate):
+    """``out[j, k] = (v0, v1, v2)`` (``+=`` with ``accumulate``)."""
+    if accumulate:
+        out[j, k, 0] += v0
+        out[j, k, 1] += v1
+        out[j, k, 2] += v2
+    else:
+        out[j, k, 0] = v0
+        out[j, k, 1] = v1
+        out[j, k, 2] = v2
 
 
 @njit(cache=True, nogil=True, fastmath=True)
@@ -361,25 +320,10 @@ def sym6_grid_c(Fv, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
         k = t // nst
         j = t - k * nst
         v0, v1, v2 = _sym6_pass_c(Fv[t], xr, xi, K)
-        if accumulate:
-            out[j, k, 0] += v0
-            out[j, k, 1] += v1
-            out[j, k, 2] += v2
-        else:
-            out[j, k, 0] = v0
-            out[j, k, 1] = v1
-            out[j, k, 2] = v2
+        _put(out, j, k, v0, v1, v2, accumulate)
         if sym and j < half:
-            js, ks = nlat - 1 - j, (k + nphi // 2) % nphi
             v0, v1, v2 = _sym6_pass_c(Fv[t], pr, pi, K)
-            if accumulate:
-                out[js, ks, 0] += v0
-                out[js, ks, 1] += v1
-                out[js, ks, 2] += v2
-            else:
-                out[js, ks, 0] = v0
-                out[js, ks, 1] = v1
-                out[js, ks, 2] = v2
+            _put(out, nlat - 1 - j, (k + nphi // 2) % nphi, v0, v1, v2, accumulate)
 
 
 @njit(cache=True, nogil=True)
