@@ -1,9 +1,9 @@
 """The fused one-column kernels of bim._transforms against the numpy transforms they
-replace, stage by stage and as the whole free-tension product, at every degree the solver
-uses them (GMRES: p >= 10; small p too, the kernels do not care), for shapes with and
-without the inversion symmetry, λ = 0, 0.5, 1 (no double layer), 5, free and prescribed
-tension, real and complex shapes; and the solves with the fused product against the numpy
-product."""
+replace, stage by stage (p = 6, 11, 16: even and odd degrees, below and in the GMRES range)
+and as the whole free-tension product (p = 9), for shapes with and without the inversion
+symmetry, λ = 0, 0.5, 1 (no double layer), 5, free and prescribed tension, real and
+complex shapes; and the GMRES solves with the fused product against the numpy product
+(p = 12, 16)."""
 
 import numpy as np
 import pytest
