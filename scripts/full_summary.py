@@ -43,23 +43,6 @@ def _fmt(v, spec=".3f"):
     return "—" if v is None else format(v, spec)
 
 
-def _fixed_slope(deltas, values, errors, slope):
-    """``λ − s/ε = o + c·ε`` by least squares (unweighted), with the error of o: the point
-    errors propagated through the estimator, combined in quadrature with the model error
-    (the change of o when a c2·ε² term is added: the truncation of the fit itself).
-    Returns (o, c, error of o, model error of o)."""
-    e = np.sqrt(np.asarray(deltas, float))
-    y = np.asarray(values, float) - slope / e
-    A = np.stack([np.ones_like(e), e], axis=1)
-    P = np.linalg.pinv(A)
-    o, c = P @ y
-    point = float(np.sqrt(np.sum((P[0] * np.asarray(errors, float)) ** 2)))
-    A3 = np.stack([np.ones_like(e), e, e * e], axis=1)
-    o3 = (np.linalg.pinv(A3) @ y)[0]
-    model = float(abs(o3 - o))
-    return float(o), float(c), float(np.hypot(point, model)), model
-
-
 def _slope(x, y, mask):
     """Least-squares slope of log y against log x over ``mask`` (None below two points)."""
     if mask.sum() < 2:
@@ -69,7 +52,12 @@ def _slope(x, y, mask):
 
 def main(argv=None):
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.full import closed_form_slopes, fit_inverse_eps, lambda_cinf_from_scans
+    from validation.full import (
+        closed_form_slopes,
+        fit_fixed_slope,
+        fit_inverse_eps,
+        lambda_cinf_from_scans,
+    )
     from validation.tasks import lambda_c_point
 
     c0, ci = _load("full_lambda_c0.json"), _load("full_cainf.json")
@@ -125,9 +113,9 @@ def main(argv=None):
         v = [p["lambda_c"] for p in pts]
         err = [max(p["error"] or 0.0, 1e-6) for p in pts]
         free = fit_inverse_eps(d, v, err)
-        o, c, oe, om = _fixed_slope(d, v, err, slopes[key])
+        o, c, oe, om = fit_fixed_slope(d, v, slopes[key], err)
         red_same = fit_inverse_eps(d, [p["reduced"] for p in pts])
-        ro = _fixed_slope(d, [p["reduced"] for p in pts], [0.0] * len(d), slopes[key])[0]
+        ro = fit_fixed_slope(d, [p["reduced"] for p in pts], slopes[key])[0]
         fits[key] = {"free": {k: free[k] for k in ("slope", "offset", "eps_coeff",
                                                    "slope_error_points", "offset_error_points",
                                                    "slope_error_residual",

@@ -40,13 +40,6 @@ def _limit(limit, kbs, values):
     return float(np.polyfit(np.array(kbs), np.array(values), len(kbs) - 1)[-1])
 
 
-def _fixed_slope_offset(deltas, values, slope):
-    e = np.sqrt(np.asarray(deltas, float))
-    y = np.asarray(values, float) - slope / e
-    A = np.stack([np.ones_like(e), e], axis=1)
-    return float((np.linalg.pinv(A) @ y)[0])
-
-
 def markdown(res):
     lines = ["# The reduced model with the f4 part of the excess area in its constraint", "",
              f"Stored results of `{res['command']}` ({res['seconds']:.0f} s of task time, "
@@ -104,7 +97,7 @@ def sentences(res):
 def main(argv=None):
     from reduced.stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.full import closed_form_slopes
+    from validation.full import closed_form_slopes, fit_fixed_slope
     from validation.sweep import add_sweep_arguments, sweeper_from_args
     from validation.termwise import constraint_lambda_c
 
@@ -158,9 +151,8 @@ def main(argv=None):
             o[con] = {"small_delta": fit_small_delta([r["delta"] for r in small],
                                                      [r[con] for r in small])["three_term"]
                       ["offset"],
-                      "fixed_slope": _fixed_slope_offset([r["delta"] for r in fit],
-                                                         [r[con] for r in fit],
-                                                         slopes[key])}
+                      "fixed_slope": fit_fixed_slope([r["delta"] for r in fit],
+                                                     [r[con] for r in fit], slopes[key])[0]}
         fx = summary["fits"][key]["fixed_slope"]
         o.update(full=fx["offset"], full_error=fx["offset_error"],
                  reduced_stored=summary.get("reduced_small_delta_fit", {}).get(key, {})

@@ -51,6 +51,26 @@ def test_fit_inverse_eps_is_exact_on_its_model_and_needs_three_points():
         full.fit_inverse_eps(d[:2], y[:2])
 
 
+def test_fit_fixed_slope_is_exact_on_its_model_and_measures_its_truncation():
+    d = np.array([0.01, 0.02, 0.05, 0.1])
+    e = np.sqrt(d)
+    s = 4.7754
+    o, c, err, model = full.fit_fixed_slope(d, s / e - 0.67 + 3.0 * e, s)
+    assert abs(o + 0.67) < 1e-12 and abs(c - 3.0) < 1e-12 and model < 1e-12
+    # an ε² term the fit lacks: the model error is the change of o when it is added, which
+    # recovers the exact offset here
+    y = s / e - 0.67 + 3.0 * e + 5.0 * d
+    o, c, err, model = full.fit_fixed_slope(d, y, s)
+    assert abs(o - model * np.sign(o + 0.67) + 0.67) < 1e-10 and err == model
+    # point errors propagate through the estimator (linear in the errors)
+    sigma = np.full(d.size, 1e-3)
+    _, _, err2, _ = full.fit_fixed_slope(d, s / e + 1.0 + e, s, sigma)
+    P = np.linalg.pinv(np.stack([np.ones_like(e), e], axis=1))
+    assert abs(err2 - 1e-3 * np.sqrt(np.sum(P[0] ** 2))) < 1e-15
+    with pytest.raises(ValueError, match="two"):
+        full.fit_fixed_slope(d[:1], y[:1], s)
+
+
 def test_extrapolate_limit_equals_bims_critical_lambda_limit(monkeypatch):
     """The task-split limit gives what bim.stability.critical_lambda_limit gives."""
     from bim import stability

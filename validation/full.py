@@ -46,6 +46,7 @@ __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "full_lambda_c_kappa", "full_branch_scan", "reduced_branch_scan", "scan_crossing",
            "lambda_cinf_from_scans",
            "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
+           "fit_fixed_slope",
            "closed_form_slopes", "lambda_c_study", "angle_study", "SHORT_STUDY",
            "short_study", "short_study_markdown", "study_markdown",
            "plot_lambda_c_full", "plot_angles", "QUICK_STUDY", "FULL_STUDY"]
@@ -552,6 +553,30 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
         for n in names:
             out[f"{n}_error_window"] = None
     return out
+
+
+def fit_fixed_slope(deltas, values, slope, errors=None):
+    """Least-squares fit ``λ_c − s/ε = o + c·ε`` (ε = √Δ) with the slope s fixed (the closed
+    form), unweighted.
+
+    Returns ``(o, c, error of o, model error of o)``: the error combines in quadrature the
+    point errors propagated through the estimator (``errors``; none: 0) with the model
+    error, the change of o when a c2·ε² term is added (the truncation of the fit itself;
+    needs three points, else 0).
+    """
+    e = np.sqrt(np.asarray(deltas, float))
+    y = np.asarray(values, float) - slope / e
+    if e.size < 2:
+        raise ValueError("the fit o + c*eps needs at least two excess areas")
+    P = np.linalg.pinv(np.stack([np.ones_like(e), e], axis=1))
+    o, c = P @ y
+    err = np.zeros_like(e) if errors is None else np.asarray(errors, float)
+    point = float(np.sqrt(np.sum((P[0] * err) ** 2)))
+    model = 0.0
+    if e.size >= 3:
+        o3 = (np.linalg.pinv(np.stack([np.ones_like(e), e, e * e], axis=1)) @ y)[0]
+        model = float(abs(o3 - o))
+    return float(o), float(c), float(np.hypot(point, model)), model
 
 
 def scan_crossing(scan):
