@@ -25,6 +25,15 @@ def _rsqrt(z):
     return 1.0 / np.sqrt(z)
 
 
+@njit(inline="always")
+def _half_angle(a, b):
+    """``(|z|, t)`` for z = a + ib with ``t = sqrt((|z| + |a|)/2)``: the magnitude of the
+    larger part of sqrt z (its real part for a >= 0, its imaginary part otherwise), the
+    step :func:`_sqrt_numba` and :func:`_rsqrt_numba` share."""
+    m = np.sqrt(a * a + b * b)
+    return m, np.sqrt(0.5 * (m + abs(a)))
+
+
 @overload(_sqrt, inline="always")
 def _sqrt_numba(z):
     """Complex z = a + ib: ``t = sqrt((|z| + a)/2)``, ``sqrt z = t + i b/(2t)`` for a >= 0
@@ -33,13 +42,11 @@ def _sqrt_numba(z):
     if isinstance(z, types.Complex):
         def impl(z):
             a, b = z.real, z.imag
-            m = np.sqrt(a * a + b * b)
+            t = _half_angle(a, b)[1]
             if a >= 0.0:
-                t = np.sqrt(0.5 * (m + a))
                 if t == 0.0:
                     return complex(0.0, b)
                 return complex(t, 0.5 * b / t)
-            t = np.sqrt(0.5 * (m - a))
             return complex(0.5 * abs(b) / t, np.copysign(t, b))
         return impl
     return lambda z: np.sqrt(z)
@@ -52,11 +59,9 @@ def _rsqrt_numba(z):
     if isinstance(z, types.Complex):
         def impl(z):
             a, b = z.real, z.imag
-            m = np.sqrt(a * a + b * b)
+            m, t = _half_angle(a, b)
             if a >= 0.0:
-                t = np.sqrt(0.5 * (m + a))
                 return complex(t / m, -0.5 * b / (t * m))
-            t = np.sqrt(0.5 * (m - a))
             return complex(0.5 * abs(b) / (t * m), -np.copysign(t, b) / m)
         return impl
     return lambda z: 1.0 / np.sqrt(z)

@@ -224,8 +224,9 @@ def sym6_grid(F, x, par, nlat, nphi, sym, scale, out, accumulate, t0, t1):
     only, so disjoint ranges may run in parallel threads).
     ``sym``: only the northern nst latitudes are stored, the inverted target
     (nlat − 1 − j, k + nphi/2) of j < nlat // 2 sees the input signed by ``par`` (K,)
-    (:func:`bim.operators._lon_signs`). One pass over F, as
-    :func:`bim._kernels.sym6_apply`."""
+    (:func:`bim.operators._lon_signs`). The nine sums of :func:`bim._kernels.sym6_sum`
+    per input; an inverted target's second pass reads F[t] from the cache, so F is read
+    from memory once."""
     T, K = F.shape[0], F.shape[2]
     nst = T // nphi
     half = nlat // 2
