@@ -1,6 +1,6 @@
 """Spectral boundary-integral Galerkin solver for a vesicle in a linear Stokes flow.
 
-Public interface (see /work/shared/spec/API.md): :class:`Surface`, :class:`SHGrid`,
+Public interface (see docs/interface.md): :class:`Surface`, :class:`SHGrid`,
 :func:`solve`, :class:`Solution`, the membrane forces, and the layer-operator assembly.
 """
 

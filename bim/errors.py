@@ -1,4 +1,4 @@
-"""Exceptions of the dynamics (API.md, "Dynamics of the full equations")."""
+"""Exceptions of the dynamics (docs/interface.md, "Dynamics of the full equations")."""
 
 __all__ = ["EvolutionError", "NoSteadyState"]
 
@@ -13,7 +13,7 @@ class EvolutionError(RuntimeError):
         self.cause = cause
 
 
-class NoSteadyState(RuntimeError):  # noqa: N818 (API.md name)
+class NoSteadyState(RuntimeError):  # noqa: N818 (docs/interface.md name)
     """No tank-treading state was found (beyond the fold, or Newton failing).
 
     ``residual`` is the smallest relative residual Newton reached and ``history`` the

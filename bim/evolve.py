@@ -1,4 +1,4 @@
-"""Time evolution of the full equations, ``∂t f = v·n`` (MATH.md §7, §11; API.md "Dynamics").
+"""Time evolution of the full equations, ``∂t f = v·n`` (docs/conventions.md §7, §11; docs/interface.md "Dynamics").
 
 State and right-hand side
 -------------------------
@@ -199,7 +199,7 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
         Final time > 0 (time unit 1/γ̇).
     tension_mean : None or float
         None: free tension (the physical dynamics, area conserved); a number: prescribed mean
-        tension Z̄ (MATH.md §6; the area is then not conserved).
+        tension Z̄ (docs/conventions.md §6; the area is then not conserved).
     rtol, atol : float
         Local-error tolerance of the adaptive steps: ``‖e‖₂ <= atol + rtol ‖c_{l≥1}‖₂``.
     dt : float, optional

@@ -1,7 +1,7 @@
 """Imposed linear flows of the solver: ``u∞(X) = G X`` with a traceless 3x3 gradient ``G``.
 
 The reduced model has its own (:func:`reduced.flows.simple_shear`): ``bim`` imports neither
-``reduced`` nor ``validation`` (API.md, layering).
+``reduced`` nor ``validation`` (docs/interface.md, layering).
 """
 
 import numpy as np

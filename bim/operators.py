@@ -4,7 +4,7 @@ Surface ``R(x) = x ρ(x)``, ``ρ = 1 + f``, f of degree p. Exact pointwise geome
 coefficients of f: ``N dA = ρ(ρ x − ∇_S ρ) d²x`` and ``J = dA/d²x = ρ sqrt(ρ² + |∇_S ρ|²)``
 (∇_S the tangential gradient on the unit sphere; no conjugation, so complex f works).
 
-Operators (MATH.md §5, r = R(x) − R(x')):
+Operators (docs/conventions.md §5, r = R(x) − R(x')):
 
 * ``S[σ](x) = ∫ G(r)·σ(x') dA'``, ``G_ij = (δ_ij/r + r_i r_j/r³)/(8π)``;
 * ``D[v](x) = PV∫ K_ijk(r) v_j(x') N_k(x') dA'``, ``K_ijk = (3/4π) r_i r_j r_k/r⁵``, computed as

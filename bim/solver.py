@@ -1,12 +1,12 @@
 """Spectral Galerkin boundary-integral solver for a vesicle in a linear Stokes flow.
 
-Equation (MATH.md §5), for the membrane velocity v on ``R(x) = x(1 + f(x))``:
+Equation (docs/conventions.md §5), for the membrane velocity v on ``R(x) = x(1 + f(x))``:
 
     (1+λ) v = 2 u∞(R) + 2 S[F] + 2(1−λ) D[v],   u∞(X) = G X,
     F = κ·bending_force + tension_force(Z),
 
-with local inextensibility ``∫ Y_kl J div_Σ v d²x = 0`` (MATH.md §6) and the kinematics
-``∂t f = v·n``, ``n = x − ∇_S f/(1+f)`` (MATH.md §7).
+with local inextensibility ``∫ Y_kl J div_Σ v d²x = 0`` (docs/conventions.md §6) and the kinematics
+``∂t f = v·n``, ``n = x − ∇_S f/(1+f)`` (docs/conventions.md §7).
 
 Discretisation: v in vector spherical harmonics of degree ≤ p (:mod:`bim.quadrature`), Z in
 scalar harmonics of degree ≤ p, Galerkin tests of the same spaces; layer operators from
@@ -1211,7 +1211,7 @@ def _outputs(P, surf, v, z):
     ncoef = (p + 1) ** 2
     vel = op.vsh_synthesis(P.out_grid, v)
     dfdt = np.sum(vel * surf.n_raw, axis=1)
-    # a-posteriori check (MATH.md §7): the exact solution conserves the volume
+    # a-posteriori check (docs/conventions.md §7): the exact solution conserves the volume
     w = surf.grid.weights * surf.u**2
     scale = np.sum(np.abs(w * dfdt))
     vol_defect = float(abs(np.sum(w * dfdt)) / scale) if scale > 0 else 0.0

@@ -7,7 +7,7 @@ under the inversion and the reflection z -> −z, so the classes do not couple; 
 
 * class 0 (even, even): the TT block. The dynamics conserves V and A, so the Jacobian maps
   into the tangent space of the manifold and its two normal directions carry no dynamics
-  (MATH.md §11): the spectrum on the manifold is that of ``Tᵀ J T``, T an orthonormal basis
+  (docs/conventions.md §11): the spectrum on the manifold is that of ``Tᵀ J T``, T an orthonormal basis
   of the complement of the gradients of V and A.
 * classes 2 and 3 (odd under inversion) hold the rigid translations ``δf = e·n``
   (n = x − ∇_S f/(1+f), the kinematic normal): x and y in class 2 (in shear a displacement
@@ -273,7 +273,7 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
                       lo[1][5])
         say(f"bracket p={pc}: lam={lam_new:.4g} g={'none' if r is None else f'{r[0]:.3e}'}")
         # step control: the corrector must stay close to the predictor, else the step may
-        # have jumped to another branch (MATH.md §11: several steady states near λ_c)
+        # have jumped to another branch (docs/conventions.md §11: several steady states near λ_c)
         if r is not None and len(states) >= 2:
             c = r[4].surface.coeffs
             jump = np.linalg.norm(c - guess) / max(np.linalg.norm(c - states[-1][1]), 1e-300)
@@ -433,7 +433,7 @@ KAPPA_BAR_CAINF = (4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4)
 
 def critical_lambda_limit(excess_area, degree, limit, kappa_bars=None, **kwargs):
     """λ_c in the limits Ca → 0 (``limit="ca0"``, κ → ∞) or Ca → ∞ (``"cainf"``, κ → 0⁺),
-    taken as the reduced model takes them (MATH.md §11), by extrapolation in κ.
+    taken as the reduced model takes them (docs/conventions.md §11), by extrapolation in κ.
 
     Ca → 0: λ_c(κ̄) = λ_∞ + A/κ̄² through the two largest κ̄ of ``kappa_bars`` (default
     :data:`KAPPA_BAR_CA0`); the error estimate is the change of the extrapolated value when

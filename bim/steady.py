@@ -1,6 +1,6 @@
 """Steady tank-treading (TT) states of the full equations, by Newton's method.
 
-Problem (MATH.md §11). Find the shape coefficients c (degree p) with ``∂t f = 0`` on the
+Problem (docs/conventions.md §11). Find the shape coefficients c (degree p) with ``∂t f = 0`` on the
 manifold ``V = 4π/3``, ``A = 4π + Δ``. The free-tension dynamics conserves V and A, so the
 Jacobian of ∂t f has two (near) null directions, along the family of steady states of other
 (V, A); the equations solved are therefore the residual projected onto the tangent space of
@@ -26,7 +26,7 @@ one complex solve each. The first Newton solves run at a lower degree, where the
 cheap; the degree-p iterations start from it (Broyden updates), the higher-degree unknowns
 being preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
 
-Branch. Several steady states coexist (MATH.md §11); Newton starts from the leading-order
+Branch. Several steady states coexist (docs/conventions.md §11); Newton starts from the leading-order
 shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`) and otherwise
 follows the TT branch from there by continuation (in κ, then in λ); where Newton from the
 leading-order shape is not trusted (Δ above :data:`DELTA_ENTRY`), the branch is entered by
@@ -153,7 +153,7 @@ def to_manifold(coeffs, p, excess_area, maxiter=30, tol=1e-14):
 def leading_order_shape(excess_area, lam, p, flow=None):
     """The leading-order TT shape: f2 in the shear plane, ``f2 ∝ (x·e)² − (x·e⊥)²`` with the
     long axis e at the small-deformation angle ``ψ = π/4 − √Δ (23λ+32)/(16√(30π))``
-    (MATH.md §11; for another planar flow, the extensional axis of its strain), brought
+    (docs/conventions.md §11; for another planar flow, the extensional axis of its strain), brought
     onto the manifold by :func:`to_manifold`. Returns the coefficients (ncoef,)."""
     G = SHEAR if flow is None else np.asarray(flow, dtype=float)
     S = 0.5 * (G + G.T)
@@ -400,7 +400,7 @@ def direct_lambda(excess_area):
     """Largest λ at which Newton starts from the leading-order shape: where its angle
     ``π/4 − √Δ (23λ+32)/(16√(30π))`` is still :data:`DIRECT_ANGLE` (above it the
     leading-order shape is far from the TT state and Newton may land on another steady
-    state, MATH.md §11)."""
+    state, docs/conventions.md §11)."""
     room = (np.pi / 4 - DIRECT_ANGLE) * 16 * np.sqrt(30 * np.pi) / np.sqrt(excess_area)
     return max(0.0, (room - 32.0) / 23.0)
 
@@ -568,7 +568,7 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
               chord_maxiter=chord_maxiter)
     if guess is None and (lam0, kappa0) != (lam, kappa):
         # far from the leading-order regime the projected equations have other solutions
-        # (MATH.md §11; at large κ spurious ones with ∂t f along the manifold normals and
+        # (docs/conventions.md §11; at large κ spurious ones with ∂t f along the manifold normals and
         # an eigenvalue ∝ κ): follow the TT branch from (λ0, κ0) instead
         return _branch(excess_area, lam, kappa, p, None if flow is None else G, lam0,
                        kappa0, **kw)

@@ -1,6 +1,6 @@
 """The deformed membrane: a radial graph ``R(x) = x (1 + f(x))`` over the unit sphere.
 
-Conventions (MATH.md §2, §4)
+Conventions (docs/conventions.md §2, §4)
 ----------------------------
 * ``u = 1 + f``, ``g = ∇_S f`` (tangential gradient on the unit sphere, Cartesian).
 * Unnormalised outward normal ``n = x − g/u`` (the kinematic normal: ``∂t f = v·n``),

@@ -2,7 +2,7 @@
 
 The highest integrand is a degree-6 term times a degree-4 test harmonic (degree 10); the
 cubature used (:data:`CUBATURE_DEGREE` = 12) integrates it exactly, so these projections are exact
-up to rounding. Derivatives are formal (MATH.md §3): ``∂_i`` acts on ``f2 = xᵀAx``,
+up to rounding. Derivatives are formal (docs/conventions.md §3): ``∂_i`` acts on ``f2 = xᵀAx``,
 ``E2 = ½xᵀSx`` and the quartic ``f4`` as polynomials of x ∈ R³, evaluated on ``|x| = 1``.
 """
 

@@ -1,6 +1,6 @@
 """Tables 1 and 2 of the paper (λ_c0, λ_c∞ fits) and the entry points of the validation CLI.
 
-``tables()`` and ``lambda_c()`` return plain JSON-serialisable dicts (keys per shared/spec/API.md).
+``tables()`` and ``lambda_c()`` return plain JSON-serialisable dicts (keys per docs/interface.md).
 Fits: ``λ_c = slope/ε + offset`` by least squares over the Δ range reported with it (``"linear"``),
 and the asymptotic form ``λ_c = slope/ε + offset + c·ε`` over all computed Δ (``"asymptotic"``):
 λ_c(Δ) is curved, so the straight-line values depend on the range.
@@ -167,7 +167,7 @@ def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
     lambda_c_map : callable, optional
         ``lambda_c_map(points) -> [(lambda_c, kind), ...]`` for a list of
         ``(delta, ca, omega_in_f4)`` computed with ``coeffs``: every point at once, e.g. in
-        parallel (:mod:`validation.sweep`); by default they are computed here one by one.
+        parallel (:mod:`validation.engine.sweep`); by default they are computed here one by one.
     """
     from tqdm import tqdm
 

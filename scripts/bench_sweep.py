@@ -7,7 +7,7 @@ Measured side by side in one run (``python scripts/bench_sweep.py [--quick] [--j
 2. the reduced model's Δ = 0.43 phase diagram (one task per Ca column) serial against 2
    workers;
 3. the overhead per task of the scheduler and of the store, from tasks that do nothing
-   (:func:`validation.sweep.probe_task`);
+   (:func:`validation.engine.sweep.probe_task`);
 4. the projected wall time of the full-equation Tables 1 and 2 on 64 cores: a PROJECTION, since
    the full-equation λ_c tasks do not exist yet. It multiplies the measured cost of one full
    solve by the number of solves one λ_c point is assumed to need (stated in the output), and
@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from validation.store import clear_code_version_cache, code_version
+from validation.engine.store import clear_code_version_cache, code_version
 
 CODE = ("bim", "reduced", "validation")
 
@@ -65,7 +65,7 @@ def _warm():
 
 
 def speedup_rows(quick):
-    from validation.sweep import Sweeper
+    from validation.engine.sweep import Sweeper
     from validation.tasks import sweep_coefficients, sweep_phase_diagram
 
     lams = list(np.round(np.linspace(0.25, 10.0, 16), 4))
@@ -111,7 +111,7 @@ def speedup_rows(quick):
 
 
 def overhead_rows(n=400):
-    from validation.sweep import Sweeper, probe_task
+    from validation.engine.sweep import Sweeper, probe_task
 
     inputs = [{"x": float(i)} for i in range(n)]
     bare, t_bare = _timed(lambda: [probe_task(**kw) for kw in inputs])

@@ -18,7 +18,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import bim  # noqa: E402
 from reduced.stability import tt_state  # noqa: E402
-from validation.projection import ShapeState, shape_function  # noqa: E402
+from validation.bridge.projection import ShapeState, shape_function  # noqa: E402
 
 DELTA, LAM, CA = 0.04, 5.0, 10.0
 

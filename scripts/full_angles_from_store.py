@@ -67,7 +67,7 @@ class FromData(StoredOnly):
             for r in c["rows"]:
                 kw = {"delta": r["delta"], "lam": r["lam"], "ca": r["ca"],
                       "degree": an["degree"], "check": False}
-                self.found[("validation.full.full_tt_angle", json.dumps(kw, sort_keys=True))] \
+                self.found[("validation.studies.full.full_tt_angle", json.dumps(kw, sort_keys=True))] \
                     = {"inclination": r["full"], "f2_inclination": r["full_f2"],
                        "tail": r["tail"], "residual": r["residual"]}
         self.curve_rows = {}
@@ -99,8 +99,8 @@ class FromData(StoredOnly):
 
 
 def main(argv=None):
-    from validation.full import FULL_STUDY, angle_study
-    from validation.sweep import add_sweep_arguments
+    from validation.studies.full import FULL_STUDY, angle_study
+    from validation.engine.sweep import add_sweep_arguments
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("source", nargs="?", default=None, metavar="STORE",
@@ -137,8 +137,8 @@ def complete(args, st):
     """``--complete``: see the module docstring."""
     import time
 
-    from validation.full import angle_study
-    from validation.sweep import sweeper_from_args
+    from validation.studies.full import angle_study
+    from validation.engine.sweep import sweeper_from_args
 
     with open(args.data) as fh:
         old = json.load(fh)
@@ -150,9 +150,9 @@ def complete(args, st):
                          curve_deltas=st["curve_deltas"], curve_cas=st["curve_cas"],
                          curve_n=st["curve_n"], curve_degree=st.get("curve_degree"))
         stats = dict(real.stats)
-    from validation.full import full_branch_scan
-    from validation.store import code_version
-    from validation.sweep import DEFAULT_DEPS
+    from validation.studies.full import full_branch_scan
+    from validation.engine.store import code_version
+    from validation.engine.sweep import DEFAULT_DEPS
 
     deps = getattr(full_branch_scan, "sweep_deps", DEFAULT_DEPS)
     version = code_version(deps(None) if callable(deps) else deps)  # of the curves run now
@@ -171,8 +171,8 @@ def complete(args, st):
 
 def _write(args, result, what):
     """Write ``--data``, ``out/full_angles.md`` and ``out/full_tt_angle.png``."""
-    from validation.full import plot_angles, study_markdown
-    from validation.output import to_jsonable
+    from validation.studies.full import plot_angles, study_markdown
+    from validation.engine.output import to_jsonable
 
     with open(args.data, "w") as fh:
         json.dump(to_jsonable(result), fh, indent=1)

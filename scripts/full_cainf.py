@@ -3,7 +3,7 @@ reduced model's λ_c∞, with the leading eigenvalues along it.
 
 At small κ̄ the leading complex pair of the TT state lies within ~1e-4 of the imaginary axis
 (docs/dynamics.md), so λ_c∞ is a sign change of a small Re σ. This scan records Re σ(λ) and
-Re σ/κ̄ at several κ̄, degrees and Δ (one :func:`validation.full.full_branch_scan` task per
+Re σ/κ̄ at several κ̄, degrees and Δ (one :func:`validation.studies.full.full_branch_scan` task per
 (Δ, κ̄, p), through the sweep layer): whether Re σ/κ̄ has a limit as κ̄ → 0 and as p grows
 decides whether the full equations' λ_c∞ is well posed, and the crossings give it.
 Writes ``data/full_cainf.json`` and ``out/full_cainf.png``.
@@ -73,8 +73,8 @@ def _classes(args):
 def _run(args, argv, fn, inputs, key, reduced, t0, desc, old=None):
     """Run the tasks through the sweep layer and write ``args.data``; ``old`` (a stored result,
     ``--merge``): its entries of the (Δ, κ̄, p) not computed now are kept."""
-    from validation.output import command_history, history, merge_rows, to_jsonable
-    from validation.sweep import sweeper_from_args
+    from validation.engine.output import command_history, history, merge_rows, to_jsonable
+    from validation.engine.sweep import sweeper_from_args
 
     with sweeper_from_args(args) as sw:
         found = sw.map(fn, inputs, desc=desc)
@@ -97,7 +97,7 @@ def _run(args, argv, fn, inputs, key, reduced, t0, desc, old=None):
 
 
 def critical(args, argv):
-    from validation.full import full_lambda_c_kappa
+    from validation.studies.full import full_lambda_c_kappa
     from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
@@ -119,7 +119,7 @@ def critical(args, argv):
 
 
 def replot(args):
-    from validation.full import reduced_branch_scan
+    from validation.studies.full import reduced_branch_scan
 
     with open(args.data) as fh:
         result = json.load(fh)
@@ -136,8 +136,8 @@ def replot(args):
 
 
 def main(argv=None):
-    from validation.full import full_branch_scan
-    from validation.sweep import add_sweep_arguments
+    from validation.studies.full import full_branch_scan
+    from validation.engine.sweep import add_sweep_arguments
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -157,7 +157,7 @@ def main(argv=None):
     add_sweep_arguments(ap).set_defaults(store=os.path.join(ROOT, "out", "full_cainf_store"))
     ap.add_argument("--critical", action="store_true",
                     help="instead of scans, bim.critical_lambda at each (Δ, κ̄, p) "
-                         "(validation.full.full_lambda_c_kappa, the TT block), as 'points'; "
+                         "(validation.studies.full.full_lambda_c_kappa, the TT block), as 'points'; "
                          "default --data data/full_cainf_critical.json")
     ap.add_argument("--classes", nargs="+", default=["0"],
                     help="the symmetry classes monitored (default the TT block 0; 'all': "
@@ -167,7 +167,7 @@ def main(argv=None):
                          "computed in this run (wall_seconds summed, commands listed)")
     ap.add_argument("--replot", action="store_true",
                     help="no full solves: read --data, add the reduced model's Re σ/κ̄ along "
-                         "the same λ (validation.full.reduced_branch_scan) and replot")
+                         "the same λ (validation.studies.full.reduced_branch_scan) and replot")
     args = ap.parse_args(argv)
     args.data = args.data or os.path.join(ROOT, "data", "full_cainf_critical.json"
                                           if args.critical else "full_cainf.json")

@@ -1,4 +1,4 @@
-"""Where the Ca → ∞ gap in λ_c comes from, part by part (issue 9 b; validation.termwise).
+"""Where the Ca → ∞ gap in λ_c comes from, part by part (issue 9 b; validation.studies.termwise).
 
 On the reduced model's shape space (degrees 0, 2, 4) the full equations and the reduced model
 are each split into six pieces (flow, mean tension and bending parts of the degree-2 and
@@ -32,7 +32,7 @@ def _fmt(x, spec="+.3f"):
 
 
 def markdown(result):
-    from validation.termwise import SWAP_DIRECTIONS
+    from validation.studies.termwise import SWAP_DIRECTIONS
 
     summ = {float(k): v for k, v in result["summary"].items()}
     deltas = sorted(summ)
@@ -180,8 +180,8 @@ def write_outputs(args, result):
 
 
 def main(argv=None):
-    from validation.sweep import add_sweep_arguments, sweeper_from_args
-    from validation.termwise import PIECES, hybrid_lambda_c, swap_summary, swap_tasks
+    from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
+    from validation.studies.termwise import PIECES, hybrid_lambda_c, swap_summary, swap_tasks
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--deltas", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])

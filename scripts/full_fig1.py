@@ -1,6 +1,6 @@
 """Fig. 1 at Δ = 0.43 from the full equations beside the reduced model (issue 9 c).
 
-Runs :func:`validation.fig1.run_fig1` through the sweep layer (a dask LocalCluster by default,
+Runs :func:`validation.studies.fig1.run_fig1` through the sweep layer (a dask LocalCluster by default,
 ``--serial``, ``--workers N`` or ``--scheduler ADDRESS``) with a resumable result store (default
 ``out/full_fig1_store``): an interrupted run resumes where it stopped. Writes
 ``data/full_fig1.json`` (with the command that remakes it, the machine and the per-task
@@ -45,9 +45,9 @@ def _task_seconds(result):
 def _border_from_store(store_dir, settings):
     """The newest stored result of each border task, whatever the code version it was keyed
     with, and the code versions used (the border is expensive; an edit elsewhere in bim/ or
-    validation/full.py changes every key)."""
-    from validation.fig1 import border_inputs
-    from validation.store import ResultStore, canonical_inputs
+    validation/studies/full.py changes every key)."""
+    from validation.studies.fig1 import border_inputs
+    from validation.engine.store import ResultStore, canonical_inputs
 
     store = ResultStore(store_dir)
     want = [canonical_inputs(kw) for kw in border_inputs(settings)]
@@ -57,7 +57,7 @@ def _border_from_store(store_dir, settings):
             value, prov = store.read(k)
         except Exception:  # noqa: BLE001 - a corrupt entry is skipped
             continue
-        if prov.get("fn") != "validation.full.full_lambda_c_kappa":
+        if prov.get("fn") != "validation.studies.full.full_lambda_c_kappa":
             continue
         inp = canonical_inputs(prov.get("inputs", {}))
         for i, w in enumerate(want):
@@ -74,9 +74,9 @@ def _border_from_store(store_dir, settings):
 
 
 def main(argv=None):
-    from validation.fig1 import FIG1_STUDY, QUICK_FIG1, run_fig1
-    from validation.output import to_jsonable
-    from validation.sweep import add_sweep_arguments, sweeper_from_args
+    from validation.studies.fig1 import FIG1_STUDY, QUICK_FIG1, run_fig1
+    from validation.engine.output import to_jsonable
+    from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a smoke run (QUICK_FIG1)")
@@ -94,7 +94,7 @@ def main(argv=None):
     data = args.data or (os.path.join(ROOT, "out", "full_fig1_quick.json") if args.quick
                          else os.path.join(ROOT, "data", "full_fig1.json"))
     if args.from_data:
-        from validation.fig1 import fig1_markdown, plot_fig1
+        from validation.studies.fig1 import fig1_markdown, plot_fig1
 
         with open(data) as fh:
             result = json.load(fh)

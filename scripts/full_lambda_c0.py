@@ -11,7 +11,7 @@ each fit then uses, at each Δ, the row of the highest degree, and the p error o
 change from the next lower degree there.
 
 For Δ = 0.01, 0.02, 0.05 and each degree, λ_c at κ̄ = 25, 50, 100
-(validation.full.KAPPA_BAR_CA0; TT block monitored, tasks of validation.full, run through
+(validation.studies.full.KAPPA_BAR_CA0; TT block monitored, tasks of validation.studies.full, run through
 the sweep layer with a resumable store), extrapolated in 1/κ̄² to Ca → 0. Then fits
 λ_c0 = s/ε + o + c·ε with the slope free and with the slope fixed at its closed form
 16/23·√(10π), at each degree; the change between the two degrees is the p error. Writes
@@ -50,15 +50,15 @@ def fixed_slope_fit(deltas, values, slope):
 
 
 def main(argv=None):
-    from validation.full import (
+    from validation.studies.full import (
         KAPPA_BAR_CA0,
         closed_form_slopes,
         extrapolate_limit,
         fit_inverse_eps,
         full_lambda_c_kappa,
     )
-    from validation.output import merge_rows
-    from validation.sweep import add_sweep_arguments, sweeper_from_args
+    from validation.engine.output import merge_rows
+    from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -4,8 +4,8 @@ At each Δ and each limit (Ca → 0 as κ̄ = 100, Ca → ∞ as κ̄ = 0.004, a
 state of the full equations is solved at λ = 0.9 × the reduced model's λ_c (the part of the
 branch that λ_c depends on) at increasing degrees p (the first by following the branch, each
 next one by Newton from the state of the degree below), and its top-degree tail
-(:func:`validation.full.shape_tail`: fraction of the deformation's L2 norm in the two top
-degrees) is recorded against :data:`validation.full.TAIL_TOL`. The ladder stops at the first
+(:func:`validation.studies.full.shape_tail`: fraction of the deformation's L2 norm in the two top
+degrees) is recorded against :data:`validation.studies.full.TAIL_TOL`. The ladder stops at the first
 resolved degree, or at ``--max-degree``. Writes ``data/full_resolution.json``.
 
     python scripts/full_resolution.py [--deltas ...] [--degrees 6 8 10 12 16 24 32]
@@ -27,7 +27,7 @@ CASES = {"ca0": 100.0, "cainf": 0.004, "ca10": None}
 
 
 def _write(args, rows, tail_tol, seconds, argv, old=None):
-    from validation.output import command_history
+    from validation.engine.output import command_history
 
     command = "python scripts/full_resolution.py " + " ".join(argv or sys.argv[1:])
     if old is not None:  # --merge: the stored rows of the (case, Δ) not in this run stay
@@ -43,7 +43,7 @@ def _write(args, rows, tail_tol, seconds, argv, old=None):
 
 def main(argv=None):
     import bim
-    from validation.full import TAIL_TOL, shape_tail
+    from validation.studies.full import TAIL_TOL, shape_tail
     from validation.tasks import lambda_c_point
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

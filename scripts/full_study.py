@@ -1,7 +1,7 @@
 """The full-equation study of issue 9: λ_c0, λ_c∞ against Δ and the TT inclination, from the
 full equations, the reduced model and LOT, with the paper's Tables 1 and 2.
 
-Runs :func:`validation.full.run_study` through the sweep layer (a dask LocalCluster by
+Runs :func:`validation.studies.full.run_study` through the sweep layer (a dask LocalCluster by
 default, ``--serial``, or ``--scheduler ADDRESS``), with a resumable result store (default
 ``out/full_study_store``): an interrupted run resumes where it stopped. Writes
 ``data/full_study.json`` (with the command that remakes it and the machine) and, under
@@ -27,9 +27,9 @@ sys.path.insert(0, ROOT)
 
 
 def main(argv=None):
-    from validation.full import FULL_STUDY, QUICK_STUDY, run_study
-    from validation.output import to_jsonable
-    from validation.sweep import add_sweep_arguments, sweeper_from_args
+    from validation.studies.full import FULL_STUDY, QUICK_STUDY, run_study
+    from validation.engine.output import to_jsonable
+    from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="the short version (as make run)")

@@ -52,7 +52,7 @@ def _slope(x, y, mask):
 
 def main(argv=None):
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.full import (
+    from validation.studies.full import (
         closed_form_slopes,
         fit_fixed_slope,
         fit_inverse_eps,
@@ -252,7 +252,7 @@ def main(argv=None):
             x = v["shifts"].get(direction, {}).get(name)
             return "—" if x is None else f"{x[0]:+.2f} ({100 * x[1]:.0f}%)"
 
-        lines += ["", "Ca → ∞, the gap part by part (`validation.termwise`, shape degrees ≤ 4, "
+        lines += ["", "Ca → ∞, the gap part by part (`validation.studies.termwise`, shape degrees ≤ 4, "
                       f"hydrodynamic degree {terms['hydro_degree']}, κ̄ = "
                       f"{terms['kappa_bar']:g}; shift of λ_c∞ and share of the gap):", "",
                   "| Δ | reduced | full | gap | constraint into reduced | constraint out of "
@@ -333,7 +333,7 @@ def plot(path, parts, fits, red_asym, paper):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from validation.full import closed_form_slopes
+    from validation.studies.full import closed_form_slopes
 
     slopes = closed_form_slopes()
     fig, grid = plt.subplots(2, 2, figsize=(11, 8.5))

@@ -1,7 +1,7 @@
 """Make validation/data/coefficients_reference.json: every coefficient from the full solver.
 
-Runs the Cauchy-integral extraction (validation.extraction) at several viscosity contrasts,
-then recovers the integer numerators over the printed denominators (validation.rational).
+Runs the Cauchy-integral extraction (validation.bridge.extraction) at several viscosity contrasts,
+then recovers the integer numerators over the printed denominators (validation.bridge.rational).
 Usage: ``python scripts/make_reference_coefficients.py [--degree 10]`` (about 1 minute, 2 cores).
 """
 
@@ -15,8 +15,8 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from validation.extraction import bim_sampler, extract  # noqa: E402
-from validation.rational import INTEGER_TOL, recover_numerators  # noqa: E402
+from validation.bridge.extraction import bim_sampler, extract  # noqa: E402
+from validation.bridge.rational import INTEGER_TOL, recover_numerators  # noqa: E402
 
 LAMS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0]
 

@@ -2,9 +2,9 @@
 
 The reduced model fixes Z0 by d/dt N = 0 with ``N = 2∫f2² − (2ε/3)∫f2³``, the excess area
 Δ/ε² to relative O(ε). The exact area has, at the next order, the f4 terms
-``ε²(9∫f4² − 2∫f2² f4)`` (validation.termwise, tested against the exact area). This script
+``ε²(9∫f4² − 2∫f2² f4)`` (validation.studies.termwise, tested against the exact area). This script
 computes λ_c0 and λ_c∞ of the reduced model with and without them (constraints "reduced" and
-"reduced+f4" of :class:`validation.termwise.Hybrid`; no full solve), with the reduced model's
+"reduced+f4" of :class:`validation.studies.termwise.Hybrid`; no full solve), with the reduced model's
 own limits in κ̄ (reduced.stability.KAPPA_BAR_CA0 / KAPPA_BAR_CAINF), fits the offsets
 (small-Δ asymptotics on reduced.tables.SMALL_DELTAS; slope fixed to the closed form through
 Δ ≤ 0.1, as for the full equations) and sets them beside the full equations' stored offsets
@@ -97,9 +97,9 @@ def sentences(res):
 def main(argv=None):
     from reduced.stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.full import closed_form_slopes, fit_fixed_slope
-    from validation.sweep import add_sweep_arguments, sweeper_from_args
-    from validation.termwise import constraint_lambda_c
+    from validation.studies.full import closed_form_slopes, fit_fixed_slope
+    from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
+    from validation.studies.termwise import constraint_lambda_c
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default=os.path.join(ROOT, "data", "reduced_area_constraint.json"))

@@ -1,4 +1,4 @@
-"""bim.solve against exact results that do not come from the paper's appendix (MATH.md §10)."""
+"""bim.solve against exact results that do not come from the paper's appendix (docs/conventions.md §10)."""
 
 import numpy as np
 import pytest
@@ -52,7 +52,7 @@ def paper_shape(eps, seed):
 def relaxation_rate(l, lam, kappa, zbar):
     """Growth rate of f = δY_lm on a sphere, from linearising the very equations solved.
 
-    Force of the mode (MATH.md §4 linearised, H = −1 + δ(1 − L/2)Y, L = l(l+1)):
+    Force of the mode (docs/conventions.md §4 linearised, H = −1 + δ(1 − L/2)Y, L = l(l+1)):
     ``F = δ[(−(L−2)(Z̄ + κL) − 2z) Y x + z ∇Y]``; velocity from the sphere's VSH blocks of S
     and D (:func:`bim.sphere_blocks`), z from ``div_S v = 0``; rate = v_r/δ. Closed form:
     ``−(l−1)l(l+1)(l+2)(Z̄ + κL) / [(2l³+3l²−5)λ + 2l³+3l²+4]`` (l = 2 gives
@@ -89,7 +89,7 @@ def test_sphere_in_shear(lam, tension_mean):
 
 
 def test_relaxation_rate_closed_form_classical():
-    """l = 2: a1 = −24(Z̄+6κ)/(23λ+32); l = 4: c1/ε = −40(Z̄+20κ)/(19λ+20) (MATH.md §1)."""
+    """l = 2: a1 = −24(Z̄+6κ)/(23λ+32); l = 4: c1/ε = −40(Z̄+20κ)/(19λ+20) (docs/conventions.md §1)."""
     lam, kappa, zbar = 0.7, 1.3, 0.4
     a1 = -24 * (zbar + 6 * kappa) / (23 * lam + 32)
     c1 = -40 * (zbar + 20 * kappa) / (19 * lam + 20)

@@ -100,7 +100,7 @@ def test_spectrum_stable_tt_and_neutral_translations(tt6):
 
 
 def test_inclination_small_excess_area_limit():
-    """(π/4 − ψ)/√Δ → (23λ + 32)/(16√(30π)) (MATH.md §11). The deviation is O(Δ), not
+    """(π/4 − ψ)/√Δ → (23λ + 32)/(16√(30π)) (docs/conventions.md §11). The deviation is O(Δ), not
     O(√Δ): ψ has only odd powers of ε = √Δ (f2 -> −f2 with ε -> −ε); measured ratio 4.04
     when Δ is quadrupled (p = 4, λ = 3, Ca = 1)."""
     limit = (23 * LAM + 32) / (16 * np.sqrt(30 * np.pi))
@@ -136,7 +136,7 @@ def test_no_state_beyond_the_fold():
     (near λ = 18.93 at p = 6; the reduced model's fold is at 19.00); at λ = 30 there is no
     TT state, and the error says where the branch ended and how close Newton came. (Other
     steady states exist there: an out-of-plane-unstable one with inclination 0.52 is found
-    by Newton from poor guesses; the branch is what is followed, MATH.md §11.)"""
+    by Newton from poor guesses; the branch is what is followed, docs/conventions.md §11.)"""
     with pytest.raises(bim.NoSteadyState, match="ends near lam") as err:
         bim.tank_treading(DELTA, 30.0, 100.0, 4)
     assert err.value.residual > bim.steady.NEWTON_TOL
@@ -145,7 +145,7 @@ def test_no_state_beyond_the_fold():
 
 def test_branch_is_followed_beyond_the_direct_range():
     """λ = 16, Ca = 1 is beyond the leading-order start (bim.steady.direct_lambda): the
-    state is found by continuation, on the stable TT branch (MATH.md §11)."""
+    state is found by continuation, on the stable TT branch (docs/conventions.md §11)."""
     assert bim.steady.direct_lambda(DELTA) < 16.0
     tt = bim.tank_treading(DELTA, 16.0, KAPPA, 4)
     assert "branch" in tt.timings

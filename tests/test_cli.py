@@ -1,7 +1,7 @@
-"""The command-line contract of API.md: every subcommand runs and prints the documented keys.
+"""The command-line contract of docs/interface.md: every subcommand runs and prints the documented keys.
 
 Each subcommand is run once (quick settings, serial sweep, files under a temporary folder) and its
-JSON checked against /work/shared/spec/API.md; options a subcommand does not use are rejected,
+JSON checked against docs/interface.md; options a subcommand does not use are rejected,
 ``--quick`` does less work, invalid integers give clear errors, and only input errors become a
 one-line "error:" (a bug keeps its traceback).
 """

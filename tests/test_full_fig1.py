@@ -1,4 +1,4 @@
-"""Fig. 1 at Δ = 0.43 from the full equations (validation/fig1.py, issue 9 c).
+"""Fig. 1 at Δ = 0.43 from the full equations (validation/studies/fig1.py, issue 9 c).
 
 Fast: the TB/VB/TT classifier on synthetic direction signals and on synthetic rotating and
 oscillating shapes (through the SH coefficients, as the full runs use it), the mapping of a
@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from validation import fig1
+from validation.studies import fig1
 
 N_CIRCLE_STEP = 2 * np.pi / 1440  # resolution of inplane_max_direction
 

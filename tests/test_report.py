@@ -16,8 +16,8 @@ import pytest
 
 from reduced.coefficients import CoefficientSet
 from validation import report
-from validation.extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract, reduced_sampler
-from validation.rational import INTEGER_TOL, recover_numerators
+from validation.bridge.extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract, reduced_sampler
+from validation.bridge.rational import INTEGER_TOL, recover_numerators
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LAMS = report.HEADLINE_LAMS

@@ -15,7 +15,7 @@ import pytest
 
 import bim
 from reduced.coefficients import CoefficientSet
-from validation.extraction import (
+from validation.bridge.extraction import (
     FIT_CONDITION_MAX,
     MIN_EXTRACTION_DEGREE,
     ExtractionError,
@@ -24,7 +24,7 @@ from validation.extraction import (
     extract,
     reduced_sampler,
 )
-from validation.projection import ShapeState, full_projections, shape_function
+from validation.bridge.projection import ShapeState, full_projections, shape_function
 
 EPS = 0.1 * np.exp(0.3j)  # a point of the extraction's Cauchy circle
 

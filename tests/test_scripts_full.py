@@ -43,7 +43,7 @@ def _assembly():
 
 
 def test_complete_reads_stored_curves_back_and_computes_only_the_missing_ones():
-    from validation.full import full_branch_scan, full_tt_angle
+    from validation.studies.full import full_branch_scan, full_tt_angle
 
     mod = _script("full_angles_from_store")
     data, missing = _assembly()
@@ -72,7 +72,7 @@ def test_complete_and_store_are_exclusive(tmp_path):
 
 
 def test_merge_keeps_the_stored_rows_not_recomputed_and_lists_the_commands():
-    from validation.output import command_history, merge_rows
+    from validation.engine.output import command_history, merge_rows
 
     old = [{"delta": 0.01, "p": 6, "v": 1}, {"delta": 0.02, "p": 6, "v": 2}]
     new = [{"delta": 0.02, "p": 6, "v": 3}, {"delta": 0.05, "p": 8, "v": 4}]
@@ -80,7 +80,7 @@ def test_merge_keeps_the_stored_rows_not_recomputed_and_lists_the_commands():
     assert [r["v"] for r in out] == [1, 3, 4]
     assert command_history("a", "b") == ["a", "b"]
     assert command_history(["a", "b"], "c") == ["a", "b", "c"]
-    from validation.output import history
+    from validation.engine.output import history
 
     assert history({"n": 1}, {"n": 2}) == [{"n": 1}, {"n": 2}]  # settings: dicts, not keys
     assert history([{"n": 1}], {"n": 2}) == [{"n": 1}, {"n": 2}]
@@ -95,7 +95,7 @@ def _terms_result():
                   "lambda_c": con}]
     rows.append({"delta": 0.01, "name": "full, degree 8", "direction": "check",
                  "hydro_degree": 8, "lambda_c": 50.50})
-    from validation.termwise import swap_summary
+    from validation.studies.termwise import swap_summary
 
     return {"kappa_bar": 2e-3, "hydro_degree": 4, "rows": rows,
             "summary": {str(k): v for k, v in swap_summary(rows).items()}, "seconds": 10.0,

@@ -1,6 +1,6 @@
 """The sweep layer on a real dask LocalCluster: equality with serial runs, worker deaths, driver
 interrupts, a result store that is never trusted blindly, failing tasks, unreachable schedulers,
-and the SLURM job script (validation.sweep, validation.store, validation.tasks)."""
+and the SLURM job script (validation.engine.sweep, validation.engine.store, validation.tasks)."""
 
 import json
 import os
@@ -16,8 +16,8 @@ import pytest
 
 from reduced import figures as rf
 from reduced import tables as rt
-from validation.store import ResultStore, StoreError, clear_code_version_cache
-from validation.sweep import (
+from validation.engine.store import ResultStore, StoreError, clear_code_version_cache
+from validation.engine.sweep import (
     WORKER_ENV,
     SchedulerUnreachableError,
     Sweeper,
@@ -135,7 +135,7 @@ def test_worker_killed_mid_sweep(tmp_path):
 
 
 def _probe_cmd(store, marks, *extra):
-    return [sys.executable, "-m", "validation.sweep", "probe", "--n", "16", "--seconds", "0.4",
+    return [sys.executable, "-m", "validation.engine.sweep", "probe", "--n", "16", "--seconds", "0.4",
             "--marker-dir", str(marks), "--store", str(store), "--workers", "2", "--quiet",
             *extra]
 
@@ -216,7 +216,7 @@ def test_store_entry_keeps_provenance(tmp_path):
     value, prov = store.read(key)
     assert value == probe_task(1.5)
     assert prov["inputs"] == {"x": 1.5, "seconds": 0.01}
-    assert prov["fn"] == "validation.sweep.probe_task"
+    assert prov["fn"] == "validation.engine.sweep.probe_task"
     assert prov["code_version"] == Task(probe_task, {"x": 1.5, "seconds": 0.01}).code_version()
     assert prov["seconds"] >= 0.01 and prov["engine"] == "serial"
 
@@ -252,7 +252,7 @@ def test_other_code_version_not_reused(tmp_path, monkeypatch):
     src.write_text(original)  # back to the first version: its entries are still valid
     clear_code_version_cache()
     assert run()[1]["cached"] == 4
-    monkeypatch.setattr("validation.store.package_version", lambda: "99.0")
+    monkeypatch.setattr("validation.engine.store.package_version", lambda: "99.0")
     clear_code_version_cache()
     st = run()[1]
     assert st["cached"] == 0 and st["computed"] == 4
@@ -275,7 +275,7 @@ def test_failing_task_named_others_kept(client, tmp_path, capfd):
     assert res[3] is None and all(r is not None for i, r in enumerate(res) if i != 3)
     assert len(store.keys()) == 5
     # the command line exits non-zero
-    out = subprocess.run([sys.executable, "-m", "validation.sweep", "probe", "--n", "4",
+    out = subprocess.run([sys.executable, "-m", "validation.engine.sweep", "probe", "--n", "4",
                           "--fail-at", "2", "--serial", "--store", str(tmp_path / "c"),
                           "--quiet"], capture_output=True, text=True,
                          env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)

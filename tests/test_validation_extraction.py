@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, PLAIN_NAMES, CoefficientSet
-from validation.extraction import compare, extract, reduced_sampler
-from validation.orders import circle_points, taylor_coefficients
+from validation.bridge.extraction import compare, extract, reduced_sampler
+from validation.bridge.orders import circle_points, taylor_coefficients
 
 # rounding of a Cauchy rule on |eps| = r for O(1) data grows like (machine eps) / r^n
 CAUCHY_ROUNDING_SCALE = 10 * np.finfo(float).eps

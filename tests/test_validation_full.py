@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from reduced.coefficients import ALL_NAMES, CoefficientSet
-from validation.convergence import convergence_study
-from validation.extraction import bim_sampler, compare, extract
+from validation.bridge.convergence import convergence_study
+from validation.bridge.extraction import bim_sampler, compare, extract
 from validation.report import printed_omega_sampler
 
 # Measured: orders 0-1 agree with the appendix to 1e-13..1e-12 at p = 8 (Cauchy circle |eps| = 0.1,
@@ -65,7 +65,7 @@ def test_eps_convergence_orders():
 
 
 def test_opposite_rotation_sign_is_refuted_by_full_solver():
-    """MATH.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2 fit fails."""
+    """docs/conventions.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2 fit fails."""
     lam = 0.5
     flipped = printed_omega_sampler(bim_sampler(lam, 8))
     res = extract(flipped, n_states=1, n_flows=2, max_order=1, seed=3)
@@ -79,7 +79,7 @@ def test_opposite_rotation_sign_is_refuted_by_full_solver():
 @pytest.mark.slow
 def test_integer_numerators_recovered_from_full_solver():
     """Fresh extractions at the headline's 8 lambda give every printed integer numerator."""
-    from validation.rational import INTEGER_TOL, recover_numerators
+    from validation.bridge.rational import INTEGER_TOL, recover_numerators
     from validation.report import HEADLINE_LAMS
 
     lams = list(HEADLINE_LAMS)

@@ -1,4 +1,4 @@
-"""The full equations beside the reduced model (validation/full.py, issue 9).
+"""The full equations beside the reduced model (validation/studies/full.py, issue 9).
 
 Fast: the fit s/ε + o + c·ε and its error bars on synthetic data, the limit extrapolation
 against bim's, the TT inclinations at Δ = 0.01 against the reduced model at the order the
@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from validation import full
+from validation.studies import full
 from validation.cli import main
 
 SWEEP = ["--serial", "--quiet"]
@@ -258,7 +258,7 @@ def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_
 
 
 def test_short_study_markdown_shows_the_f4_area_column_and_its_reading():
-    from validation.full import short_study_markdown
+    from validation.studies.full import short_study_markdown
 
     full = {"lambda_c": 24.2, "error_estimate": 1e-4, "kind": "hopf", "seconds": 3.0}
     res = {"angles": {"degree": 6, "convergence": []}, "settings": {"lc_degree": 6},
@@ -281,7 +281,7 @@ def test_branch_scan_takes_a_short_first_step_instead_of_jumping_to_another_stat
     another branch (a mirror state). The scan must step short first and then follow the
     secant, staying on the branch."""
     import bim
-    from validation.full import full_branch_scan
+    from validation.studies.full import full_branch_scan
 
     base = np.zeros(9)
     base[0], base[8] = -0.01, 0.2

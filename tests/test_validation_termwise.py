@@ -1,4 +1,4 @@
-"""validation.termwise: the piece-by-piece split of the full and reduced vector fields.
+"""validation.studies.termwise: the piece-by-piece split of the full and reduced vector fields.
 
 Analytic and identity checks first (the all-reduced hybrid is the reduced model, the full
 pieces recombine to the free-tension solve, the exact area's gradient and its ε⁴ f4 terms),
@@ -18,7 +18,7 @@ from reduced.flows import decompose, simple_shear
 from reduced.model import ReducedModel
 from reduced.projections import project_terms
 from reduced.stability import lambda_c_at_kappa, tt_spectrum, tt_state
-from validation.termwise import (
+from validation.studies.termwise import (
     PIECES,
     Hybrid,
     _basis_maps,
@@ -181,7 +181,7 @@ def test_swap_summary_shifts_and_shares():
 
 def test_reduced_model_area_f4_option_is_the_reduced_f4_constraint(tt):
     """Two implementations of the corrected constraint (the numba kernel of
-    reduced.ReducedModel(area_f4=True) and the projections of validation.termwise) agree."""
+    reduced.ReducedModel(area_f4=True) and the projections of validation.studies.termwise) agree."""
     m = ReducedModel(DELTA, coeffs=CoefficientSet.paper(LAM), kappa_bar=KB, area_f4=True)
     h = Hybrid(DELTA, LAM, KB, constraint="reduced+f4")
     rng = np.random.default_rng(5)

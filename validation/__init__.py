@@ -1,7 +1,7 @@
 """The bridge between the full boundary-integral solver (`bim`) and the reduced model (`reduced`).
 
 The command line (``python -m validation SUBCOMMAND ... --json``) is the public contract, see
-``../shared/spec/API.md``: every subcommand prints one JSON object on stdout with ``--json``,
+``docs/interface.md``: every subcommand prints one JSON object on stdout with ``--json``,
 logs and progress go to stderr, and plots and human-readable tables are written under ``out/``.
 """
 

@@ -19,7 +19,7 @@ import numpy as np
 import bim
 from bim import SHEAR
 
-from .projection import volume_shift
+from validation.bridge.projection import volume_shift
 
 
 def yardstick(n=1500, repeats=5):
@@ -62,7 +62,7 @@ def reduced_shape(eps, seed):
 
     f2 = xᵀAx (A random symmetric traceless) and f4 a random degree-4 harmonic, each with
     ``2∫f_k² d²x = 1``; the constant f0 makes the volume 4π/3 exactly
-    (``∫(1+f)³ d²x = 4π``, by :func:`validation.projection.volume_shift` with the integrals
+    (``∫(1+f)³ d²x = 4π``, by :func:`validation.bridge.projection.volume_shift` with the integrals
     on a degree-12 grid, exact for the cubic).
     """
     g = bench_shape(1.0, seed)  # f2 + f4 at eps = 1: split the two parts by scaling
@@ -222,7 +222,7 @@ def compare_solvers(degrees=(8, 10, 12, 14, 16, 20), lam=5.0, eps=0.2, nrhs=4, r
                     progress=True):
     """Dense LU against GMRES for ``nrhs`` right-hand sides at fixed (surface, λ).
 
-    The right-hand sides are the extraction pipeline's kind (validation.projection):
+    The right-hand sides are the extraction pipeline's kind (validation.bridge.projection):
     prescribed mean tension, varying (κ, Z̄), shear. Per degree and method: the
     preparation time (assembly), the first solve (for LU: the factorisation included) and
     the mean of the following ones.

@@ -14,11 +14,11 @@ import os
 import sys
 import time
 
-from validation.output import to_jsonable
-from validation.sweep import SweepError, add_sweep_arguments, sweeper_from_args
+from validation.engine.output import to_jsonable
+from validation.engine.sweep import SweepError, add_sweep_arguments, sweeper_from_args
 
 DEFAULT_OUT = "out"
-#: the subcommands that run many independent tasks through validation.sweep
+#: the subcommands that run many independent tasks through validation.engine.sweep
 SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench",
                   "full-lambda-c", "full-tables")
 
@@ -86,7 +86,7 @@ def _write_table(out, name, md, result):
 
 
 def _per_lam_result(found, seconds, sw):
-    """One λ: the object of API.md; several: ``{"lams", "results"}``; both with timings."""
+    """One λ: the object of docs/interface.md; several: ``{"lams", "results"}``; both with timings."""
     if len(found) == 1:
         return dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
     return {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
@@ -330,7 +330,7 @@ def cmd_coefficients(args):
 
 
 def cmd_convergence(args):
-    from validation.convergence import plot_convergence
+    from validation.bridge.convergence import plot_convergence
     from validation.tasks import sweep_convergence
 
     t0 = time.perf_counter()
@@ -361,7 +361,7 @@ def _full_error(exc):
 
 
 def cmd_full_lambda_c(args):
-    from validation.full import full_lambda_c, preflight
+    from validation.studies.full import full_lambda_c, preflight
 
     t0 = time.perf_counter()
     try:
@@ -390,7 +390,7 @@ def cmd_full_lambda_c(args):
 
 
 def cmd_full_tables(args):
-    from validation.full import (
+    from validation.studies.full import (
         FULL_STUDY,
         QUICK_STUDY,
         lambda_c_study,
@@ -406,7 +406,7 @@ def cmd_full_tables(args):
     degrees = ((args.degree,) if args.quick else (args.degree - 2, args.degree)) \
         if args.degree else st["degrees"]
     try:
-        from validation.full import _check_delta
+        from validation.studies.full import _check_delta
 
         for d in deltas:
             _check_delta(d)
@@ -428,7 +428,7 @@ def cmd_full_tables(args):
 
 
 def cmd_tt_angle(args):
-    from validation.full import full_tt_angle, reduced_tt_angle
+    from validation.studies.full import full_tt_angle, reduced_tt_angle
 
     if not (0 < args.ca < math.inf):
         raise UsageError(f"--ca: the TT angle needs a finite capillary number > 0, got {args.ca}")
@@ -492,7 +492,7 @@ def _int_at_least(lo, what, even=False):
 
 
 def _extraction_degree(text):
-    from validation.extraction import MIN_EXTRACTION_DEGREE
+    from validation.bridge.extraction import MIN_EXTRACTION_DEGREE
 
     return _int_at_least(MIN_EXTRACTION_DEGREE, "the solver degree p (--degree; the orders "
                          "0..2 of F2, F4 are not resolved below)")(text)
@@ -570,10 +570,10 @@ def build_parser():
                    help="quick tables (3 excess areas), one short convergence study, a 3 x 3 "
                         "phase diagram; the extraction is unchanged")
     s.add_argument("--full", choices=("short", "quick", "none"), default=None,
-                   help="the full-equation part: 'short' (default; validation.full.SHORT_STUDY: "
+                   help="the full-equation part: 'short' (default; validation.studies.full.SHORT_STUDY: "
                         "TT angles at 4 small excess areas and lambda_c at one kappa_bar near "
                         "each limit at 2 excess areas, p = 6, a few minutes), 'quick' "
-                        "(validation.full.QUICK_STUDY, lambda_c extrapolated to both limits, "
+                        "(validation.studies.full.QUICK_STUDY, lambda_c extrapolated to both limits, "
                         "about an hour) or 'none'; --quick implies 'none'")
     s.add_argument("--with-full", action="store_true",
                    help="the same as --full quick (kept for earlier scripts)")
@@ -653,7 +653,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     _reject_unused(parser, args)
-    from validation.extraction import ExtractionError
+    from validation.bridge.extraction import ExtractionError
 
     try:
         return args.func(args)

@@ -6,8 +6,8 @@ extractions, measures the ε-convergence of F2/F4, computes the reduced model's 
 writes the errata report (``errata.md``, ``errata.json``) with its plots under the output folder.
 
 Every sentence of the report that states a result is built from this run's numbers, next to the
-threshold that decides it (:data:`FLAG_REL_TOL`, :data:`validation.extraction.FIT_RESIDUAL_TOL`,
-:data:`validation.rational.INTEGER_TOL`, :data:`CONVERGENCE_ORDER_MIN`, ...). The one stored
+threshold that decides it (:data:`FLAG_REL_TOL`, :data:`validation.bridge.extraction.FIT_RESIDUAL_TOL`,
+:data:`validation.bridge.rational.INTEGER_TOL`, :data:`CONVERGENCE_ORDER_MIN`, ...). The one stored
 input, the higher-resolution extraction ``validation/data/coefficients_reference.json``, is
 labelled as stored, with the command that remakes it, and compared with this run.
 """
@@ -23,8 +23,8 @@ import numpy as np
 
 from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, CoefficientSet
 
-from .output import progress_bar, to_jsonable
-from .rational import DENOMINATORS, INTEGER_TOL, _denominator, recover_numerators
+from validation.engine.output import progress_bar, to_jsonable
+from validation.bridge.rational import DENOMINATORS, INTEGER_TOL, _denominator, recover_numerators
 
 __all__ = ["REFERENCE_FILE", "REFERENCE_COMMAND", "HEADLINE_LAMS", "FLAG_REL_TOL",
            "CONVERGENCE_ORDER_MIN", "TRUNCATED_ORDER_RANGE", "TABLE_AGREE_REL",
@@ -72,7 +72,7 @@ def corrected_coefficients(reference: dict):
     """``lam -> CoefficientSet`` built from the integer numerators recovered from the full solver.
 
     ``reference`` is a reference file's content (:func:`load_reference`) or the numerator dict
-    of :func:`validation.rational.recover_numerators` itself.
+    of :func:`validation.bridge.rational.recover_numerators` itself.
 
     Raises
     ------
@@ -155,7 +155,7 @@ def _fmt(v):
 def coefficient_rows(name, v, lam=None) -> list:
     """Markdown table rows (paper, extracted, rel. diff, fit residual, verdict) of a coefficient.
 
-    ``v`` is one entry of :func:`validation.extraction.compare`; affine coefficients give one row
+    ``v`` is one entry of :func:`validation.bridge.extraction.compare`; affine coefficients give one row
     per part. With ``lam`` a λ column is included.
     """
     verdict = v.get("verdict", "REFUTED" if v["flagged"] else "confirmed")
@@ -202,7 +202,7 @@ def printed_omega_sampler(base):
 def _omega_sign_check(lam, degree, seed=3):
     """Order-1 flow-F2 fit residuals with the corrected Ω (x × Ω = W x) and the printed sign."""
 
-    from .extraction import bim_sampler, extract
+    from validation.bridge.extraction import bim_sampler, extract
 
     base = bim_sampler(lam, degree)
     flipped = printed_omega_sampler(base)
@@ -291,7 +291,7 @@ def _numerator_section(numerators, lams, degree, stored_cmp):
           f"{INTEGER_TOL:g} of an integer (worst distance {worst:.1e}, {worst_k}), and {eq} of "
           f"{n} equal the printed integers.**", "",
           "What this shows, and what it does not: the denominators, prefactors and numerator "
-          "degrees are the paper's (transcribed in `validation/rational.py`), and the 'printed' "
+          "degrees are the paper's (transcribed in `validation/bridge/rational.py`), and the 'printed' "
           "integers are re-derived from the printed formulas by the same fit. The recovery "
           "therefore restates the coefficient agreement of the table above on the scale of "
           "those denominators (a relative error e of a coefficient becomes a distance of about "
@@ -396,7 +396,7 @@ def errata_markdown(comparisons: dict, settings: dict, numerators: dict | None,
                     convergence: list, tables_result: dict | None, checks: dict | None = None,
                     stored_cmp: dict | None = None) -> str:
     """The errata report as Markdown; every stated result comes from the arguments."""
-    from .extraction import FIT_CONDITION_MAX, FIT_RESIDUAL_TOL
+    from validation.bridge.extraction import FIT_CONDITION_MAX, FIT_RESIDUAL_TOL
 
     flag_tol = settings["flag_tol"]
     rtol = settings.get("residual_tol", FIT_RESIDUAL_TOL)
@@ -506,14 +506,14 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     quick : bool
         Smaller tables (3 excess areas, no small-Δ fit) and one convergence study on 6 ε: for
         tests; the extraction itself is unchanged.
-    sweeper : validation.sweep.Sweeper, optional
+    sweeper : validation.engine.sweep.Sweeper, optional
         Runs the extractions (one task per λ) and the table points as its tasks; by default
         they run here one after another.
     full : {None, "short", "quick"}
         Also a full-equation study beside the reduced model: ``"short"``
-        (:func:`validation.full.short_study`, sized for ``make run``; written to
+        (:func:`validation.studies.full.short_study`, sized for ``make run``; written to
         ``full_short.md``, returned as ``"full_short"``) or ``"quick"``
-        (:func:`validation.full.run_study` with ``QUICK_STUDY``, λ_c extrapolated to both
+        (:func:`validation.studies.full.run_study` with ``QUICK_STUDY``, λ_c extrapolated to both
         limits at three Δ, about an hour; ``full_study.md``, ``"full_study"``).
     with_full : bool
         The same as ``full="quick"`` (kept for earlier scripts).
@@ -523,8 +523,8 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     dict with ``comparisons`` (per λ), ``numerators``, ``checks``, ``convergence``, ``tables``
     and ``seconds``.
     """
-    from .convergence import convergence_study, plot_convergence
-    from .extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract
+    from validation.bridge.convergence import convergence_study, plot_convergence
+    from validation.bridge.extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract
 
     os.makedirs(out, exist_ok=True)
     t0 = time.perf_counter()
@@ -534,7 +534,7 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
 
     comparisons, values = {}, {}
     if sweeper is not None:
-        from .tasks import sweep_coefficients
+        from validation.tasks import sweep_coefficients
 
         found = sweep_coefficients(sweeper, lams, degree=degree, n_states=n_states, n_flows=2,
                                    radius=radius, n_points=n_points, max_order=2, seed=0,
@@ -573,7 +573,7 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
 
         kw = {"deltas": (0.05, 0.1, 0.2), "small_deltas": ()} if quick else {}
         if sweeper is not None:
-            from .tasks import sweep_tables
+            from validation.tasks import sweep_tables
 
             tables_result = sweep_tables(sweeper, corrected=False, omega_variants=False, **kw)
         else:
@@ -587,11 +587,11 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     if full not in (None, "short", "quick"):
         raise ValueError(f"full must be None, 'short' or 'quick', got {full!r}")
     if full == "quick":
-        from .full import run_study
+        from validation.studies.full import run_study
 
         full_study = run_study(out, sweeper)
     elif full == "short":
-        from .full import short_study, short_study_markdown
+        from validation.studies.full import short_study, short_study_markdown
 
         full_short = short_study(sweeper)
         stored_path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),

@@ -1,4 +1,4 @@
-"""The project's sweepable tasks and the studies built from them (see :mod:`validation.sweep`).
+"""The project's sweepable tasks and the studies built from them (see :mod:`validation.engine.sweep`).
 
 Each task is a module-level function of plain-data inputs that returns plain data; its
 ``sweep_deps`` names the sources its result depends on (they key the result store):
@@ -8,7 +8,7 @@ Each task is a module-level function of plain-data inputs that returns plain dat
   (Ca, λ) point above it, for the reduced phase diagram;
 - :func:`coefficient_comparison`: every coefficient extracted from the full solver at one λ;
 - :func:`convergence_point`: one λ's ε-convergence study (as
-  :func:`validation.convergence.convergence_study`);
+  :func:`validation.bridge.convergence.convergence_study`);
 - :func:`bench_task`: the full solver's work-precision benchmark (one task: timings of tasks that
   share the cores are not benchmarks).
 
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .report import REFERENCE_FILE
+from validation.report import REFERENCE_FILE
 
 __all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_comparison",
            "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
@@ -35,7 +35,7 @@ __all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_compari
 #: the integer numerators recovered from the full solver (data/coefficients_reference.json).
 COEFFICIENT_SETS = ("paper", "corrected")
 _REDUCED_DEPS = ("reduced", "validation.tasks")
-_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.report", "validation.rational", str(REFERENCE_FILE))
+_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.report", "validation.bridge.rational", str(REFERENCE_FILE))
 _FULL_DEPS = ("bim", "reduced", "validation")
 _corrected_cache = {}
 
@@ -46,7 +46,7 @@ def _coeffs(name):
         return None
     if name == "corrected":
         if "make" not in _corrected_cache:
-            from .report import corrected_coefficients, load_reference
+            from validation.report import corrected_coefficients, load_reference
 
             _corrected_cache["make"] = corrected_coefficients(load_reference())
         return _corrected_cache["make"]
@@ -113,13 +113,13 @@ def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_
     -------
     dict
         ``lam``, ``degree``, ``radius``, ``n_points``, ``n_states``, ``max_order``,
-        ``taylor_error``, ``flag_rel_tol``, ``coefficients`` (:func:`validation.extraction.compare`)
+        ``taylor_error``, ``flag_rel_tol``, ``coefficients`` (:func:`validation.bridge.extraction.compare`)
         ``residual`` (``"part/eq/orderN"`` -> relative residual) and ``condition`` (the fit
         matrices' condition numbers, same keys).
     """
     from reduced.coefficients import CoefficientSet
 
-    from .extraction import bim_sampler, compare, extract
+    from validation.bridge.extraction import bim_sampler, compare, extract
 
     res = extract(bim_sampler(lam, degree), n_states=n_states, n_flows=n_flows, radius=radius,
                   n_points=n_points, max_order=max_order, seed=seed)
@@ -135,8 +135,8 @@ coefficient_comparison.sweep_deps = _FULL_DEPS
 
 
 def convergence_point(lam, degree=16, n_states=2, seed=0):
-    """One λ's ε-convergence study (:func:`validation.convergence.convergence_study`)."""
-    from .convergence import convergence_study
+    """One λ's ε-convergence study (:func:`validation.bridge.convergence.convergence_study`)."""
+    from validation.bridge.convergence import convergence_study
 
     return convergence_study(lam=lam, degree=degree, n_states=n_states, seed=seed)
 
@@ -146,7 +146,7 @@ convergence_point.sweep_deps = _FULL_DEPS
 
 def bench_task(degrees=(8, 12, 16, 24, 32)):
     """The work-precision benchmark (:func:`validation.bench.run_bench`) as one task."""
-    from .bench import run_bench
+    from validation.bench import run_bench
 
     return run_bench(degrees=tuple(int(p) for p in degrees), progress=False)
 
@@ -174,7 +174,7 @@ def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
     """
     from reduced import tables as rt
 
-    from .report import add_corrected_tables
+    from validation.report import add_corrected_tables
 
     result = rt.tables(progress=False, omega_in_f4=omega_in_f4,
                        lambda_c_map=_lambda_c_map(sweeper, "paper", "lambda_c"), **kw)

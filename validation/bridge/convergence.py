@@ -1,7 +1,7 @@
 """ε-convergence of the reduced model towards the full equations.
 
 For random states, flows and parameters, the full solver's ``F2_num``, ``F4_num``
-(:func:`validation.projection.full_projections`) are compared with the reduced model's
+(:func:`validation.bridge.projection.full_projections`) are compared with the reduced model's
 ``P_2[F2]``, ``P_4[F4]`` over a range of ε. The theory claims both differences are O(ε³); the fitted
 log-log slope measures the exponent. The same study with the theory truncated one order lower
 (the ε² terms dropped) must give exponent 2: this proves the study can see a missing order.
@@ -14,8 +14,8 @@ import numpy as np
 from reduced.coefficients import CoefficientSet
 from reduced.flows import simple_shear
 
-from .extraction import random_flow
-from .projection import ShapeState, full_projections, reduced_projections
+from validation.bridge.extraction import random_flow
+from validation.bridge.projection import ShapeState, full_projections, reduced_projections
 
 __all__ = ["convergence_study", "fit_order", "plot_convergence", "EPS_MAX"]
 

@@ -18,7 +18,7 @@ rigidity, so per degree k = 2, 4::
 
     dc_k/dt = G_k(c) + Z0 Z_k(c) + κ̄ K_k(c)        (κ = κ̄/ε, Z̄ = Z0/ε)
 
-* full: three solves with prescribed mean tension (MATH.md §6 mode 2): the flow alone
+* full: three solves with prescribed mean tension (docs/conventions.md §6 mode 2): the flow alone
   (G, κ = 0, Z̄ = 0), Z̄ = 1 alone, κ = 1 alone, scaled by 1/ε for Z and K;
 * reduced: the paper's terms (:mod:`reduced.projections`), the b_i, d_i and the rotation
   ``−P_k[(∇f_k × x)·ω]`` in G_k, the Z0 slopes of a_i, c_i in Z_k, their κ̄ slopes in K_k.

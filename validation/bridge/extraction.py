@@ -1,9 +1,9 @@
 """Every coefficient of the paper extracted from Taylor coefficients of F2_num, F4_num in ε.
 
-Linearity separates the parts (MATH.md section 8): at a fixed shape the solver's ∂t f is linear in
+Linearity separates the parts (docs/conventions.md section 8): at a fixed shape the solver's ∂t f is linear in
 (κ, Z̄, G), so F_num = κ̄·F^κ(ε) + Z0·F^Z(ε) + F^G(ε) with three solves per shape ("kappa" part at
 κ̄ = 1, Z0 = 0, no flow; "z0" part at Z0 = 1; "flow" part at κ̄ = Z0 = 0 with the flow G). The Taylor
-coefficients of each part (a Cauchy integral, :mod:`validation.orders`) are then fitted, order by
+coefficients of each part (a Cauchy integral, :mod:`validation.bridge.orders`) are then fitted, order by
 order, by least squares over random states and flows against the paper's ansatz:
 
 =========  ==========================================  ===========================================
@@ -34,8 +34,8 @@ from reduced.coefficients import AFFINE_NAMES, PLAIN_NAMES, CoefficientSet
 from reduced.flows import decompose
 from reduced.projections import project_terms
 
-from .orders import circle_points, taylor_coefficients
-from .projection import ShapeState, full_projections, reduced_projections
+from validation.bridge.orders import circle_points, taylor_coefficients
+from validation.bridge.projection import ShapeState, full_projections, reduced_projections
 
 __all__ = [
     "PARTS",
@@ -149,7 +149,7 @@ def sample_taylor(sampler, state, part, flow, radius, n_points, n_orders=3, conj
 
     With ``conjugate=True`` only the points with Im ε >= 0 are solved and the others filled by
     ``F(conj ε) = conj F(ε)`` (the equations are real for real ε): half the solves. The
-    imaginary-part noise estimate of :class:`validation.orders.TaylorResult` then vanishes by
+    imaginary-part noise estimate of :class:`validation.bridge.orders.TaylorResult` then vanishes by
     construction and the M-vs-M/2 estimate remains.
     """
     pts = circle_points(radius, n_points)

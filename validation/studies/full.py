@@ -6,13 +6,13 @@ paper's reduced model (:mod:`reduced`) and, where it has one, from the leading-o
 
 - the tank-treading (TT) inclination ψ at (Δ, λ, Ca);
 - the critical viscosity contrast λ_c at (Δ, Ca), Ca a number or one of the limits Ca → 0 and
-  Ca → ∞, taken as the reduced model takes them (extrapolation in κ̄ = εκ, MATH.md §11);
+  Ca → ∞, taken as the reduced model takes them (extrapolation in κ̄ = εκ, docs/conventions.md §11);
 - the small-Δ fit ``λ_c = s/ε + o + c·ε`` of λ_c0 and λ_c∞ with standard errors, beside the
   closed-form slopes (Lebedev et al.) and the printed Tables 1 and 2.
 
 Tasks. Every independent solve is a module-level function of plain data returning plain data
 (:func:`full_tt_angle`, :func:`reduced_tt_angle`, :func:`full_lambda_c_kappa`), with a
-``sweep_deps`` attribute, so that :class:`validation.sweep.Sweeper` runs them unchanged on a
+``sweep_deps`` attribute, so that :class:`validation.engine.sweep.Sweeper` runs them unchanged on a
 local cluster, a remote one or serially, and stores them (docs/sweeps.md). A limit Ca → 0 or
 Ca → ∞ is several tasks, one per κ̄, combined by :func:`extrapolate_limit`.
 
@@ -58,8 +58,8 @@ TAIL_TOL = 1e-4
 BRANCH_SCAN_MIN_STEP = 1e-3
 #: relative λ step below which :func:`full_branch_scan` predicts by the last state alone
 BRANCH_SCAN_SHORT_STEP = 1e-2
-_FULL_DEPS = ("bim", "reduced", "validation.full")
-_REDUCED_DEPS = ("reduced", "validation.full")
+_FULL_DEPS = ("bim", "reduced", "validation.studies.full")
+_REDUCED_DEPS = ("reduced", "validation.studies.full")
 
 
 class UnresolvedShapeError(ValueError):
@@ -493,7 +493,7 @@ def _map(sweeper, fn, inputs, desc):
 
 
 def closed_form_slopes() -> dict:
-    """Lebedev et al.'s small-Δ slopes of λ_c·ε (MATH.md §11): Ca → 0 and Ca → ∞."""
+    """Lebedev et al.'s small-Δ slopes of λ_c·ε (docs/conventions.md §11): Ca → 0 and Ca → ∞."""
     from reduced.lot import LEBEDEV_SLOPE_C0, LEBEDEV_SLOPE_CINF
 
     return {"lambda_c0": LEBEDEV_SLOPE_C0, "lambda_cinf": LEBEDEV_SLOPE_CINF}
@@ -723,7 +723,7 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     """
     from reduced.tables import paper_tables
 
-    from .tasks import lambda_c_point
+    from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
     deltas = [float(d) for d in deltas]
@@ -847,7 +847,7 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
     """
     from reduced.lot import big_lambda
 
-    from .tasks import lambda_c_point
+    from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
     conv_in = [{"delta": float(d), "lam": float(lam), "ca": float(ca)} for lam in lams
@@ -1197,7 +1197,7 @@ def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
     import json
     import os
 
-    from .output import to_jsonable
+    from validation.engine.output import to_jsonable
 
     st = dict(QUICK_STUDY if settings is None else settings)
     say = progress_log or (lambda msg: None)

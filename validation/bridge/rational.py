@@ -114,7 +114,7 @@ def recover_numerators(lams, values_per_lam):
     lams : sequence of float
         Viscosity contrasts (at least degree + 2 of them for a checked fit of a quartic: 6).
     values_per_lam : sequence of dict
-        Extracted values (as :attr:`validation.extraction.ExtractionResult.values`) per λ.
+        Extracted values (as :attr:`validation.bridge.extraction.ExtractionResult.values`) per λ.
 
     Returns
     -------

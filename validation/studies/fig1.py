@@ -1,14 +1,14 @@
 """Fig. 1 at Δ = 0.43 from the full equations beside the reduced model (issue 9 c).
 
 Two parts, each a set of independent tasks (module-level functions of plain data returning
-plain data, with a ``sweep_deps`` attribute, so :class:`validation.sweep.Sweeper` runs and stores
+plain data, with a ``sweep_deps`` attribute, so :class:`validation.engine.sweep.Sweeper` runs and stores
 them unchanged):
 
 Border. The full equations' TT border λ_c(Ca) at each Ca of :data:`FIG1_STUDY` is one
-:func:`validation.full.full_lambda_c_kappa` task per degree (κ̄ = ε/Ca, ε = √Δ; the march
+:func:`validation.studies.full.full_lambda_c_kappa` task per degree (κ̄ = ε/Ca, ε = √Δ; the march
 runs at p = 6 and the location at p). Each point records its kind (fold/Hopf), its location
-error, the shape tail of the state below λ_c (:func:`validation.full.shape_tail`, against
-:data:`validation.full.TAIL_TOL`) and a degree error (the same point at a second degree). The
+error, the shape tail of the state below λ_c (:func:`validation.studies.full.shape_tail`, against
+:data:`validation.studies.full.TAIL_TOL`) and a degree error (the same point at a second degree). The
 border monitors the TT block (symmetry class 0, the in-plane inversion-even modes) like
 ``QUICK_STUDY``; :func:`block_check` computes the spectrum of all four classes at a state just
 below λ_c, so that a class that goes unstable first would be seen. The reduced border is
@@ -48,8 +48,8 @@ DELTA = 0.43
 #: the classification window
 ANGLE_STEADY_TOL = 1e-3
 _N_CIRCLE = 1440
-_FULL_DEPS = ("bim", "reduced", "validation.fig1")
-_REDUCED_DEPS = ("reduced", "validation.fig1")
+_FULL_DEPS = ("bim", "reduced", "validation.studies.fig1")
+_REDUCED_DEPS = ("reduced", "validation.studies.fig1")
 
 #: the study of scripts/full_fig1.py. Border: 7 log-spaced Ca from 0.1 to 100 at p = 10 (the
 #: degree error from p = 8), from λ = 4 (TT stable there at every Ca: the reduced border is
@@ -304,7 +304,7 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
     t0 = time.perf_counter()
     coeffs = reduced_to_full(delta, c0, degree)
     surf = bim.Surface(coeffs, degree)
-    from .full import shape_tail
+    from validation.studies.full import shape_tail
 
     n = int(round(t_end / dt_out))
     t_out = np.linspace(dt_out, t_end, n)[:-1]
@@ -362,7 +362,7 @@ def block_check(delta, ca, lam, degree=8, lam_start=4.0, n_steps=6) -> dict:
     import bim
 
     delta, ca, lam = _check_point(delta, ca, lam)
-    from .full import shape_tail
+    from validation.studies.full import shape_tail
 
     t0 = time.perf_counter()
     lams = float(lam_start) * (lam / float(lam_start)) ** (np.arange(1, int(n_steps) + 1)
@@ -401,7 +401,7 @@ def _map(sweeper, fn, inputs, desc):
 
 
 def border_inputs(settings=None) -> list:
-    """The inputs of the full border's :func:`validation.full.full_lambda_c_kappa` tasks:
+    """The inputs of the full border's :func:`validation.studies.full.full_lambda_c_kappa` tasks:
     every Ca at ``degree``, then every Ca at ``check_degree``."""
     st = dict(FIG1_STUDY if settings is None else settings)
     delta, eps = float(st["delta"]), math.sqrt(float(st["delta"]))
@@ -425,8 +425,8 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     (in the order of :func:`border_inputs`) instead of computed (e.g. read from a store
     written by an earlier code version).
     """
-    from .full import TAIL_TOL, full_lambda_c_kappa
-    from .tasks import phase_border
+    from validation.studies.full import TAIL_TOL, full_lambda_c_kappa
+    from validation.tasks import phase_border
 
     st = dict(FIG1_STUDY if settings is None else settings)
     t0 = time.perf_counter()
@@ -613,7 +613,7 @@ def plot_fig1(path, result):
     """Left: full and reduced borders in the (Ca, λ) plane (log Ca), the evolution points
     marked by the full classification (filled) and the reduced one (open, offset). Right: ψ(t)
     of each full run (solid) and the reduced model from the same start (dashed)."""
-    from .full import _pyplot
+    from validation.studies.full import _pyplot
 
     plt = _pyplot()
     b, e = result["border"], result["evolution"]

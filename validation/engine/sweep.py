@@ -4,8 +4,8 @@ A *task* is a pure function of plain-data inputs, ``fn(**inputs)``, with ``fn`` 
 module level (so worker processes, local or remote, can run it). :class:`Sweeper` runs a list of
 them:
 
-1. every task's key (:func:`validation.store.task_key`: function, inputs, code version) is looked
-   up in the :class:`~validation.store.ResultStore`; sound entries are served without computing
+1. every task's key (:func:`validation.engine.store.task_key`: function, inputs, code version) is looked
+   up in the :class:`~validation.engine.store.ResultStore`; sound entries are served without computing
    (``fresh=True`` ignores the store);
 2. the others run on the engine: a dask ``LocalCluster`` with one single-threaded worker process
    per core (BLAS, OpenMP and numba pinned to 1 thread, so workers do not oversubscribe the cores)
@@ -19,7 +19,7 @@ them:
 
 Progress (one bar over tasks) and logs go to stderr. :func:`add_sweep_arguments` and
 :func:`sweeper_from_args` give every subcommand the same ``--scheduler``, ``--workers``,
-``--serial``, ``--store`` and ``--fresh`` options (shared/spec/API.md). :func:`slurm_cluster`
+``--serial``, ``--store`` and ``--fresh`` options (docs/interface.md). :func:`slurm_cluster`
 starts workers on a SLURM cluster with dask-jobqueue (docs/sweeps.md).
 """
 
@@ -34,7 +34,7 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .store import ResultStore, code_version, task_key
+from validation.engine.store import ResultStore, code_version, task_key
 
 __all__ = ["Task", "Sweeper", "SweepError", "SchedulerUnreachableError", "probe_task",
            "DEFAULT_DEPS", "WORKER_ENV", "add_sweep_arguments", "sweeper_from_args",
@@ -147,7 +147,7 @@ def probe_task(x=0.0, seconds=0.0, fail=False, marker_dir=None):
     return {"x": x, "value": float(np.sin(x + 0.1 * np.arange(1000)).sum())}
 
 
-probe_task.sweep_deps = ("validation.sweep",)
+probe_task.sweep_deps = ("validation.engine.sweep",)
 
 
 def _pin_threads():
@@ -488,7 +488,7 @@ def slurm_cluster(cores=16, memory="32GB", walltime="02:00:00", queue=None, acco
 
 
 def main(argv=None) -> int:
-    """``python -m validation.sweep probe``: a sweep of :func:`probe_task` (tests, overheads).
+    """``python -m validation.engine.sweep probe``: a sweep of :func:`probe_task` (tests, overheads).
 
     Prints one JSON object (``results``, ``stats``, ``seconds``) on stdout. Exit codes as the
     main command line: 0, 3 for failed tasks or no scheduler, 130 when interrupted.
@@ -496,9 +496,9 @@ def main(argv=None) -> int:
     import argparse
     import json
 
-    from validation.sweep import probe_task as task  # by its importable name, not __main__'s
+    from validation.engine.sweep import probe_task as task  # by its importable name, not __main__'s
 
-    p = argparse.ArgumentParser(prog="python -m validation.sweep")
+    p = argparse.ArgumentParser(prog="python -m validation.engine.sweep")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("probe", help="a sweep of tiny probe tasks")
     s.add_argument("--n", type=int, default=16, help="number of tasks")

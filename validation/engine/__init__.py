@@ -1,0 +1,7 @@
+"""The sweep engine: independent tasks on dask.distributed with a resumable result store.
+
+Physics-free: it imports neither :mod:`bim` nor :mod:`reduced`. Modules:
+:mod:`~validation.engine.sweep` (the :class:`~validation.engine.sweep.Sweeper`),
+:mod:`~validation.engine.store` (the content-addressed store),
+:mod:`~validation.engine.output` (JSON conversion and progress bars).
+"""
