@@ -16,7 +16,14 @@ import pytest
 
 from reduced.coefficients import CoefficientSet
 from validation import report
-from validation.bridge.extraction import FIT_RESIDUAL_TOL, bim_sampler, compare, extract, reduced_sampler
+from validation.bridge import reference
+from validation.bridge.extraction import (
+    FIT_RESIDUAL_TOL,
+    bim_sampler,
+    compare,
+    extract,
+    reduced_sampler,
+)
 from validation.bridge.rational import INTEGER_TOL, recover_numerators
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -133,7 +140,7 @@ def test_corrected_tables_equal_present_without_recomputation(exact, monkeypatch
     monkeypatch.setattr(reduced.tables, "tables", forbidden)
     result = {k: {"present": {"slope": 3.9, "offset": 1.35}} for k in ("lambda_c0",
                                                                         "lambda_cinf")}
-    report.add_corrected_tables(result, nums, source="test")
+    reference.add_corrected_tables(result, nums, source="test")
     for k in ("lambda_c0", "lambda_cinf"):
         c = result[k]["corrected"]
         assert c["identical_to_present"] and c["slope"] == 3.9 and c["offset"] == 1.35
@@ -143,14 +150,14 @@ def test_corrected_tables_equal_present_without_recomputation(exact, monkeypatch
 def test_stored_tables_are_labelled_as_stored():
     result = {k: {"present": {"slope": 3.9, "offset": 1.35}} for k in ("lambda_c0",
                                                                         "lambda_cinf")}
-    report.add_corrected_tables(result)
+    reference.add_corrected_tables(result)
     src = result["lambda_c0"]["corrected"]["source"]
-    assert "stored" in src and report.REFERENCE_COMMAND in src
+    assert "stored" in src and reference.REFERENCE_COMMAND in src
 
 
 def test_stored_reference_matches_a_fresh_extraction():
     """The stored file still equals what the solver gives now, at one lambda."""
-    ref = report.load_reference()
+    ref = reference.load_reference()
     lam = 1.5
     stored = next(e["values"] for e in ref["extractions"] if e["lam"] == lam)
     res = extract(bim_sampler(lam, 8), n_states=1, n_flows=2, seed=1)

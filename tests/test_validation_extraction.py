@@ -79,7 +79,7 @@ def test_plain_names_cover_paper():
 def test_corrected_set_equals_paper_set():
     """The set rebuilt from the numerators recovered from the full solver is the printed one,
     so tables and phase diagrams recomputed with it are the appendix-as-printed ones."""
-    from validation.report import corrected_coefficients, load_reference
+    from validation.bridge.reference import corrected_coefficients, load_reference
 
     make = corrected_coefficients(load_reference())
     for lam in (0.0, 0.3, 1.0, 2.0, 7.5, 40.0):

@@ -86,7 +86,7 @@ def _write_table(out, name, md, result):
 
 
 def _per_lam_result(found, seconds, sw):
-    """One λ: the object of docs/interface.md; several: ``{"lams", "results"}``; both with timings."""
+    """One λ: the object of docs/interface.md; several: ``{"lams", "results"}``; both timed."""
     if len(found) == 1:
         return dict(found[0], seconds=seconds, sweep=_sweep_info(sw))
     return {"lams": [r["lam"] for r in found], "results": found, "seconds": seconds,
@@ -290,7 +290,7 @@ def cmd_bench(args):
 
 def coefficients_markdown(result):
     """The per-coefficient comparison as a Markdown table."""
-    from validation.report import coefficient_rows
+    from validation.bridge.reference import coefficient_rows
 
     lines = [f"# Coefficients extracted from the full solver at lambda = {result['lam']}", "",
              f"degree p = {result['degree']}, Cauchy circle |eps| = {result['radius']} with "
@@ -570,10 +570,12 @@ def build_parser():
                    help="quick tables (3 excess areas), one short convergence study, a 3 x 3 "
                         "phase diagram; the extraction is unchanged")
     s.add_argument("--full", choices=("short", "quick", "none"), default=None,
-                   help="the full-equation part: 'short' (default; validation.studies.full.SHORT_STUDY: "
+                   help="the full-equation part: 'short' (default; "
+                        "validation.studies.full.SHORT_STUDY: "
                         "TT angles at 4 small excess areas and lambda_c at one kappa_bar near "
                         "each limit at 2 excess areas, p = 6, a few minutes), 'quick' "
-                        "(validation.studies.full.QUICK_STUDY, lambda_c extrapolated to both limits, "
+                        "(validation.studies.full.QUICK_STUDY, lambda_c extrapolated to both "
+                        "limits, "
                         "about an hour) or 'none'; --quick implies 'none'")
     s.add_argument("--with-full", action="store_true",
                    help="the same as --full quick (kept for earlier scripts)")

@@ -6,9 +6,10 @@ extractions, measures the ε-convergence of F2/F4, computes the reduced model's 
 writes the errata report (``errata.md``, ``errata.json``) with its plots under the output folder.
 
 Every sentence of the report that states a result is built from this run's numbers, next to the
-threshold that decides it (:data:`FLAG_REL_TOL`, :data:`validation.bridge.extraction.FIT_RESIDUAL_TOL`,
-:data:`validation.bridge.rational.INTEGER_TOL`, :data:`CONVERGENCE_ORDER_MIN`, ...). The one stored
-input, the higher-resolution extraction ``validation/data/coefficients_reference.json``, is
+threshold that decides it (:data:`FLAG_REL_TOL`,
+:data:`validation.bridge.extraction.FIT_RESIDUAL_TOL`,
+:data:`validation.bridge.rational.INTEGER_TOL`, :data:`CONVERGENCE_ORDER_MIN`, ...). The one
+stored input, the higher-resolution extraction ``validation/data/coefficients_reference.json``, is
 labelled as stored, with the command that remakes it, and compared with this run.
 """
 
@@ -17,23 +18,25 @@ from __future__ import annotations
 import json
 import os
 import time
-from pathlib import Path
 
 import numpy as np
 
-from reduced.coefficients import AFFINE_NAMES, ALL_NAMES, CoefficientSet
-
+from reduced.coefficients import ALL_NAMES, CoefficientSet
+from validation.bridge.rational import DENOMINATORS, INTEGER_TOL, recover_numerators
+from validation.bridge.reference import (
+    REFERENCE_FILE,
+    add_corrected_tables,
+    coefficient_rows,
+    load_reference,
+    stored_comparison,
+    stored_label,
+)
 from validation.engine.output import progress_bar, to_jsonable
-from validation.bridge.rational import DENOMINATORS, INTEGER_TOL, _denominator, recover_numerators
 
-__all__ = ["REFERENCE_FILE", "REFERENCE_COMMAND", "HEADLINE_LAMS", "FLAG_REL_TOL",
-           "CONVERGENCE_ORDER_MIN", "TRUNCATED_ORDER_RANGE", "TABLE_AGREE_REL",
-           "load_reference", "corrected_coefficients", "add_corrected_tables",
-           "errata_markdown", "coefficient_rows", "run_headline", "misprint_checks"]
+__all__ = ["HEADLINE_LAMS", "FLAG_REL_TOL", "CONVERGENCE_ORDER_MIN", "TRUNCATED_ORDER_RANGE",
+           "TABLE_AGREE_REL", "errata_markdown", "run_headline", "misprint_checks",
+           "printed_omega_sampler"]
 
-REFERENCE_FILE = Path(__file__).resolve().parent / "data" / "coefficients_reference.json"
-#: the command that remakes :data:`REFERENCE_FILE` (about 1 minute on 2 cores).
-REFERENCE_COMMAND = "python scripts/make_reference_coefficients.py"
 #: viscosity contrasts of the headline extraction: 8 values, enough to fit every numerator
 #: (quartics need 6) with 3 degrees of freedom left as a check.
 HEADLINE_LAMS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)
@@ -56,118 +59,6 @@ PV_CHECK_DEGREES = (12, 24)
 #: |PV∫K·N + ½I| below which the identity counts as met at PV_CHECK_DEGREES (the test's
 #: tolerance there; measured 8.5e-9).
 PV_CHECK_TOL = 2e-8
-
-
-def load_reference(path=REFERENCE_FILE) -> dict:
-    """The stored high-resolution extraction (made by :data:`REFERENCE_COMMAND`)."""
-    with open(path) as fh:
-        return json.load(fh)
-
-
-def _numerators(source: dict) -> dict:
-    return source["numerators"] if "numerators" in source else source
-
-
-def corrected_coefficients(reference: dict):
-    """``lam -> CoefficientSet`` built from the integer numerators recovered from the full solver.
-
-    ``reference`` is a reference file's content (:func:`load_reference`) or the numerator dict
-    of :func:`validation.bridge.rational.recover_numerators` itself.
-
-    Raises
-    ------
-    ValueError
-        If some numerator was not recovered (then no exact corrected set exists).
-    """
-    nums = _numerators(reference)
-    missing = [k for k, v in nums.items() if not v["recovered"]]
-    if missing:
-        raise ValueError(f"numerators not recovered within INTEGER_TOL: {missing}")
-    poly = {k: [round(c) for c in v["fitted"]] for k, v in nums.items()}
-
-    def value(key, lam):
-        pref, factors, _ = DENOMINATORS[key]
-        label = f"{key[0]}/{key[1]}" if isinstance(key, tuple) else key
-        n = sum(c * lam**i for i, c in enumerate(poly[label]))
-        return float(pref) * n / _denominator(factors, lam)
-
-    def make(lam):
-        vals = {}
-        for name in ALL_NAMES:
-            if name in AFFINE_NAMES:
-                vals[name] = (value((name, "z0"), lam), value((name, "kappa"), lam))
-            else:
-                vals[name] = value(name, lam)
-        return CoefficientSet.from_dict(lam, vals, source="full solver (recovered numerators)")
-
-    return make
-
-
-def _stored_label():
-    return (f"stored: validation/data/{REFERENCE_FILE.name} (remake: `{REFERENCE_COMMAND}`)")
-
-
-def add_corrected_tables(result: dict, reference: dict | None = None, progress=True,
-                         omega_in_f4=True, source: str | None = None,
-                         lambda_c_map=None) -> dict:
-    """Add the ``"corrected"`` rows to a :func:`reduced.tables.tables` result, in place.
-
-    They are the same fits with the coefficient set rebuilt from the recovered integer
-    numerators (``reference``: a reference file's content or a numerator dict; default the
-    stored file, labelled as stored). When every numerator equals the printed one the rebuilt
-    set *is* the appendix's, so the rows are the ``"present"`` ones by construction: they are
-    copied, not recomputed, and marked ``"identical_to_present": true``. Nothing is added when
-    no numerators exist or some were not recovered. ``lambda_c_map`` goes to
-    :func:`reduced.tables.tables` when the rows must be recomputed.
-    """
-    from reduced.tables import tables
-
-    if reference is None:
-        if not REFERENCE_FILE.exists():
-            return result
-        reference = load_reference()
-        source = source or _stored_label()
-    nums = _numerators(reference)
-    if not all(v["recovered"] for v in nums.values()):
-        return result
-    n_equal = sum(v["matches_printed"] for v in nums.values())
-    source = source or "integer numerators recovered from the full solver"
-    if n_equal == len(nums):
-        for key in ("lambda_c0", "lambda_cinf"):
-            result[key]["corrected"] = dict(result[key]["present"], source=source,
-                                            identical_to_present=True,
-                                            numerators_equal_printed=f"{n_equal}/{len(nums)}")
-        return result
-    kw = {} if lambda_c_map is None else {"lambda_c_map": lambda_c_map}
-    corr = tables(coeffs=corrected_coefficients(nums), progress=progress,
-                  omega_in_f4=omega_in_f4, omega_variants=False, **kw)
-    for key in ("lambda_c0", "lambda_cinf"):
-        result[key]["corrected"] = dict(corr[key]["present"], source=source,
-                                        identical_to_present=False,
-                                        numerators_equal_printed=f"{n_equal}/{len(nums)}")
-    return result
-
-
-def _fmt(v):
-    return f"{v:.12g}"
-
-
-def coefficient_rows(name, v, lam=None) -> list:
-    """Markdown table rows (paper, extracted, rel. diff, fit residual, verdict) of a coefficient.
-
-    ``v`` is one entry of :func:`validation.bridge.extraction.compare`; affine coefficients give one row
-    per part. With ``lam`` a λ column is included.
-    """
-    verdict = v.get("verdict", "REFUTED" if v["flagged"] else "confirmed")
-    res = v.get("fit_residual")
-    rcol = "-" if res is None else f"{res:.1e}"
-    col = "" if lam is None else f" {lam:g} |"
-    if isinstance(v["extracted"], dict):
-        return [f"| {name} | {part} |{col} {_fmt(v['paper'][part])} | "
-                f"{_fmt(v['extracted'][part])} | {v['rel_diff']:.1e} | {rcol} | {verdict} |"
-                for part in ("z0_part", "kappa_part")]
-    return [f"| {name} | |{col} {_fmt(v['paper'])} | {_fmt(v['extracted'])} | "
-            f"{v['rel_diff']:.1e} | {rcol} | {verdict} |"]
 
 
 def _pv_identity_error(p, q):
@@ -291,11 +182,11 @@ def _numerator_section(numerators, lams, degree, stored_cmp):
           f"{INTEGER_TOL:g} of an integer (worst distance {worst:.1e}, {worst_k}), and {eq} of "
           f"{n} equal the printed integers.**", "",
           "What this shows, and what it does not: the denominators, prefactors and numerator "
-          "degrees are the paper's (transcribed in `validation/bridge/rational.py`), and the 'printed' "
-          "integers are re-derived from the printed formulas by the same fit. The recovery "
-          "therefore restates the coefficient agreement of the table above on the scale of "
-          "those denominators (a relative error e of a coefficient becomes a distance of about "
-          "e times the numerator's size, up to 1e10 for the quartics); it is not an independent "
+          "degrees are the paper's (transcribed in `validation/bridge/rational.py`), and the "
+          "'printed' integers are re-derived from the printed formulas by the same fit. The "
+          "recovery therefore restates the coefficient agreement of the table above on the scale "
+          "of those denominators (a relative error e of a coefficient becomes a distance of about"
+          " e times the numerator's size, up to 1e10 for the quartics); it is not an independent "
           "derivation of the denominators.", "",
           "| numerator | printed | distance of fit to nearest integer | fit residual | "
           "recovered = printed |", "|---|---|---|---|---|"]
@@ -304,7 +195,7 @@ def _numerator_section(numerators, lams, degree, stored_cmp):
                  f"{v['fit_residual']:.1e} | {'yes' if v['matches_printed'] else 'NO'} |")
     L.append("")
     if stored_cmp is not None:
-        L += [f"The stored higher-resolution extraction ({_stored_label()}; p = "
+        L += [f"The stored higher-resolution extraction ({stored_label()}; p = "
               f"{stored_cmp['degree']}, lambda = {stored_cmp['stored_lams']}) agrees with this "
               f"run at the common lambda {stored_cmp['common_lams']} to "
               f"{stored_cmp['max_rel_diff']:.1e} relative (largest over the coefficients; "
@@ -458,32 +349,6 @@ def errata_markdown(comparisons: dict, settings: dict, numerators: dict | None,
     return "\n".join(L)
 
 
-def _stored_comparison(comparisons, reference):
-    """Largest relative difference between this run and the stored extraction at common λ."""
-    stored = {e["lam"]: e["values"] for e in reference["extractions"]}
-    common = sorted(set(stored) & set(comparisons))
-    if not common:
-        return None
-    worst = 0.0
-    for lam in common:
-        for name, v in comparisons[lam]["coefficients"].items():
-            sv = stored[lam][name]
-            if isinstance(v["extracted"], dict):
-                a = np.array([v["extracted"]["z0_part"], v["extracted"]["kappa_part"]])
-                b = np.asarray(sv, dtype=float)
-                ref = np.array([v["paper"]["z0_part"], v["paper"]["kappa_part"]])
-            else:
-                a, b = np.array([v["extracted"]]), np.array([float(sv)])
-                ref = np.array([v["paper"]])
-            # the scale of compare(): the paper's value, absolute where it vanishes (b2, λ = 2)
-            scale = float(np.abs(ref).max()) or 1.0
-            worst = max(worst, float(np.abs(a - b).max() / scale))
-    return {"common_lams": common, "max_rel_diff": worst,
-            "stored_lams": sorted(stored), "degree": reference["settings"]["degree"],
-            "worst_dev": max(v["max_dev_from_integer"]
-                             for v in reference["numerators"].values())}
-
-
 def _values_of(coefficients: dict) -> dict:
     """Extracted values (as ``ExtractionResult.values``) from a :func:`compare` result."""
     return {n: ((v["extracted"]["z0_part"], v["extracted"]["kappa_part"])
@@ -566,7 +431,7 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         plot_convergence(c, os.path.join(out, f"convergence_lam{lam:g}.png"))
         conv.append(c)
     reference = load_reference() if REFERENCE_FILE.exists() else None
-    stored_cmp = _stored_comparison(comparisons, reference) if reference is not None else None
+    stored_cmp = stored_comparison(comparisons, reference) if reference is not None else None
     tables_result = None
     if with_tables:
         from reduced.tables import tables

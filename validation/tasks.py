@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from validation.report import REFERENCE_FILE
+from validation.bridge.reference import REFERENCE_FILE
 
 __all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_comparison",
            "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
@@ -35,7 +35,8 @@ __all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_compari
 #: the integer numerators recovered from the full solver (data/coefficients_reference.json).
 COEFFICIENT_SETS = ("paper", "corrected")
 _REDUCED_DEPS = ("reduced", "validation.tasks")
-_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.report", "validation.bridge.rational", str(REFERENCE_FILE))
+_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.bridge.reference", "validation.bridge.rational",
+                                   str(REFERENCE_FILE))
 _FULL_DEPS = ("bim", "reduced", "validation")
 _corrected_cache = {}
 
@@ -46,7 +47,7 @@ def _coeffs(name):
         return None
     if name == "corrected":
         if "make" not in _corrected_cache:
-            from validation.report import corrected_coefficients, load_reference
+            from validation.bridge.reference import corrected_coefficients, load_reference
 
             _corrected_cache["make"] = corrected_coefficients(load_reference())
         return _corrected_cache["make"]
@@ -118,7 +119,6 @@ def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_
         matrices' condition numbers, same keys).
     """
     from reduced.coefficients import CoefficientSet
-
     from validation.bridge.extraction import bim_sampler, compare, extract
 
     res = extract(bim_sampler(lam, degree), n_states=n_states, n_flows=n_flows, radius=radius,
@@ -170,11 +170,10 @@ def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
     """:func:`reduced.tables.tables` with every λ_c point a task of ``sweeper``.
 
     With ``corrected`` (and a stored reference) the ``"corrected"`` rows are added as
-    :func:`validation.report.add_corrected_tables` adds them; ``kw`` goes to ``tables``.
+    :func:`validation.bridge.reference.add_corrected_tables` adds them; ``kw`` goes to ``tables``.
     """
     from reduced import tables as rt
-
-    from validation.report import add_corrected_tables
+    from validation.bridge.reference import add_corrected_tables
 
     result = rt.tables(progress=False, omega_in_f4=omega_in_f4,
                        lambda_c_map=_lambda_c_map(sweeper, "paper", "lambda_c"), **kw)
