@@ -45,7 +45,8 @@ def _assembly():
 def test_complete_reads_stored_curves_back_and_computes_only_the_missing_ones():
     from validation.studies.full import full_branch_scan, full_tt_angle
 
-    mod = _script("full_angles_from_store")
+    from validation.studies import angles_store as mod
+
     data, missing = _assembly()
     rec = _Recorder()
     sw = mod.FromData(data, rec)
