@@ -1,11 +1,12 @@
 # Set-up is idempotent: each target installs what it needs when it is missing.
 PY ?= python3
 STAMP := .install-stamp
+DOCS_STAMP := .docs-stamp
 # Small dense products are 2-3x slower with threaded OpenBLAS on 2 shared cores (measured,
 # docs/bim.md); the solver's hot loops are its own numba kernels.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install run test test-study test-fast bench lint clean
+.PHONY: install run test test-study test-fast bench lint clean docs
 
 install: $(STAMP)
 
@@ -13,6 +14,10 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[test]'
 	@touch $(STAMP)
+
+$(DOCS_STAMP): pyproject.toml
+	$(PY) -m pip install -q -e '.[test,docs]'
+	@touch $(STAMP) $(DOCS_STAMP)
 
 ## the main job on its embedded default: the paper's tables and figures under out/
 run: install
@@ -38,4 +43,8 @@ lint: install
 	$(PY) -m ruff check bim reduced validation tests scripts
 
 clean:
-	rm -rf out .pytest_cache $(STAMP)
+	rm -rf out .pytest_cache docs/_build docs/reference docs/auto_examples $(STAMP) $(DOCS_STAMP)
+
+## the API reference and the executed examples (Sphinx, warnings as errors) under docs/_build
+docs: $(DOCS_STAMP)
+	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
