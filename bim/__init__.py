@@ -4,7 +4,9 @@ Public interface (see docs/interface.md): :class:`Surface`, :class:`SHGrid`,
 :func:`solve`, :class:`Solution`, the membrane forces, and the layer-operator assembly.
 """
 
+from ._checks import FLOW_TRACE_TOL
 from ._threads import blas_threads, set_blas_threads
+from .dense import system_matrix
 from .errors import EvolutionError, NoSteadyState
 from .evolve import Trajectory, evolve
 from .flows import SHEAR
@@ -13,16 +15,14 @@ from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .rates import dfdt_coeffs, sphere_rates
 from .sh import SHGrid, resample
 from .solver import (
-                     DIRECT_MAX_DEGREE,
-                     DIRECT_MAX_DEGREE_SINGLE,
-                     FLOW_TRACE_TOL,
-                     GMRES_TOL,
-                     ConvergenceWarning,
-                     Prepared,
-                     Solution,
-                     prepare,
-                     solve,
-                     system_matrix,
+    DIRECT_MAX_DEGREE,
+    DIRECT_MAX_DEGREE_SINGLE,
+    GMRES_TOL,
+    ConvergenceWarning,
+    Prepared,
+    Solution,
+    prepare,
+    solve,
 )
 from .stability import Critical, Spectrum, critical_lambda, spectrum
 from .steady import TankTreading, tank_treading

@@ -5,7 +5,7 @@ kernels read, and returns None where the fused path does not apply (the λ = 1 S
 shortcut, mixed-precision storage from :data:`bim.operators.MIXED_MIN_DEGREE`): the caller
 then keeps the numpy path, as it does for vectors whose kind (real or complex) is not the
 shape's (:func:`applies`). :func:`apply_fused` is the product ``A x`` of
-:func:`bim.solver._full_ops` on the same unknowns, equal to it to rounding
+:func:`bim.saddle._full_ops` on the same unknowns, equal to it to rounding
 (tests/test_bim_transforms.py).
 """
 
@@ -17,6 +17,7 @@ import numpy as np
 from . import _transforms as tk
 from . import operators as op
 from . import quadrature as qd
+from .constraint import _constraint_weights
 
 #: use the fused product where it applies (set False to compare with the numpy path)
 FUSED_PRODUCT = True
@@ -61,8 +62,6 @@ def fused_product(P):
     if not ok:
         P._fused = False
         return None
-    from .solver import _constraint_weights  # the weights are cached on P
-
     sg, g = P.sg, P.grid
     a_t, a_p = _constraint_weights(P)
     double = ops.D_fun is not None
@@ -83,7 +82,7 @@ def applies(fp, P, x):
 
 def single_fused(fp, P, F):
     """VSH coefficients (3, ncoef) of the single layer of the force F (n, 3) on the
-    geometry grid: :func:`bim.solver._single` by the fused kernels."""
+    geometry grid: :func:`bim.saddle._single` by the fused kernels."""
     dens = tk.cart_analysis(_c(F), fp.w, fp.tabT_d, fp.E_d, fp.nphi_g).reshape(-1)
     vals = np.empty((fp.nlat, fp.nphi, 3), dtype=dens.dtype)
     _layer(fp, P, fp.S, dens, 1.0, vals, False)
@@ -110,7 +109,7 @@ def _layer(fp, P, F, x, scale, out, accumulate):
 
 
 def apply_fused(fp, P, x, free):
-    """The saddle-point product ``A x`` of :func:`bim.solver._full_ops` (x (4·ncoef,), of
+    """The saddle-point product ``A x`` of :func:`bim.saddle._full_ops` (x (4·ncoef,), of
     the shape's kind) by the fused kernels."""
     p, lam = P.degree, P.lam
     ncoef = (p + 1) ** 2

@@ -1,6 +1,6 @@
 """Fused one-column transforms of the free-tension GMRES product (numba kernels).
 
-The matrix-free product of :func:`bim.solver._full_ops` applies, per Krylov vector, a chain
+The matrix-free product of :func:`bim.saddle._full_ops` applies, per Krylov vector, a chain
 of small spherical-harmonic transforms on the geometry grid and on the target grid around
 the two layer products. For one column each numpy step costs more in its call than in its
 arithmetic; these kernels run each stage of the chain as one call (the φ step as one BLAS
@@ -152,7 +152,7 @@ def tension_density(z, tabs, Et, H, N, u, e_t, e_p, w, tabT_d, E_d):
     their φ table; H, N, u, e_t, e_p, w the mean curvature, normal, 1 + f, ê_θ, ê_φ and
     quadrature weights on the geometry nodes (flattened); ``tabT_d`` (qd, qd, nlat) the
     transposed P table of the density degree qd − 1 and ``E_d`` its φ table. The force is
-    :func:`bim.solver._tforce`'s ``2ZH N + 2Z̄(H + 1)N + (I − NNᵀ)∇_S Z / u`` and the
+    :func:`bim.constraint._tforce`'s ``2ZH N + 2Z̄(H + 1)N + (I − NNᵀ)∇_S Z / u`` and the
     result :func:`bim.operators.cart_analysis` of it.
     """
     q, nlat = tabs.shape[1], tabs.shape[2]
@@ -187,7 +187,7 @@ def tension_density(z, tabs, Et, H, N, u, e_t, e_p, w, tabT_d, E_d):
 @njit(cache=True, nogil=True)
 def constraint(cart, tabs, Et, a_t, a_p, w, tabT, E):
     """The Galerkin inextensibility rows (q²,) of the velocity with Cartesian coefficients
-    ``cart`` (3·qd²,) (:func:`bim.solver._constraint`): the ∂θ and (1/sinθ)∂φ of the three
+    ``cart`` (3·qd²,) (:func:`bim.constraint._constraint`): the ∂θ and (1/sinθ)∂φ of the three
     components from ``tabs`` (2, qd, nlat, qd) = (dP, Ps) of degree qd − 1 on the geometry
     nodes (φ table ``Et``), dotted with the weights ``a_t``, ``a_p`` (n, 3) and analysed
     with ``tabT`` (q, q, nlat) (the transposed P table of degree q − 1, φ table ``E``) and

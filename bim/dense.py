@@ -1,28 +1,33 @@
-"""Dense Galerkin matrices of the solver's linear systems (for direct LU solves).
+"""Dense Galerkin matrices of the solver's linear systems and their LU factorisation.
 
-The matrix-free operators of :mod:`bim.solver` applied to all unit vectors at once, with
+The matrix-free operators of :mod:`bim.saddle` applied to all unit vectors at once, with
 the batch axis last: every map here equals the corresponding one-vector map of the solver
 column by column (tested by ``A @ x == apply_A(x)``). Unknowns ``x = [v, z]``: v the VSH
 coefficients (3·ncoef, radial/Ψ/Φ component-major, :mod:`bim.quadrature`), z the SH
 coefficients of the tension (ncoef), z[0] carrying the uniform part.
 """
 
+import time
+import warnings
 from functools import lru_cache
 
 import numpy as np
+import scipy.linalg
 
 from . import operators as op
 from . import quadrature as qd
+from .constraint import _Y00, _rows
 from .sh import get_grid
 
 __all__ = ["tension_force_batch", "density_batch", "single_batch", "double_batch",
            "constraint_batch", "COLUMN_CHUNK", "TABLE_MAX_DEGREE", "tension_force_matrix",
-           "double_matrix", "constraint_matrix"]
+           "double_matrix", "constraint_matrix", "system_matrix", "SINGULAR_PIVOT_RATIO"]
+
 
 #: columns processed at once (bounds the memory of the fine-grid batches).
 COLUMN_CHUNK = 256
 
-_Y00 = 1.0 / np.sqrt(4.0 * np.pi)
+
 
 
 def tension_force_batch(sg, zc):
@@ -102,6 +107,7 @@ def constraint_batch(sg, vgrid, V):
 # the same tables for every shape of a degree: they are cached here, and only the shape's
 # own steps run per matrix. Same operations column by column as the batched maps, so the
 # matrices agree with them to rounding (tests/test_bim_speed_dense.py).
+
 
 #: largest degree whose unit-vector tables are cached (p = 12: 38 MB for the three kinds;
 #: the tables grow as p⁴); above it the matrices are built by the batched maps
@@ -202,3 +208,84 @@ def constraint_matrix(sg, vgrid):
     g_t, g_p = _constraint_tables(p, sg.grid.nlat, sg.grid.nphi)
     div = np.einsum("ni,nic->nc", a_t, g_t) + np.einsum("ni,nic->nc", a_p, g_p)
     return sg.grid.analysis(div)
+
+
+# ------------------------------------------------------------------ the system matrix
+#: LU pivot ratio below which the system counts as singular (a few hundred ulps).
+SINGULAR_PIVOT_RATIO = 1e-13
+
+
+def _single_tension_matrix(P):
+    """VSH coefficients (3·ncoef, ncoef) of S[T z] for the unit tension coefficients."""
+    ncoef = (P.degree + 1) ** 2
+    if P.degree <= TABLE_MAX_DEGREE:  # the tension forces from cached tables
+        return single_batch(P.ops, density_batch(P.dgrid, tension_force_matrix(P.sg)))
+    cols = []
+    for s in range(0, ncoef, COLUMN_CHUNK):
+        eye = np.eye(ncoef)[:, s:s + COLUMN_CHUNK]
+        F = tension_force_batch(P.sg, eye)
+        cols.append(single_batch(P.ops, density_batch(P.dgrid, F)))
+    return np.concatenate(cols, axis=1)
+
+
+def system_matrix(P, free):
+    """Dense matrix of the linear system solved for ``P`` (free or prescribed tension).
+
+    λ = 1 shortcut: the Schur complement on the tension rows; otherwise the full
+    saddle-point matrix on ``[v, z]``. Equal column by column to the matrix-free operator.
+    """
+    ncoef = (P.degree + 1) ** 2
+    nv = 3 * ncoef
+    ST = _single_tension_matrix(P)
+    if P.shortcut:
+        rows = _rows(P, free)
+        return constraint_batch(P.sg, P.grid, ST[:, rows])[rows]  # not the identity
+    lam = P.lam
+    Avv = (1.0 + lam) * np.eye(nv, dtype=ST.dtype)
+    if lam != 1.0:
+        Avv = Avv - 2.0 * (1.0 - lam) * double_matrix(P.ops)
+        Avv = Avv + (1.0 - lam) * np.outer(P.c_N.reshape(-1), P.phi_N.reshape(-1))
+    A = np.zeros((nv + ncoef, nv + ncoef), dtype=np.result_type(Avv, ST))
+    A[:nv, :nv] = Avv
+    A[:nv, nv:] = -2.0 * ST
+    A[nv:, :nv] = constraint_matrix(P.sg, P.grid)
+    dummy = [ncoef, 2 * ncoef]  # l = 0 entries of Ψ and Φ: identity rows, zero columns
+    A[:, dummy] = 0.0
+    A[dummy, :] = 0.0
+    A[dummy, dummy] = 1.0
+    if not free:
+        A[nv] = 0.0
+        A[nv, nv] = 1.0
+    return A
+
+
+def _zbar_index(P):
+    """Position of the mean-tension unknown in the free-tension system."""
+    return 0 if P.shortcut else 3 * (P.degree + 1) ** 2
+
+
+def _factor(P, free):
+    if free not in P._lu:
+        t = time.perf_counter()
+        A = system_matrix(P, free)
+        if free:  # the scaled mean-tension unknown (see prepare)
+            A[:, _zbar_index(P)] /= P.zbar_scale
+        if not np.all(np.isfinite(A)):
+            raise ValueError("the system matrix has non-finite entries (degenerate surface?)")
+        with warnings.catch_warnings():  # an exactly zero pivot is handled below
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            lu = scipy.linalg.lu_factor(A, check_finite=False)
+        piv = np.abs(np.diag(lu[0]))
+        # an exactly singular system (the sphere's free mean tension: any Z̄ solves it,
+        # its column vanishes) is left to GMRES, which picks the Krylov solution
+        P._lu[free] = None if piv.min() <= SINGULAR_PIVOT_RATIO * piv.max() else lu
+        P._matrix[free] = A  # the residual of an LU solve, without a matrix-free product
+        P.timings["factor"] += time.perf_counter() - t
+    return P._lu[free]
+
+
+def _lu_solve(lu, b):
+    if np.iscomplexobj(b) and not np.iscomplexobj(lu[0]):
+        return (scipy.linalg.lu_solve(lu, b.real, check_finite=False)
+                + 1j * scipy.linalg.lu_solve(lu, b.imag, check_finite=False))
+    return scipy.linalg.lu_solve(lu, b, check_finite=False)

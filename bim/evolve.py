@@ -38,7 +38,6 @@ computed up to then).
 """
 
 import math
-import numbers
 import sys
 import time
 from dataclasses import dataclass, field
@@ -46,11 +45,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _rosenbrock as ros
+from ._checks import (
+    check_choice,
+    check_flow,
+    check_integer,
+    check_nonnegative,
+    check_positive,
+    check_real,
+    check_surface,
+)
 from .diagnostics import degree_norms, inclination
 from .errors import EvolutionError
 from .rates import dfdt_coeffs, sphere_rates
 from .sh import degree_order
-from .solver import FLOW_TRACE_TOL
 from .surface import Surface
 
 __all__ = ["evolve", "Trajectory", "DEFAULT_RTOL", "DEFAULT_ATOL", "TAIL_TOL",
@@ -123,53 +130,13 @@ class _StageError(Exception):
     """A right-hand side could not be evaluated (invalid shape, failed solve)."""
 
 
-# ------------------------------------------------------------------ input validation
-def _real_scalar(value, name, positive=False, sign=True):
-    """A finite real float; ``positive``: > 0; ``sign`` (default): >= 0."""
-    if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.number))
-            or np.ndim(value) != 0):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    try:
-        if np.iscomplexobj(value):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if positive and v <= 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    if sign and not positive and v < 0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return v
-
-
-def _check_flow(flow):
-    if flow is None:
-        return np.zeros((3, 3))
-    try:
-        G = np.asarray(flow)
-    except Exception:  # noqa: BLE001 - anything that is not an array is a bad input
-        raise ValueError(f"flow must be a 3x3 real array, got {type(flow).__name__}") from None
-    if G.shape != (3, 3) or not (np.issubdtype(G.dtype, np.floating)
-                                 or np.issubdtype(G.dtype, np.integer)):
-        raise ValueError(f"flow must be a 3x3 real array, got {G.dtype} of shape {G.shape}")
-    G = G.astype(float)
-    if not np.all(np.isfinite(G)):
-        raise ValueError("flow must contain finite numbers")
-    if abs(np.trace(G)) > FLOW_TRACE_TOL * max(np.linalg.norm(G), 1e-300):
-        raise ValueError(f"flow must be traceless (incompressible): tr G = {np.trace(G)!r}")
-    return G
-
-
 def _output_times(t_end, t_out, n_out):
     if t_out is not None and n_out is not None:
         raise ValueError("give t_out or n_out, not both")
     if t_out is None:
         n = 10 if n_out is None else n_out
-        if isinstance(n, (bool, np.bool_)) or int(n) != n or n < 1:
-            raise ValueError(f"n_out must be an integer >= 1, got {n_out!r}")
-        return np.linspace(0.0, t_end, int(n) + 1)
+        n = check_integer("n_out", n, 1)
+        return np.linspace(0.0, t_end, n + 1)
     t = np.asarray(t_out, dtype=float).ravel()
     if not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(t > t_end):
         raise ValueError(f"t_out must hold finite times in [0, t_end = {t_end}]")
@@ -238,28 +205,25 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
         names the time, ``err.time`` and ``err.cause`` hold them, ``err.trajectory`` the
         outputs up to then.
     """
-    if not isinstance(surf, Surface):
-        raise ValueError(f"surf must be a bim.Surface, got {type(surf).__name__}")
+    check_surface(surf)
     if surf.is_complex:
         raise ValueError("evolve needs a real surface")
-    lam = _real_scalar(lam, "lam")
-    kappa = _real_scalar(kappa, "kappa")
-    t_end = _real_scalar(t_end, "t_end", positive=True)
-    G = _check_flow(flow)
+    lam = check_nonnegative("lam", lam)
+    kappa = check_nonnegative("kappa", kappa)
+    t_end = check_positive("t_end", t_end)
+    G = check_flow(flow, real=True)
     if tension_mean is not None:
-        tension_mean = _real_scalar(tension_mean, "tension_mean", sign=False)
-    rtol = _real_scalar(rtol, "rtol", positive=True)
-    atol = _real_scalar(atol, "atol")
-    tail_tol = _real_scalar(tail_tol, "tail_tol", positive=True)
+        tension_mean = check_real("tension_mean", tension_mean)
+    rtol = check_positive("rtol", rtol)
+    atol = check_nonnegative("atol", atol)
+    tail_tol = check_positive("tail_tol", tail_tol)
     if dt is not None:
-        dt = _real_scalar(dt, "dt", positive=True)
-    h_min = 1e-10 * t_end if h_min is None else _real_scalar(h_min, "h_min", positive=True)
+        dt = check_positive("dt", dt)
+    h_min = 1e-10 * t_end if h_min is None else check_positive("h_min", h_min)
     if h_init is not None:
-        h_init = _real_scalar(h_init, "h_init", positive=True)
-    if isinstance(max_steps, (bool, np.bool_)) or int(max_steps) != max_steps or max_steps < 1:
-        raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
-    if jacobian not in ("constrained", "sphere", "none"):
-        raise ValueError(f"jacobian must be 'constrained', 'sphere' or 'none', got {jacobian!r}")
+        h_init = check_positive("h_init", h_init)
+    max_steps = check_integer("max_steps", max_steps, 1)
+    check_choice("jacobian", jacobian, ("constrained", "sphere", "none"))
     if solve_kw is not None and not isinstance(solve_kw, dict):
         raise ValueError("solve_kw must be a dict of bim.solve keyword arguments")
     solve_kw = dict(solve_kw or {})

@@ -19,14 +19,9 @@ tension force is then exactly 0). Pass ``uniform_tension_trick=False`` for the p
 
 import numpy as np
 
-from .surface import Surface
+from ._checks import check_scalar, check_surface
 
 __all__ = ["bending_force", "tension_force", "helfrich_force"]
-
-
-def _check_surface(surf):
-    if not isinstance(surf, Surface):
-        raise ValueError(f"surf must be a bim.Surface, got {type(surf).__name__}")
 
 
 def _check_tension(surf, Z_values, tension_mean):
@@ -36,8 +31,7 @@ def _check_tension(surf, Z_values, tension_mean):
                          f"got {Z_values.shape}")
     if not np.all(np.isfinite(Z_values)):
         raise ValueError("Z_values contain non-finite values")
-    if np.ndim(tension_mean) != 0 or not np.isfinite(tension_mean):
-        raise ValueError(f"tension_mean must be a finite scalar, got {tension_mean!r}")
+    check_scalar("tension_mean", tension_mean)
     return Z_values
 
 
@@ -47,7 +41,7 @@ def bending_force(surf):
     ``Δ_Σ H`` analyses H with the grid's band limit q (``Surface(..., upsample=q)``); H is
     not band limited, so a finer grid resolves it better.
     """
-    _check_surface(surf)
+    check_surface(surf)
     H, K = surf.H, surf.K
     normal = 2.0 * H * (H * H - K) + surf.laplace_beltrami(H)
     return -2.0 * normal[:, None] * surf.N
@@ -68,7 +62,7 @@ def tension_force(surf, Z_values, tension_mean=0.0, uniform_tension_trick=True):
         force by ``2 Z̄ N``, which drives no flow); False: the physical
         ``2 (Z̄ + Z) H N + ∇_Σ Z``.
     """
-    _check_surface(surf)
+    check_surface(surf)
     Z_values = _check_tension(surf, Z_values, tension_mean)
     H = surf.H
     uniform = H + 1.0 if uniform_tension_trick else H
@@ -78,7 +72,6 @@ def tension_force(surf, Z_values, tension_mean=0.0, uniform_tension_trick=True):
 
 def helfrich_force(surf, kappa, Z_values, tension_mean=0.0, uniform_tension_trick=True):
     """Membrane force ``κ·bending_force + tension_force``, shape (n, 3); see the module doc."""
-    if np.ndim(kappa) != 0 or not np.isfinite(kappa):
-        raise ValueError(f"kappa must be a finite scalar, got {kappa!r}")
+    check_scalar("kappa", kappa)
     return kappa * bending_force(surf) + tension_force(
         surf, Z_values, tension_mean, uniform_tension_trick=uniform_tension_trick)

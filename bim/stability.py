@@ -1,22 +1,7 @@
-"""Linear stability of tank-treading states and the critical viscosity contrast λ_c.
+"""The critical viscosity contrast λ_c: where a tank-treading state loses stability.
 
-Linearisation. The Jacobian of the coefficient map c -> F(c) (the SH coefficients of ∂t f,
-:func:`bim.dfdt_coeffs`) at a TT state, column by column by complex steps, in each of the
-four symmetry classes of :func:`bim.steady.symmetry_classes` separately (the state is even
-under the inversion and the reflection z -> −z, so the classes do not couple; tested):
-
-* class 0 (even, even): the TT block. The dynamics conserves V and A, so the Jacobian maps
-  into the tangent space of the manifold and its two normal directions carry no dynamics
-  (docs/conventions.md §11): the spectrum on the manifold is that of ``Tᵀ J T``, T an orthonormal basis
-  of the complement of the gradients of V and A.
-* classes 2 and 3 (odd under inversion) hold the rigid translations ``δf = e·n``
-  (n = x − ∇_S f/(1+f), the kinematic normal): x and y in class 2 (in shear a displacement
-  along y drifts along x: a Jordan pair), z in class 3. They span an invariant subspace of
-  neutral modes; the spectrum reported is that of the quotient ``Wᵀ J W``, W an orthonormal
-  basis of their complement, and the neutral part is reported separately.
-
-The eigenvalues are those of the full linearised dynamics on the manifold, translations
-excluded; the block each came from is kept.
+Stability is judged from the spectrum of the linearised full dynamics on the manifold
+(:func:`bim.linearisation.spectrum`: four symmetry blocks, translations excluded).
 
 λ_c. The TT branch is followed by continuation in λ at fixed (Δ, κ) on a coarse degree
 (bracketing: geometric steps until the leading eigenvalue changes sign or no state is found,
@@ -31,25 +16,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._checks import check_choice
 from .errors import NoSteadyState
-from .steady import (
-    BRANCH_JUMP,
-    TankTreading,
-    _is_planar,
-    complex_step_block,
-    direct_lambda,
-    manifold_gradients,
-    symmetry_classes,
-    tank_treading,
+from .linearisation import (  # noqa: F401 - BLOCK_NAMES, Spectrum, ...: their old home
+    BLOCK_NAMES,
+    Spectrum,
+    block_jacobians,
+    spectrum,
+    translation_modes,
 )
-from .surface import Surface
+from .steady import BRANCH_JUMP, direct_lambda, tank_treading
 
-__all__ = ["Spectrum", "spectrum", "block_jacobians", "translation_modes", "Critical",
-           "critical_lambda_limit", "KAPPA_BAR_CA0", "KAPPA_BAR_CAINF",
-           "critical_lambda", "BLOCK_NAMES", "HOPF_IMAG_TOL", "LAMBDA_RTOL"]
+__all__ = ["Critical", "critical_lambda", "critical_lambda_limit", "KAPPA_BAR_CA0",
+           "KAPPA_BAR_CAINF", "HOPF_IMAG_TOL", "LAMBDA_RTOL", "MIN_LOG_STEP", "FINE_BRACKET"]
 
-BLOCK_NAMES = {0: "inversion-even, z-even (TT)", 1: "inversion-even, z-odd",
-               2: "inversion-odd, z-even", 3: "inversion-odd, z-odd"}
 #: |Im σ| relative to |σ| above which the critical eigenvalue counts as a complex pair
 HOPF_IMAG_TOL = 1e-6
 #: relative accuracy to which :func:`critical_lambda` locates λ_c
@@ -63,115 +43,6 @@ MIN_LOG_STEP = 1e-3
 #: relative half-width of the bracket placed around the coarse degree's λ_c at the final
 #: degree
 FINE_BRACKET = 0.01
-
-
-def translation_modes(surf):
-    """Coefficients (3, ncoef) of the rigid translations δf = e·n along x, y, z."""
-    return np.stack([surf.grid.analysis(surf.n_raw[:, i]) for i in range(3)])
-
-
-def block_jacobians(coeffs, p, lam, kappa, flow, classes=None, planar=True):
-    """Complex-step Jacobians of F in the symmetry classes: dict class -> (idx, J)."""
-    cls = symmetry_classes(p, planar)
-    want = sorted(set(cls)) if classes is None else classes
-    out = {}
-    for b in want:
-        idx = np.flatnonzero(cls == b)
-        out[b] = (idx, complex_step_block(coeffs, p, lam, kappa, flow, idx))
-    return out
-
-
-def _complement(U, n):
-    """Orthonormal basis (n, n − r) of the complement of the columns of U (n, r)."""
-    Q, _ = np.linalg.qr(U, mode="complete")
-    return Q[:, U.shape[1]:]
-
-
-@dataclass
-class Spectrum:
-    """Spectrum of a TT state's linearisation on the manifold (:func:`spectrum`).
-
-    Attributes
-    ----------
-    eigenvalues : complex, translations excluded, largest real part first
-    blocks : class of each eigenvalue (0..3, :data:`BLOCK_NAMES`)
-    neutral : eigenvalues of the translation subspace (≈ 0: a check)
-    leading : the eigenvalue of largest real part; leading_block : its class
-    jacobians : class -> (coefficient indices, block Jacobian of ∂t f)
-    modes : class -> (indices, eigenvalues, eigenvectors (n_block, k) in the block's
-        coefficients, tangent to the manifold / free of translations)
-    timings : seconds and complex solves
-    """
-
-    eigenvalues: np.ndarray
-    blocks: np.ndarray
-    neutral: np.ndarray
-    jacobians: dict = field(default_factory=dict)
-    modes: dict = field(default_factory=dict)
-    timings: dict = field(default_factory=dict)
-
-    @property
-    def leading(self):
-        return self.eigenvalues[0]
-
-    @property
-    def leading_block(self):
-        return int(self.blocks[0])
-
-    def by_block(self, b):
-        return self.eigenvalues[self.blocks == b]
-
-
-def spectrum(state, classes=None):
-    """Spectrum of the linearised full dynamics at a :class:`bim.steady.TankTreading` state.
-
-    Parameters
-    ----------
-    state : TankTreading (or a (coeffs, p, lam, kappa, flow) tuple)
-    classes : list of symmetry classes to compute (default all four)
-
-    Returns
-    -------
-    Spectrum
-    """
-    t0 = time.perf_counter()
-    if isinstance(state, TankTreading):
-        c, p, lam, kappa, G = (state.surface.coeffs, state.degree, state.lam, state.kappa,
-                               state.flow)
-    else:
-        c, p, lam, kappa, G = state
-    planar = _is_planar(G)
-    jacs = block_jacobians(c, p, lam, kappa, G, classes, planar)
-    surf = Surface(c, p, upsample=3 * p)
-    gV, gA = manifold_gradients(surf)
-    trans = translation_modes(Surface(c, p))
-    eig, blk, neutral, modes = [], [], [], {}
-    for b, (idx, J) in jacs.items():
-        if b == 0:
-            U = np.stack([gV[idx], gA[idx]], axis=1)
-            W = _complement(U, idx.size)
-            M = W.T @ J @ W
-        else:
-            t = trans[:, idx]
-            keep = np.linalg.norm(t, axis=1) > 1e-8 * np.linalg.norm(trans, axis=1)
-            if np.any(keep):
-                Uq, _ = np.linalg.qr(t[keep].T)
-                neutral.extend(np.linalg.eigvals(Uq.T @ J @ Uq))
-                W = _complement(Uq, idx.size)
-            else:
-                W = np.eye(idx.size)
-            M = W.T @ J @ W
-        ev, vec = np.linalg.eig(M)
-        modes[b] = (idx, ev, W @ vec)
-        eig.extend(ev)
-        blk.extend([b] * ev.size)
-    eig, blk = np.array(eig), np.array(blk)
-    order = np.argsort(-eig.real, kind="stable")
-    return Spectrum(eigenvalues=eig[order], blocks=blk[order], neutral=np.array(neutral),
-                    jacobians=jacs, modes=modes,
-                    timings=dict(seconds=time.perf_counter() - t0,
-                                 complex_solves=int(sum(J.shape[1] for _, J in
-                                                        jacs.values()))))
 
 
 @dataclass
@@ -446,8 +317,7 @@ def critical_lambda_limit(excess_area, degree, limit, kappa_bars=None, **kwargs)
     Critical with ``lambda_c`` the extrapolated value, ``error_estimate`` the
     extrapolation error (plus the largest location error), ``history`` the (κ̄, λ_c) pairs.
     """
-    if limit not in ("ca0", "cainf"):
-        raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
+    check_choice("limit", limit, ("ca0", "cainf"))
     eps = float(np.sqrt(excess_area))
     kb = np.array(kappa_bars if kappa_bars is not None else
                   (KAPPA_BAR_CA0 if limit == "ca0" else KAPPA_BAR_CAINF), dtype=float)

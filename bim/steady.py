@@ -39,27 +39,32 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._checks import check_choice, check_flow, check_integer, check_nonnegative, check_positive
 from .diagnostics import inclination
 from .errors import NoSteadyState
 from .flows import SHEAR
+from .linearisation import (
+    _is_planar,
+    _shape,
+    complex_step_block,
+    manifold_gradients,
+    spectrum,
+    symmetry_classes,
+    to_manifold,
+)
 from .rates import dfdt_coeffs, sphere_rates
-from .sh import degree_order, get_grid, resample
-from .solver import FLOW_TRACE_TOL
+from .sh import get_grid, resample
 from .surface import Surface
 
-__all__ = ["TankTreading", "tank_treading", "symmetry_classes", "leading_order_shape",
-           "direct_lambda",
-           "to_manifold", "manifold_gradients", "NEWTON_TOL", "COMPLEX_STEP"]
+__all__ = ["TankTreading", "tank_treading", "leading_order_shape", "direct_lambda",
+           "NEWTON_TOL", "COARSE_DEGREE", "KAPPA_DIRECT", "DELTA_ENTRY", "BRANCH_JUMP",
+           "MAX_EXCESS_AREA"]
 
 #: relative residual of the projected equations at which Newton stops (with the
 #: constraints met to the same relative accuracy)
 NEWTON_TOL = 1e-10
-#: imaginary step of the complex-step Jacobian columns
-COMPLEX_STEP = 1e-20
 #: degree of the first Newton level (cheap exact Jacobian), when p is larger
 COARSE_DEGREE = 6
-#: grid degree of the area and volume quadratures, as a multiple of p
-AREA_UPSAMPLE = 3
 #: bending rigidity above which :func:`tank_treading` without a guess follows the branch in
 #: κ from this value (geometric steps of KAPPA_STEP) instead of starting from the
 #: leading-order shape: measured at Δ = 0.05, λ = 3, p = 6, Newton from the leading-order
@@ -88,66 +93,6 @@ DELTA_STEP = 1.6
 MIN_DELTA_STEP = 1.01
 #: excess area above which the radial graph is not attempted (a 2:1 spheroid has Δ ≈ 0.9)
 MAX_EXCESS_AREA = 3.0
-
-
-def symmetry_classes(p, planar=True):
-    """Symmetry class of every real SH coefficient (ncoef,): ``2·(l mod 2) + ((l+m) mod 2)``
-    (0: even under inversion and under z -> −z, the TT class); with ``planar=False`` only
-    the inversion parity (0 or 2)."""
-    l_of, m_of = degree_order(p)
-    refl = (l_of + m_of) % 2 if planar else 0 * l_of
-    return 2 * (l_of % 2) + refl
-
-
-def _is_planar(G):
-    return bool(np.all(G[2, :] == 0) and np.all(G[:, 2] == 0))
-
-
-def manifold_gradients(surf):
-    """Coefficients (ncoef,) of the first variations of V and A: ``(1+f)²`` and
-    ``−2H(1+f)²``, projected on the surface's grid."""
-    u2 = surf.u * surf.u
-    return surf.grid.analysis(u2), surf.grid.analysis(-2.0 * surf.H * u2)
-
-
-def _shape(c, p):
-    return Surface(c, p, upsample=AREA_UPSAMPLE * p)
-
-
-def to_manifold(coeffs, p, excess_area, maxiter=30, tol=1e-14):
-    """Rescale the non-constant part of f and shift its mean so that ``V = 4π/3`` and
-    ``A = 4π + Δ`` (2-D Newton). Returns the new coefficients.
-
-    Raises
-    ------
-    ValueError
-        The shape cannot be brought onto the manifold (no non-constant part, or no
-        convergence: the excess area is beyond what this shape can hold).
-    """
-    c = np.array(coeffs, dtype=float)
-    shape = c.copy()
-    shape[0] = 0.0
-    if not np.any(shape):
-        raise ValueError("a sphere has no excess area: give a non-spherical shape")
-    V0, A0 = 4.0 * np.pi / 3.0, 4.0 * np.pi + excess_area
-    a, b = 1.0, c[0]
-    for _ in range(maxiter):
-        x = a * shape
-        x[0] = b
-        try:
-            s = _shape(x, p)
-        except ValueError as err:
-            raise ValueError(f"cannot reach excess area {excess_area}: {err}") from None
-        gV, gA = manifold_gradients(s)
-        r = np.array([s.volume() - V0, s.area() - A0])
-        if np.all(np.abs(r) < tol * np.array([V0, A0])):
-            return x
-        # d/da = ⟨g, shape⟩, d/db = g_0 (the Y00 coefficient)
-        M = np.array([[gV @ shape, gV[0]], [gA @ shape, gA[0]]])
-        da, db = np.linalg.solve(M, -r)
-        a, b = a + da, b + db
-    raise ValueError(f"cannot bring the shape onto excess area {excess_area} "
-                     f"(volume/area residual {r})")
 
 
 def leading_order_shape(excess_area, lam, p, flow=None):
@@ -221,60 +166,23 @@ class TankTreading:
     def spectrum(self):
         """:class:`bim.stability.Spectrum` of the state (cached)."""
         if self._spectrum is None:
-            from .stability import spectrum
-
             self._spectrum = spectrum(self)
         return self._spectrum
 
 
 def _check(excess_area, lam, kappa, degree, flow):
-    for name, v in (("excess_area", excess_area), ("lam", lam), ("kappa", kappa)):
-        if np.ndim(v) != 0 or np.iscomplexobj(v) or not np.isfinite(v):
-            raise ValueError(f"{name} must be a finite real number, got {v!r}")
-    if not excess_area > 0:
-        raise ValueError(f"excess_area must be > 0, got {excess_area!r}")
+    """The arguments of :func:`tank_treading`, checked (ValueError): (Δ, λ, κ, p, G)."""
+    excess_area = check_positive("excess_area", excess_area)
     if excess_area > MAX_EXCESS_AREA:
         raise ValueError(f"excess_area = {excess_area} > {MAX_EXCESS_AREA}: beyond what a "
                          f"resolved radial graph of the leading-order shape can hold")
-    if lam < 0:
-        raise ValueError(f"lam must be >= 0, got {lam!r}")
-    if kappa < 0:
-        raise ValueError(f"kappa must be >= 0, got {kappa!r}")
-    if isinstance(degree, bool) or int(degree) != degree or degree < 2:
-        raise ValueError(f"degree must be an integer >= 2, got {degree!r}")
-    G = SHEAR if flow is None else np.asarray(flow)
-    if G.shape != (3, 3) or not np.all(np.isfinite(G)):
-        raise ValueError("flow must be a finite 3x3 velocity gradient")
-    if abs(np.trace(G)) > FLOW_TRACE_TOL * np.sqrt(np.sum(G**2)):
-        raise ValueError("flow must be traceless")
+    lam = check_nonnegative("lam", lam)
+    kappa = check_nonnegative("kappa", kappa)
+    degree = check_integer("degree", degree, 2)
+    G = SHEAR if flow is None else check_flow(flow, real=True)
     if not np.any(G):
         raise ValueError("flow must not vanish: at rest the steady shapes are not isolated")
-    return float(excess_area), float(lam), float(kappa), int(degree), np.array(G, float)
-
-
-def complex_step_block(coeffs, p, lam, kappa, flow, idx):
-    """Block ``∂F[idx]/∂c[idx]`` (n, n) of the Jacobian of the ∂t f coefficients, column by
-    column by complex steps ``Im F(c + i h e_k)/h`` (h = :data:`COMPLEX_STEP`).
-
-    The complex solves are linearised about the real solve at c
-    (:func:`bim.solver.solve_complex_steps`: one real factorisation for all columns, the
-    complex shape's operator applied to the real solution only); equal to the column-by-
-    column complex solves ``dfdt_coeffs(c + i h e_k)`` to rounding (tests/test_bim_speed_steps.py).
-    """
-    from .solver import ConvergenceWarning, solve_complex_steps
-
-    base = np.asarray(coeffs, dtype=float)
-    idx = np.asarray(idx)
-    surf = Surface(base, p)
-    E = np.zeros((idx.size, base.size))
-    E[np.arange(idx.size), idx] = 1.0
-    with warnings.catch_warnings():  # as dfdt_coeffs(quiet=True): the dynamics checks
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        _, sols = solve_complex_steps(surf, lam, kappa, flow, E, COMPLEX_STEP)
-    J = np.empty((idx.size, idx.size))
-    for j, sol in enumerate(sols):
-        J[:, j] = surf.grid.analysis(sol.dfdt.imag)[idx] / COMPLEX_STEP
-    return J
+    return excess_area, lam, kappa, degree, np.array(G, float)
 
 
 class _Problem:
@@ -559,8 +467,7 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
         Newton did not converge (beyond the fold, or a poor guess), saying how close it came.
     """
     excess_area, lam, kappa, p, G = _check(excess_area, lam, kappa, degree, flow)
-    if method not in ("broyden", "newton"):
-        raise ValueError(f"method must be 'broyden' or 'newton', got {method!r}")
+    check_choice("method", method, ("broyden", "newton"))
     t0 = time.perf_counter()
     lam0 = min(lam, direct_lambda(excess_area))
     kappa0 = min(kappa, KAPPA_DIRECT)

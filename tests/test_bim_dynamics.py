@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import bim
-from bim.stability import translation_modes
+from bim.linearisation import translation_modes
 
 DELTA, LAM, KAPPA = 0.05, 3.0, 1.0
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bim
-from bim.solver import _full_ops, _schur_ops
+from bim.saddle import _full_ops, _schur_ops
 
 SHEAR = bim.SHEAR
 STRAIN = np.array([[0.3, 0.1, 0.0], [0.1, -0.5, 0.2], [0.0, 0.2, 0.2]])

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 import bim
+from bim import constraint as cn
 from bim import operators as op
 from bim import quadrature as qd
-from bim import solver as sv
+from bim import saddle as sd
+from bim.krylov import gmres
 from bim.sh import degree_order
 
 # the same sums in another order (the φ derivative on the Fourier amplitudes, stacked
@@ -59,17 +61,17 @@ def test_saddle_product_matches_pieces(lam, cplx):
     surf = bim.Surface(a * np.exp(0.3j) if cplx else a, p)
     P = bim.prepare(surf, lam, method="gmres", lam1_shortcut=False)
     ncoef = (p + 1) ** 2
-    A, _ = sv._full_ops(P, True)
+    A, _ = sd._full_ops(P, True)
     x = rng.standard_normal(4 * ncoef)
     got = A(x)
     v, z = x[:3 * ncoef].reshape(3, ncoef).copy(), x[3 * ncoef:]
     v[1:, 0] = 0.0
-    rv = (1.0 + lam) * v - 2.0 * sv._single(P, sv._tforce(P, z))
+    rv = (1.0 + lam) * v - 2.0 * sd._single(P, cn._tforce(P, z))
     if lam != 1.0:
         rv = rv - 2.0 * (1.0 - lam) * P.ops.double(v.reshape(-1))
         rv = rv + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
     rv[1:, 0] = x[ncoef], x[2 * ncoef]
-    want = np.concatenate([rv.reshape(-1), sv._constraint(P, v)])
+    want = np.concatenate([rv.reshape(-1), cn._constraint(P, v)])
     assert _rel(got, want) < PRODUCT_TOL
 
 
@@ -113,7 +115,7 @@ def test_kernel_complex_sqrt_matches_numpy():
 
 def _gmres_lstsq(apply_A, apply_M, b, tol, maxiter):
     """The GMRES before the Givens rotations: the least-squares problem solved anew each
-    iteration (numpy's lstsq); the reference of bim.solver._gmres."""
+    iteration (numpy's lstsq); the reference of bim.krylov.gmres."""
     beta = np.linalg.norm(b)
     dtype = np.result_type(b, complex) if np.iscomplexobj(b) else float
     V = np.zeros((maxiter + 1, b.size), dtype=dtype)
@@ -147,14 +149,14 @@ def test_givens_gmres_matches_lstsq(cplx):
         A = A + 0.1j * rng.standard_normal((n, n)) / np.sqrt(n)
     D = np.diag(rng.uniform(0.5, 2.0, n))
     b = rng.standard_normal(n) + (1j * rng.standard_normal(n) if cplx else 0.0)
-    x, hist, Ax = sv._gmres(lambda y: A @ y, lambda y: D @ y, b, 1e-13, 80)
+    x, hist, Ax = gmres(lambda y: A @ y, lambda y: D @ y, b, 1e-13, 80)
     x0, hist0 = _gmres_lstsq(lambda y: A @ y, lambda y: D @ y, b, 1e-13, 80)
     assert len(hist) == len(hist0)
     assert np.allclose(hist, hist0, rtol=1e-6, atol=1e-15)
     assert _rel(x, x0) < 1e-13
     assert _rel(Ax, A @ x) < 1e-13
     # a happy breakdown: the identity is solved in one step
-    x, hist, _ = sv._gmres(lambda y: y, lambda y: y, b, 1e-13, 10)
+    x, hist, _ = gmres(lambda y: y, lambda y: y, b, 1e-13, 10)
     assert len(hist) == 1 and _rel(x, b) < 1e-15
 
 

@@ -10,11 +10,14 @@ import pytest
 from _shapes import speed_shape
 
 import bim
+from bim import constraint as cn
 from bim import operators as op
 from bim import quadrature as qd
-from bim import solver as sv
+from bim import saddle as sd
 from bim.force import tension_force
+from bim.krylov import gmres
 from bim.sh import SHGrid
+from bim.solver import GMRES_TOL
 
 # one product or transform against the same one in another summation order (rounding of
 # sums of a few thousand terms): measured <= 3.2e-15
@@ -120,13 +123,13 @@ def test_solver_tension_force_and_constraint(cplx):
     z = rng.standard_normal(ncoef)
     zc = z.copy()
     zc[0] = 0.0
-    want = tension_force(P.sg, P.sg.grid.synthesis(zc), tension_mean=z[0] * sv._Y00)
-    assert _rel(sv._tforce(P, z), want) < PATH_TOL
+    want = tension_force(P.sg, P.sg.grid.synthesis(zc), tension_mean=z[0] * cn._Y00)
+    assert _rel(cn._tforce(P, z), want) < PATH_TOL
     v = rng.standard_normal((3, ncoef))
     v[1:, 0] = 0.0
     vg = op.vsh_synthesis(P.grid, v)
     want = P.sg.grid.analysis(P.sg.J * P.sg.surface_divergence(vg))
-    assert _rel(sv._constraint(P, v), want) < PATH_TOL
+    assert _rel(cn._constraint(P, v), want) < PATH_TOL
 
 
 def test_gmres_residual_from_its_products():
@@ -134,10 +137,10 @@ def test_gmres_residual_from_its_products():
     p = 8
     surf = bim.Surface(_shape(p, 7), p)
     P = bim.prepare(surf, 4.0, method="gmres")
-    v_rhs, z_fixed = sv._right_hand_side(P, bim.SHEAR, 1.0, None, float, True)
-    A, M, b, _ = sv._system(P, True, v_rhs, z_fixed, float)
-    x, hist, Ax = sv._gmres(A, M, b, sv.GMRES_TOL, 100)
-    assert hist[-1] < sv.GMRES_TOL
+    v_rhs, z_fixed = sd._right_hand_side(P, bim.SHEAR, 1.0, None, float, True)
+    A, M, b, _ = sd._system(P, True, v_rhs, z_fixed, float)
+    x, hist, Ax = gmres(A, M, b, GMRES_TOL, 100)
+    assert hist[-1] < GMRES_TOL
     assert np.abs(Ax - A(x)).max() < RESIDUAL_TOL * np.linalg.norm(b)
 
 

@@ -1,4 +1,4 @@
-"""The free-tension GMRES preconditioner's mean-tension correction (bim.solver._zbar_coupling)
+"""The free-tension GMRES preconditioner's mean-tension correction (bim.saddle._zbar_coupling)
 against the dense operator: its column and row of ``A M`` (M the unit-sphere
 preconditioner), the transpose of M, the exact inverse of the bordered identity, and the
 solves it gives against dense LU."""
@@ -10,7 +10,8 @@ import pytest
 from _shapes import speed_shape
 
 import bim
-from bim import solver as sv
+from bim import dense as dn
+from bim import saddle as sd
 from validation.bench import bench_shape
 
 # the column and row of A M from one single layer and the adjoint transforms, against the
@@ -43,22 +44,22 @@ def test_coupling_is_column_and_row_of_AM(odd, cplx):
     P = bim.prepare(surf, 5.0, method="gmres")
     ncoef = (p + 1) ** 2
     n, nz = 4 * ncoef, 3 * ncoef
-    A_dense = sv.system_matrix(P, True)
-    _, M0 = sv._full_ops(_sphere_only(bim.prepare(surf, 5.0, method="gmres")), True)
+    A_dense = dn.system_matrix(P, True)
+    _, M0 = sd._full_ops(_sphere_only(bim.prepare(surf, 5.0, method="gmres")), True)
     eye = np.eye(n, dtype=A_dense.dtype)
     M_dense = np.stack([M0(e) for e in eye], axis=1)
     B = A_dense @ M_dense
-    b, c, s, idx = sv._zbar_coupling(P)
+    b, c, s, idx = sd._zbar_coupling(P)
     assert idx == nz
     assert _rel(b, B[:, nz]) < COUPLING_TOL
     assert _rel(c, B[nz]) < COUPLING_TOL
     a = np.random.default_rng(4).standard_normal(n)
-    assert _rel(sv._sphere_MT(P, a), M_dense.T @ a) < COUPLING_TOL
+    assert _rel(sd._sphere_MT(P, a), M_dense.T @ a) < COUPLING_TOL
     # K is the exact inverse of B with its block off the Z̄ row and column the identity
     Bb = np.eye(n, dtype=B.dtype)
     Bb[:, nz] = b
     Bb[nz] = c
-    K = np.stack([sv._zbar_correct((b, c, s, nz), e) for e in eye], axis=1)
+    K = np.stack([sd._zbar_correct((b, c, s, nz), e) for e in eye], axis=1)
     assert np.abs(Bb @ K - np.eye(n)).max() < COUPLING_TOL
 
 

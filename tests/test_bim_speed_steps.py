@@ -1,5 +1,5 @@
 """The dynamics fast paths give the reference path's answers: the linearised complex-step
-solves (bim.solver.solve_complex_steps, bim.steady.complex_step_block) against one complex
+solves (bim.complex_step.solve_complex_steps, bim.linearisation.complex_step_block) against one complex
 solve per step, the dense matrices from cached unit-vector tables (bim.dense) against the
 batched maps of the identity, and the grouped-latitude assembly against one latitude at a
 time. Every degree up to the one named, even and odd shapes, real and complex shapes."""
@@ -14,10 +14,10 @@ from bim import dense as dn
 from bim import operators as op
 from bim import quadrature as qd
 from bim import sh
-from bim import solver as sv
+from bim.complex_step import solve_complex_steps
+from bim.linearisation import COMPLEX_STEP, complex_step_block
 from bim.rates import dfdt_coeffs
 from bim.sh import degree_order
-from bim.steady import COMPLEX_STEP, complex_step_block
 
 STRAIN = np.array([[0.3, 0.1, 0.0], [0.1, -0.5, 0.2], [0.0, 0.2, 0.2]])
 # the linearised complex step (x0 + i h x1, A0 x1 = b1 - A1 x0) against the complex LU solve
@@ -30,7 +30,7 @@ LINEARISED_STEP_TOL = 4e-13
 LINEARISED_STEP_DEGREE1_TOL = 2e-11
 # the linearised steps with GMRES (tolerance 1e-13), p = 10, against the complex LU solves:
 # measured 2.3e-13 (the tension derivative; 1.4e-12 with the unit-sphere preconditioner
-# alone, before the mean-tension correction of bim.solver._zbar_coupling)
+# alone, before the mean-tension correction of bim.saddle._zbar_coupling)
 LINEARISED_STEP_GMRES_TOL = 2e-12
 # complex GMRES solves of the complex-step shapes against the complex LU solves: the
 # imaginary part (O(h) of the real one) is not monitored by the residual, whose imaginary
@@ -65,7 +65,7 @@ def _reference_steps(surf, lam, kappa, flow, dirs, h, tension_mean=None, method=
     for d in dirs:
         s = bim.Surface(surf.coeffs + 1j * h * d, surf.degree)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", sv.ConvergenceWarning)
+            warnings.simplefilter("ignore", bim.ConvergenceWarning)
             out.append(bim.solve(s, lam, kappa, flow, tension_mean, method=method))
     return out
 
@@ -91,8 +91,8 @@ def test_linearised_steps_equal_complex_solves(p, even):
     rng = np.random.default_rng(p)
     dirs = np.vstack([np.eye(ncoef)[[0, ncoef - 1]], rng.standard_normal((1, ncoef))])
     with warnings.catch_warnings():  # low-degree shapes: resolution warnings
-        warnings.simplefilter("ignore", sv.ConvergenceWarning)
-        base, sols = sv.solve_complex_steps(surf, 3.0, 0.5, STRAIN, dirs, COMPLEX_STEP,
+        warnings.simplefilter("ignore", bim.ConvergenceWarning)
+        base, sols = solve_complex_steps(surf, 3.0, 0.5, STRAIN, dirs, COMPLEX_STEP,
                                             method="direct")
         ref0 = bim.solve(surf, 3.0, 0.5, STRAIN, method="direct")
     np.testing.assert_array_equal(base.dfdt, ref0.dfdt)
@@ -107,7 +107,7 @@ def test_linearised_steps_tension_modes_and_shortcut(lam, tension_mean):
     surf = bim.Surface(_coeffs(p, 3, False), p)
     dirs = np.eye((p + 1) ** 2)[[4, 9, 20]]
     h = 1e-12  # a larger step: still below COMPLEX_STEP_MAX, O(h^2) invisible
-    _, sols = sv.solve_complex_steps(surf, lam, 0.3, bim.SHEAR, dirs, h,
+    _, sols = solve_complex_steps(surf, lam, 0.3, bim.SHEAR, dirs, h,
                                      tension_mean=tension_mean)
     _compare(sols, _reference_steps(surf, lam, 0.3, bim.SHEAR, dirs, h, tension_mean), h,
              LINEARISED_STEP_TOL)
@@ -117,7 +117,7 @@ def test_linearised_steps_gmres():
     p = 10
     surf = bim.Surface(_coeffs(p, 7, True), p)
     dirs = np.eye((p + 1) ** 2)[[6, 30]]
-    _, sols = sv.solve_complex_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP,
+    _, sols = solve_complex_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP,
                                      method="gmres")
     refs = _reference_steps(surf, 2.0, 0.4, bim.SHEAR, dirs, COMPLEX_STEP, method="direct")
     _compare(sols, refs, COMPLEX_STEP, LINEARISED_STEP_GMRES_TOL)
@@ -144,12 +144,12 @@ def test_linearised_steps_reject_bad_input():
     surf = bim.Surface(_coeffs(p, 1, True), p)
     d = np.eye(16)[:1]
     with pytest.raises(ValueError, match="real base shape"):
-        sv.solve_complex_steps(bim.Surface(surf.coeffs.astype(complex), p), 1.0, 1.0,
+        solve_complex_steps(bim.Surface(surf.coeffs.astype(complex), p), 1.0, 1.0,
                                bim.SHEAR, d, 1e-20)
     with pytest.raises(ValueError, match="step"):
-        sv.solve_complex_steps(surf, 1.0, 1.0, bim.SHEAR, d, 1e-3)
+        solve_complex_steps(surf, 1.0, 1.0, bim.SHEAR, d, 1e-3)
     with pytest.raises(ValueError, match="directions"):
-        sv.solve_complex_steps(surf, 1.0, 1.0, bim.SHEAR, np.eye(15)[:1], 1e-20)
+        solve_complex_steps(surf, 1.0, 1.0, bim.SHEAR, np.eye(15)[:1], 1e-20)
 
 
 @pytest.mark.parametrize("p", list(range(1, 9)) + [dn.TABLE_MAX_DEGREE])
@@ -159,7 +159,7 @@ def test_dense_tables_equal_batched_maps(p, kind):
     if kind == "complex":
         a = a + 0.05j * _coeffs(p, 40 + p, False)
     surf = bim.Surface(a, p)
-    P = sv.prepare(surf, 3.0, method="gmres")
+    P = bim.prepare(surf, 3.0, method="gmres")
     nv, ncoef = 3 * (p + 1) ** 2, (p + 1) ** 2
     with bim.blas_threads(1):  # as inside bim.solve
         pairs = [(dn.double_matrix(P.ops), dn.double_batch(P.ops, np.eye(nv))),

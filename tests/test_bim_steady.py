@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import bim
-from bim.stability import block_jacobians, translation_modes
-from bim.steady import symmetry_classes
+from bim.linearisation import block_jacobians, symmetry_classes, translation_modes
 
 DELTA, LAM, KAPPA = 0.05, 3.0, 1.0
 

@@ -12,8 +12,9 @@ from _shapes import speed_shape
 import bim
 from bim import _product
 from bim import _transforms as tk
+from bim import constraint as cn
 from bim import operators as op
-from bim import solver as sv
+from bim import saddle as sd
 from validation.bench import bench_shape
 
 # the same sums in another order (numba loops and one BLAS product per φ step instead of
@@ -50,7 +51,7 @@ def test_stages_match_numpy(p, odd, cplx):
         v, z = v * np.exp(0.4j), z * np.exp(-0.2j)
     cart = P.ops.velocity_cartesian(v.reshape(-1, 1))[:, 0]
     assert _rel(tk.csr_matvec(fp.indptr, fp.indices, fp.data, v.reshape(-1)), cart) < KERNEL_TOL
-    F = sv._tforce(P, z)
+    F = cn._tforce(P, z)
     dens = op.cart_analysis(P.dgrid, F)
     got = tk.tension_density(z, fp.tabs_z, fp.Et_z, fp.H, fp.N, fp.u, fp.e_t, fp.e_p, fp.w,
                              fp.tabT_d, fp.E_d)
@@ -73,7 +74,7 @@ def test_stages_match_numpy(p, odd, cplx):
                           fp.inv_sqrtL)
     assert _rel(got, op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))) < KERNEL_TOL
     got = tk.constraint(cart, fp.tabs_c, fp.Et_c, fp.a_t, fp.a_p, fp.w, fp.tabT_z, fp.E_z)
-    assert _rel(got, sv._constraint(P, v, cart[:, None])) < KERNEL_TOL
+    assert _rel(got, cn._constraint(P, v, cart[:, None])) < KERNEL_TOL
     Fb = bim.force.bending_force(P.sg)
     want = P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, Fb).reshape(-1))
     assert _rel(_product.single_fused(fp, P, Fb), want) < KERNEL_TOL
@@ -84,7 +85,7 @@ def _numpy_ops(P, free, monkeypatch):
     with monkeypatch.context() as mp:
         mp.setattr(_product, "FUSED_PRODUCT", False)
         fused, P._fused = P._fused, None
-        A, _ = sv._full_ops(P, free)
+        A, _ = sd._full_ops(P, free)
         P._fused = fused
     return A
 
@@ -97,7 +98,7 @@ def test_product_matches_numpy(lam, free, kind, monkeypatch):
     surf = bim.Surface(speed_shape(p, 2, odd=kind != "even", cplx=kind == "complex",
                                    scale=0.1), p)
     P = bim.prepare(surf, lam, method="gmres", lam1_shortcut=False)
-    A, _ = sv._full_ops(P, free)
+    A, _ = sd._full_ops(P, free)
     x = np.random.default_rng(5).standard_normal(4 * (p + 1) ** 2)
     if kind == "complex":
         x = x * np.exp(0.7j)
