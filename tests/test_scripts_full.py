@@ -43,9 +43,8 @@ def _assembly():
 
 
 def test_complete_reads_stored_curves_back_and_computes_only_the_missing_ones():
-    from validation.studies.full import full_branch_scan, full_tt_angle
-
     from validation.studies import angles_store as mod
+    from validation.studies.full_points import full_branch_scan, full_tt_angle
 
     data, missing = _assembly()
     rec = _Recorder()
@@ -104,9 +103,11 @@ def _terms_result():
 
 
 def test_cainf_terms_reading_is_generated_with_its_threshold(tmp_path):
+    from validation.studies.cainf_terms import terms_markdown
+
     mod = _script("full_cainf_terms")
     res = _terms_result()
-    text = mod.markdown(res)
+    text = terms_markdown(res)
     # 2.73 of 3.17 at Δ = 0.01 is above MAJOR_SHARE, 0.46 of 3.16 at Δ = 0.02 is not
     assert "the constraint moves λ_c∞ by more than 50% of the gap (MAJOR_SHARE) at Δ = 0.01 " \
         "(86%), of the 2 Δ computed" in text
