@@ -124,7 +124,7 @@ def layer_weights_t_serial(rho_t, rho, g_t, g_p, W, Q, frame, nphi_q, want_doubl
     """Kernel weights laid out for the adjoint transforms (longitude-major, targets last).
 
     Runs on one thread without the GIL: the assembly calls it once per target latitude from
-    each of its worker threads (:func:`bim.operators.assembly_threads`).
+    each of its worker threads (:func:`bim.workers.assembly_threads`).
 
     Parameters
     ----------

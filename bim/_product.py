@@ -17,6 +17,7 @@ import numpy as np
 from . import _transforms as tk
 from . import operators as op
 from . import quadrature as qd
+from . import workers as wk
 from .constraint import _constraint_weights
 
 #: use the fused product where it applies (set False to compare with the numpy path)
@@ -92,18 +93,18 @@ def single_fused(fp, P, F):
 
 def _layer(fp, P, F, x, scale, out, accumulate):
     """``out (+)= scale · (layer functionals F applied to x)`` on the target grid, the
-    stored targets split over :func:`bim.operators.product_threads` threads."""
+    stored targets split over :func:`bim.workers.product_threads` threads."""
     T = F.shape[0]
     if np.iscomplexobj(F):  # real arithmetic on the real view (tk.sym6_grid_c)
         kernel, F = tk.sym6_grid_c, F.view(np.float64)
     else:
         kernel = tk.sym6_grid
-    nthreads = op.product_threads(P.degree, fp.nphi)
+    nthreads = wk.product_threads(P.degree, fp.nphi)
     if nthreads == 1:
         kernel(F, x, fp.par, fp.nlat, fp.nphi, fp.sym, scale, out, accumulate, 0, T)
         return
     cuts = np.linspace(0, T, nthreads + 1).astype(int)
-    list(op._product_pool(nthreads).map(
+    list(wk._product_pool(nthreads).map(
         lambda t0, t1: kernel(F, x, fp.par, fp.nlat, fp.nphi, fp.sym, scale, out, accumulate,
                               t0, t1), cuts[:-1], cuts[1:]))
 

@@ -131,7 +131,7 @@ def _analysis3(X, tabT_d, E_d):
 @njit(cache=True, nogil=True)
 def cart_analysis(Fn, w, tabT_d, E_d, nphi):
     """Coefficients (3, qd²) of the Cartesian components of the field ``Fn`` (n, 3) on the
-    geometry nodes (:func:`bim.operators.cart_analysis`: weights w, ``tabT_d`` (qd, qd,
+    geometry nodes (:func:`bim.fields.cart_analysis`: weights w, ``tabT_d`` (qd, qd,
     nlat) the transposed P table of degree qd − 1, ``E_d`` its φ table)."""
     nlat = tabT_d.shape[2]
     X = np.empty((nphi, 3 * nlat), dtype=Fn.dtype)
@@ -153,7 +153,7 @@ def tension_density(z, tabs, Et, H, N, u, e_t, e_p, w, tabT_d, E_d):
     quadrature weights on the geometry nodes (flattened); ``tabT_d`` (qd, qd, nlat) the
     transposed P table of the density degree qd − 1 and ``E_d`` its φ table. The force is
     :func:`bim.constraint._tforce`'s ``2ZH N + 2Z̄(H + 1)N + (I − NNᵀ)∇_S Z / u`` and the
-    result :func:`bim.operators.cart_analysis` of it.
+    result :func:`bim.fields.cart_analysis` of it.
     """
     q, nlat = tabs.shape[1], tabs.shape[2]
     nphi = Et.shape[0]
@@ -353,7 +353,7 @@ def add_local(cart, scale, tab, Et, local, out):
 @njit(cache=True, nogil=True)
 def vsh_analysis(vals, points, e_t, e_p, w, tabT, E, inv_sqrtL):
     """VSH coefficients (3, q²) (radial, Ψ, Φ) of the vector field ``vals`` (nlat, nphi, 3)
-    on the target grid: :func:`bim.operators.vsh_analysis` (``tabT`` (3, q, q, nlat) = PT,
+    on the target grid: :func:`bim.fields.vsh_analysis` (``tabT`` (3, q, q, nlat) = PT,
     dPT, PsT of degree q − 1, ``E`` its φ table; points, ê_θ, ê_φ (nlat, nphi, 3), weights
     (nlat, nphi), ``inv_sqrtL`` (q²,) = 1/√(l(l + 1)), 0 at l = 0)."""
     q, nlat = tabT.shape[1], tabT.shape[3]

@@ -10,7 +10,7 @@ import warnings
 
 import numpy as np
 
-from . import operators as op
+from . import fields as fl
 from ._threads import limit_blas_threads
 from .constraint import _Y00
 from .force import bending_force, tension_force
@@ -146,13 +146,13 @@ def _saddle_base_terms(P0, x0):
     z0 = x0[3 * ncoef:]
     sg = P0.sg
     dg = sg._dgrid
-    vg = op.vsh_synthesis(P0.grid, v0)
+    vg = fl.vsh_synthesis(P0.grid, v0)
     d = np.swapaxes(dg.gradient(dg.analysis(vg)), 1, 2)  # (n, i, j), as surface_divergence
     zc = z0.copy()
     zc[0] = 0.0
     Z = sg.grid.synthesis(zc)
     return dict(v0=v0, z0=z0, cart=P0.ops.velocity_cartesian(v0.reshape(-1, 1)),
-                vgrid=op._vsh_synth(P0.ops.grid, v0.reshape(3, ncoef, 1)), d=d,
+                vgrid=fl._vsh_synth(P0.ops.grid, v0.reshape(3, ncoef, 1)), d=d,
                 tr=np.trace(d, axis1=1, axis2=2), Z=Z, gradZ=dg.gradient(dg.analysis(Z)),
                 zbar=z0[0] * _Y00, dummy=(x0[ncoef], x0[2 * ncoef]))
 
@@ -179,10 +179,10 @@ def _saddle_step_residual(P, free, G, kappa, tension_mean, x0, base):
             F = F + tension_mean * tension_force(sg, np.zeros(sg.grid.n), tension_mean=1.0)
     rv = 2.0 * _single(P, F)
     if np.any(G != 0):
-        rv = rv + 2.0 * op.vsh_analysis(P.grid, sg.R @ G.T)
+        rv = rv + 2.0 * fl.vsh_analysis(P.grid, sg.R @ G.T)
     rv = rv - (1.0 + lam) * v0
     if lam != 1.0:
-        Dv = op.vsh_analysis(P.ops.grid, P.ops.double_values(
+        Dv = fl.vsh_analysis(P.ops.grid, P.ops.double_values(
             None, cart=base["cart"], grid_values=base["vgrid"]).reshape(-1, 3))
         rv = rv + 2.0 * (1.0 - lam) * Dv - (1.0 - lam) * P.c_N * np.sum(P.phi_N * v0)
     rv[1:, 0] = -base["dummy"][0], -base["dummy"][1]

@@ -1,16 +1,17 @@
 """The local inextensibility constraint and the tension force of the tension unknowns.
 
 The tension z (SH coefficients, degree p; z[0] carries the uniform part Z̄) is the Lagrange
-multiplier of the Galerkin inextensibility ``∫ Y_k J div_Σ v d²x = 0`` (docs/conventions.md
-§6). Both of its maps in the saddle-point system of :mod:`bim.saddle` are here, on the
-geometry grid of a :class:`bim.solver.Prepared` ``P``: the constraint applied to a velocity
-(:func:`_constraint`, its weights :func:`_constraint_weights`, its degree-0 row
-:func:`_area_row`) and the force of a tension (:func:`_tforce`).
+multiplier of the Galerkin inextensibility ``∫ Y_k J div_Σ v d²x = 0``
+(docs/conventions.md §6). Both of its maps in the saddle-point system of :mod:`bim.saddle`
+are here, on the geometry grid of a :class:`bim.solver.Prepared` ``P``: the constraint
+applied to a velocity (:func:`_constraint`, its weights :func:`_constraint_weights`, its
+degree-0 row :func:`_area_row`, the tension rows solved for :func:`_rows`) and the force of
+a tension (:func:`_tforce`). :mod:`bim._product` fuses both into its kernels.
 """
 
 import numpy as np
 
-from . import operators as op
+from . import fields as fl
 from . import quadrature as qd
 
 __all__ = []
@@ -58,7 +59,7 @@ def _constraint(P, v, cart=None):
     g1 = _geometry_tables(P, P.degree + 1)
     a_t, a_p = _constraint_weights(P)
     c = cart.reshape(3, ncd).T  # (ncd, 3)
-    _, g_t, g_p = op._synth_grad(g1, c, value=False)  # ∂θ and (1/sinθ)∂φ, (n, 3)
+    _, g_t, g_p = fl._synth_grad(g1, c, value=False)  # ∂θ and (1/sinθ)∂φ, (n, 3)
     return P.sg.grid.analysis(np.sum(a_t * g_t, axis=1) + np.sum(a_p * g_p, axis=1))
 
 
@@ -72,13 +73,13 @@ def _area_row(P):
     u = (_Y00 * P.sg.grid.weights)[:, None]  # coefficient 0 of the analysis
     shape = (g1.nlat, g1.nphi, 3)
     partner, m_of = qd.partner_index(p + 1)
-    ct = op._proj(g1, g1.dPT, (u * a_t).reshape(shape))  # (ncd, 3)
-    cp = op._proj(g1, g1.PsT, (u * a_p).reshape(shape))
+    ct = fl._proj(g1, g1.dPT, (u * a_t).reshape(shape))  # (ncd, 3)
+    cp = fl._proj(g1, g1.PsT, (u * a_p).reshape(shape))
     cbar = ct - m_of[:, None] * cp[partner]  # adjoint of c -> m c[partner]
     # adjoint of velocity_cartesian: projection (with weights) after a VSH synthesis
     dg = qd.sphere_grid(p + 1)
-    g = op._synth(dg, dg.P, cbar).reshape(dg.nlat, dg.nphi, 3) * dg.weights[:, :, None]
-    row = op._vsh_proj(qd.sphere_grid(p, p + 2, 2 * p + 4), g[..., None])[..., 0]
+    g = fl._synth(dg, dg.P, cbar).reshape(dg.nlat, dg.nphi, 3) * dg.weights[:, :, None]
+    row = fl._vsh_proj(qd.sphere_grid(p, p + 2, 2 * p + 4), g[..., None])[..., 0]
     row[1:, 0] = 0.0
     return row
 
@@ -103,5 +104,5 @@ def _value_and_gradient(grid, a):
     """Values (n,) and unit-sphere gradient (n, 3) on ``grid`` (a
     :class:`bim.quadrature.SphereGrid`) of the scalar with coefficients a (ncoef,)."""
     n = grid.nlat * grid.nphi
-    Z, g_t, g_p = op._synth_grad(grid, np.asarray(a)[:, None])
+    Z, g_t, g_p = fl._synth_grad(grid, np.asarray(a)[:, None])
     return Z.reshape(n), (grid.e_theta.reshape(n, 3) * g_t + grid.e_phi.reshape(n, 3) * g_p)

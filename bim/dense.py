@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg
 
+from . import fields as fl
 from . import operators as op
 from . import quadrature as qd
 from .constraint import _Y00, _rows
@@ -49,7 +50,7 @@ def density_batch(grid, F):
     the band limit of ``grid`` (the solver passes its density grid, degree p + 1)."""
     B = F.shape[2]
     g = np.asarray(F).reshape(grid.nlat, grid.nphi, 3 * B) * grid.weights[:, :, None]
-    c = op._proj(grid, grid.PT, g)  # (ncoef, 3B)
+    c = fl._proj(grid, grid.PT, g)  # (ncoef, 3B)
     return np.transpose(c.reshape(-1, 3, B), (1, 0, 2)).reshape(-1, B)
 
 
@@ -57,7 +58,7 @@ def single_batch(ops, dens):
     """VSH coefficients (3·ncoef, B) of S[σ] from density coefficients (3·ncoef, B)."""
     grid = ops.grid
     vals = ops.single_values(dens)
-    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(
+    return fl._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(
         -1, dens.shape[1])
 
 
@@ -65,7 +66,7 @@ def double_batch(ops, V):
     """VSH coefficients (3·ncoef, B) of D[v] for VSH coefficient columns V (3·ncoef, B)."""
     grid = ops.grid
     vals = ops.double_values(V)
-    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, V.shape[1])
+    return fl._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, V.shape[1])
 
 
 def constraint_batch(sg, vgrid, V):
@@ -89,7 +90,7 @@ def constraint_batch(sg, vgrid, V):
     for s in range(0, B, COLUMN_CHUNK):
         Vs = V[:, s:s + COLUMN_CHUNK]
         c = Vs.shape[1]
-        vg = op._vsh_synth(vgrid, Vs.reshape(3, -1, c)).reshape(n, 3 * c)
+        vg = fl._vsh_synth(vgrid, Vs.reshape(3, -1, c)).reshape(n, 3 * c)
         flat, restore = g1._split_columns(g1.analysis(vg), g1.ncoef)
         acos, asin = g1._coeffs_to_fourier(flat, dtab)
         g_t = restore(g1._fourier_to_grid(acos, asin)).reshape(n, 3, c)
@@ -154,7 +155,7 @@ def _velocity_tables(p):
     nv = 3 * (p + 1) ** 2
     eye = np.eye(nv)
     cart = op.LayerOperators.velocity_cartesian_of(p, eye)
-    vals = op._vsh_synth(qd.sphere_grid(p), eye.reshape(3, -1, nv))
+    vals = fl._vsh_synth(qd.sphere_grid(p), eye.reshape(3, -1, nv))
     return _readonly(cart, vals)
 
 
@@ -167,7 +168,7 @@ def double_matrix(ops):
     cart, v = _velocity_tables(p)
     vals = ops.double_values(None, cart=cart, grid_values=v)
     grid = ops.grid
-    return op._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, nv)
+    return fl._vsh_proj(grid, vals * grid.weights[:, :, None, None]).reshape(-1, nv)
 
 
 @lru_cache(maxsize=4)
@@ -186,7 +187,7 @@ def _constraint_tables(p, nlat, nphi):
     for s in range(0, nv, COLUMN_CHUNK):
         Vs = np.eye(nv)[:, s:s + COLUMN_CHUNK]
         c = Vs.shape[1]
-        vg = op._vsh_synth(vgrid, Vs.reshape(3, -1, c)).reshape(n, 3 * c)
+        vg = fl._vsh_synth(vgrid, Vs.reshape(3, -1, c)).reshape(n, 3 * c)
         flat, restore = g1._split_columns(g1.analysis(vg), g1.ncoef)
         acos, asin = g1._coeffs_to_fourier(flat, dtab)
         g_t[:, :, s:s + c] = restore(g1._fourier_to_grid(acos, asin)).reshape(n, 3, c)

@@ -1,4 +1,7 @@
-"""Time evolution of the full equations, ``∂t f = v·n`` (docs/conventions.md §7, §11; docs/interface.md "Dynamics").
+"""Time evolution of the full equations, ``∂t f = v·n``.
+
+Conventions: docs/conventions.md §7 (kinematics) and §11 (dynamics of the full equations);
+interface: docs/interface.md, "Dynamics".
 
 State and right-hand side
 -------------------------

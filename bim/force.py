@@ -1,4 +1,4 @@
-"""Helfrich membrane force: the force exerted by the membrane on the fluid (docs/conventions.md §4).
+"""Helfrich membrane force, exerted by the membrane on the fluid (docs/conventions.md §4).
 
     F = −2(κ[2H(H² − K) + Δ_Σ H] − Z H) N + ∇_Σ Z,
 

@@ -40,10 +40,9 @@ per product) replaces the rotation of every stored functional (an O(p⁵) step o
 assembly), and storing the 6 distinct components of the symmetric kernels instead of 9 cuts
 the memory and the memory traffic per product by a third. Both layers share one kernel
 pass, one adjoint transform (scalar: 12 columns per target) and one Wigner rotation per
-target latitude; the latitudes are split over :data:`THREADS` worker threads.
+target latitude; the latitudes are split over :data:`bim.workers.THREADS` worker threads.
 """
 
-import os
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
@@ -54,137 +53,32 @@ import numpy as np
 
 from . import quadrature as qd
 from ._kernels import layer_weights_t_serial, store_rotated, sym6_apply
+from .fields import (  # noqa: F401 - cart_synthesis, vsh_synthesis: bim.operators API
+    _proj,
+    _proj_layers_t,
+    _proj_wigner_t,
+    _real_view,
+    _synth,
+    _synth_grad,
+    _vsh_proj,
+    _vsh_synth,
+    cart_analysis,
+    cart_synthesis,
+    radial_geometry,
+    vsh_analysis,
+    vsh_synthesis,
+)
 from .sh import degree_order
+from .workers import (  # noqa: F401 - set_threads: its old home
+    _product_pool,
+    assembly_threads,
+    product_threads,
+    set_threads,
+)
 
 __all__ = ["LayerOperators", "assemble_layers", "is_centro_symmetric", "CENTRO_SYMMETRY_TOL",
            "radial_geometry", "sphere_blocks",
            "cart_analysis", "cart_synthesis", "vsh_analysis", "vsh_synthesis"]
-
-
-def _real_apply(fn, x, *args):
-    """Apply a real-linear transform along the last (batch) axis to real or complex x
-    (complex: on its real view, real and imaginary parts interleaved as columns)."""
-    if np.iscomplexobj(x) and x.dtype == np.complex128:
-        xc = np.ascontiguousarray(x)
-        shape = xc.shape
-        out = fn(*args, xc.view(float).reshape(shape[:-1] + (2 * shape[-1],)))
-        return np.ascontiguousarray(out).view(complex)
-    if np.iscomplexobj(x):
-        B = x.shape[-1]
-        out = fn(*args, np.concatenate([x.real, x.imag], axis=-1))
-        return out[..., :B] + 1j * out[..., B:]
-    return fn(*args, np.asarray(x, dtype=float))
-
-
-def _synth(grid, table, a, few=None):
-    return _real_apply(lambda g, t, y: qd.synth(g, t, y, few), a, grid, table)
-
-
-def _synth_grad(grid, a, value=True, ws=None):
-    """:func:`bim.quadrature.synth_grad` of real or complex coefficients a (ncoef, B):
-    values (or None), ∂θ and (1/sinθ)∂φ, each (n, B) (``ws``: its reusable buffers)."""
-    n = grid.nlat * grid.nphi
-    if np.iscomplexobj(a):
-        B = a.shape[1]
-        out = _synth_grad(grid, np.concatenate([a.real, a.imag], axis=1), value, ws)
-        return tuple(None if o is None else o[:, :B] + 1j * o[:, B:] for o in out)
-    return tuple(None if o is None else o.reshape(n, -1)
-                 for o in qd.synth_grad(grid, np.asarray(a, dtype=float), value, ws))
-
-
-def _proj(grid, tableT, g):
-    return _real_apply(lambda gr, t, y: qd.proj(gr, t, y), g, grid, tableT)
-
-
-def _proj_layers_t(grid, wt, ns, nv, folded=False):
-    """:func:`bim.quadrature.proj_layers_t` for real or complex weights (complex scalar
-    columns: on the real view of the weights, one transform for both parts)."""
-    if np.iscomplexobj(wt) and nv == 0 and wt.flags.c_contiguous:
-        return qd.proj_layers_t(grid, wt.view(float), 2 * ns, 0, folded)[0].view(
-            complex), None
-    if np.iscomplexobj(wt):
-        a, b = qd.proj_layers_t(grid, np.ascontiguousarray(wt.real), ns, nv, folded)
-        c, d = qd.proj_layers_t(grid, np.ascontiguousarray(wt.imag), ns, nv, folded)
-        return a + 1j * c, (None if b is None else b + 1j * d)
-    return qd.proj_layers_t(grid, wt, ns, nv, folded)
-
-
-def _real_view(a):
-    """The real view of a complex array (real and imaginary parts interleaved along the
-    last axis); real arrays as they are."""
-    return a.view(a.real.dtype) if np.iscomplexobj(a) else a
-
-
-def _proj_wigner_t(grid, wt, blocks, ws=None, folded=False):
-    """:func:`bim.quadrature.proj_wigner_t` for real or complex weights (complex: on the
-    real view, real and imaginary parts as interleaved columns; the blocks are real)."""
-    if np.iscomplexobj(wt):
-        wc = np.ascontiguousarray(wt)
-        return qd.proj_wigner_t(grid, wc.view(float), blocks, ws, folded).view(complex)
-    return qd.proj_wigner_t(grid, wt, blocks, ws, folded)
-
-
-def _vsh_synth(grid, c):
-    """c: (3, ncoef, B) real or complex -> (nlat, nphi, 3, B)."""
-    if np.iscomplexobj(c):
-        return _vsh_synth(grid, c.real) + 1j * _vsh_synth(grid, c.imag)
-    return qd.vsh_synth(grid, c[0], c[1], c[2])
-
-
-def _vsh_proj(grid, g):
-    """g: (nlat, nphi, 3, B) -> (3, ncoef, B)."""
-    if np.iscomplexobj(g):
-        B = g.shape[-1]
-        out = qd.vsh_proj(grid, np.concatenate([g.real, g.imag], axis=-1))
-        return out[..., :B] + 1j * out[..., B:]
-    return qd.vsh_proj(grid, np.asarray(g, dtype=float))
-
-
-# ---------------------------------------------------------------- public helpers (grid values)
-def cart_analysis(grid, values):
-    """Cartesian components (n, 3) on ``grid`` -> SH coefficients (3, ncoef)."""
-    v = np.asarray(values).reshape(grid.nlat, grid.nphi, 3) * grid.weights[:, :, None]
-    return _proj(grid, grid.PT, v).T
-
-
-def cart_synthesis(grid, coeffs):
-    """(3, ncoef) -> (n, 3)."""
-    return _synth(grid, grid.P, np.asarray(coeffs).T).reshape(-1, 3)
-
-
-def vsh_analysis(grid, values):
-    """Vector field (n, 3) -> VSH coefficients (3, ncoef) (orthogonal projection)."""
-    v = np.asarray(values).reshape(grid.nlat, grid.nphi, 3, 1) * grid.weights[:, :, None, None]
-    return _vsh_proj(grid, v)[..., 0]
-
-
-def vsh_synthesis(grid, coeffs):
-    """VSH coefficients (3, ncoef) -> vector field (n, 3)."""
-    return _vsh_synth(grid, np.asarray(coeffs)[..., None])[..., 0].reshape(-1, 3)
-
-
-def radial_geometry(grid, a_f):
-    """Exact geometry of ``R = x(1 + f)`` on a grid from the coefficients of f.
-
-    Parameters
-    ----------
-    grid : SphereGrid
-    a_f : (ncoef, B) coefficients (B surfaces or rotated copies), real or complex.
-
-    Returns
-    -------
-    rho (nlat, nphi, B), R, NJ, grad_f (nlat, nphi, 3, B), J (nlat, nphi, B)
-    """
-    rho = 1.0 + _synth(grid, grid.P, a_f)
-    l_of = degree_order(grid.p)[0]
-    sL = np.sqrt(l_of * (l_of + 1.0))
-    zero = np.zeros_like(a_f)
-    grad = _vsh_synth(grid, np.stack([zero, sL[:, None] * a_f, zero]))
-    x = grid.points[..., None]
-    R = x * rho[:, :, None, :]
-    NJ = rho[:, :, None, :] * (R - grad)
-    J = rho * np.sqrt(rho * rho + np.sum(grad * grad, axis=2))
-    return rho, R, NJ, grad, J
 
 
 def _ry(theta):
@@ -198,81 +92,6 @@ def _rz(phi):
     out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = c, -s, s, c
     out[..., 2, 2] = 1.0
     return out
-
-
-#: worker threads of the assembly (target latitudes are independent; each worker holds its
-#: own kernel buffers) and of the GMRES products (longitude blocks); ``None``: the idle
-#: cores (:func:`auto_threads`).
-#: Set with :func:`set_threads`. The BLAS pools stay at one thread (bim._threads): the
-#: threads here each call single-threaded BLAS.
-THREADS = None
-
-#: smallest degree at which the assembly uses several threads (below, thread start-up
-#: costs more than it saves; measured side by side, docs/bim.md "Speed")
-PARALLEL_MIN_DEGREE = 8
-
-
-def set_threads(n):
-    """Set :data:`THREADS` (``None``: one per core)."""
-    global THREADS
-    if n is not None and int(n) < 1:
-        raise ValueError(f"threads must be >= 1 or None, got {n}")
-    THREADS = None if n is None else int(n)
-
-
-def _cores():
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
-
-
-_CPU_SAMPLES = deque(maxlen=256)
-
-
-def _own_load():
-    """This process's mean number of busy threads over about the last minute: its CPU
-    time (all threads) over the wall time since the oldest sample of the last 60 s, at
-    least 1 (the caller is running); 1 until a second of samples exists."""
-    now, cpu = time.monotonic(), time.process_time()
-    _CPU_SAMPLES.append((now, cpu))
-    while len(_CPU_SAMPLES) > 1 and now - _CPU_SAMPLES[0][0] > 60.0:
-        _CPU_SAMPLES.popleft()
-    t0, c0 = _CPU_SAMPLES[0]
-    if now - t0 < 1.0:
-        return 1.0
-    return max(1.0, (cpu - c0) / (now - t0))
-
-
-def auto_threads():
-    """Threads for :data:`THREADS` = None: the cores not busy with other processes, judged
-    from the 1-minute load average less this process's own share (:func:`_own_load`, at
-    least 1). On the shared 2-core machine threads lost to the serial path whenever
-    another process was running (p = 32 assembly 1.05 s with 2 threads against 0.69 s
-    serial at load 2.2-2.6; docs/bim.md "Speed"), so a busy machine gets the serial path;
-    on an idle one they won (p = 32 solve 0.58 s against 0.82-0.86 s serial). Subtracting
-    the process's own measured share rather than one thread keeps a run on two threads from
-    reading its own load as another process's and falling back to serial after a minute.
-
-    The answer is kept for :data:`AUTO_THREADS_TTL` seconds (a GMRES solve asks once per
-    layer product; the load average moves over a minute), which also keeps the samples of
-    :func:`_own_load` spread over its minute."""
-    now = time.monotonic()
-    if _AUTO_THREADS and now - _AUTO_THREADS[0] < AUTO_THREADS_TTL:
-        return _AUTO_THREADS[1]
-    n = _cores()
-    try:
-        others = max(0.0, os.getloadavg()[0] - _own_load())
-    except (AttributeError, OSError):
-        others = 0.0
-    out = max(1, min(n, int(round(n - others))))
-    _AUTO_THREADS[:] = [now, out]
-    return out
-
-
-#: seconds for which :func:`auto_threads` keeps its answer
-AUTO_THREADS_TTL = 0.5
-_AUTO_THREADS = []  # [time, threads] of the last decision
 
 
 #: bytes of the kernel-weight buffer of one assembly thread for a real shape (twice that
@@ -303,29 +122,6 @@ ASSEMBLY_FUSED_GEOMETRY = True
 #: worker; the peak resident size of a p = 64 prepare fell from 1.99 to 1.83 GB
 GEOMETRY_BLOCKS_MIN_DEGREE = 48
 
-#: smallest degree at which the GMRES layer products split their longitudes over threads
-PRODUCT_MIN_DEGREE = 24
-
-
-_POOL = {}
-
-
-def _product_pool(n):
-    """A persistent pool of n worker threads for the GMRES products (one product lasts
-    0.3-15 ms at p = 16-32, about the cost of starting threads anew)."""
-    pool = _POOL.get(n)
-    if pool is None:
-        pool = _POOL[n] = ThreadPoolExecutor(n, thread_name_prefix="bim-products")
-    return pool
-
-
-def product_threads(p, tasks):
-    """Worker threads of one layer product of degree p over ``tasks`` longitudes."""
-    if p < PRODUCT_MIN_DEGREE:
-        return 1
-    n = auto_threads() if THREADS is None else THREADS
-    return max(1, min(n, tasks))
-
 
 #: degree from which the layer functionals store their columns of degree above 5p/8 in
 #: single precision (mixed storage, 31% less memory at p = 64). Rounding those columns
@@ -341,14 +137,6 @@ def mixed_split(p):
     if p < MIXED_MIN_DEGREE:
         return (p + 2) ** 2
     return ((5 * p) // 8 + 1) ** 2
-
-
-def assembly_threads(p, tasks):
-    """Worker threads for ``tasks`` independent pieces of the degree-p assembly."""
-    if p < PARALLEL_MIN_DEGREE:
-        return 1
-    n = auto_threads() if THREADS is None else THREADS
-    return max(1, min(n, tasks))
 
 
 _SYM9 = np.array([0, 3, 4, 3, 1, 5, 4, 5, 2])  # G6 index of G_ic, flattened (i, c)
@@ -627,7 +415,6 @@ class LayerOperators:
         vals = self.single_values(np.eye(3 * (self.p + 2) ** 2))
         out = _vsh_proj(self.grid, vals * self.grid.weights[:, :, None, None])
         return out.reshape(3 * (self.p + 1) ** 2, -1)
-
 
 
 #: entries of the VSH-to-Cartesian map below this fraction of its largest are rounding of

@@ -1,9 +1,9 @@
 """The right-hand side of the full dynamics in coefficients, and the unit-sphere rates.
 
-The shape ``R = x(1 + f)`` evolves by ``∂t f = v·n`` (docs/conventions.md §7, §11). In the solver's real
-orthonormal SH basis (index ``k = l*l + l + m``, :mod:`bim.sh`) the state is the coefficient
-vector ``c`` of f (degree ≤ p), and the right-hand side is the degree-≤ p projection of
-``∂t f``, :func:`dfdt_coeffs`.
+The shape ``R = x(1 + f)`` evolves by ``∂t f = v·n`` (docs/conventions.md §7, §11). In the
+solver's real orthonormal SH basis (index ``k = l*l + l + m``, :mod:`bim.sh`) the state is the
+coefficient vector ``c`` of f (degree ≤ p), and the right-hand side is the degree-≤ p
+projection of ``∂t f``, :func:`dfdt_coeffs`.
 
 On the unit sphere with mean tension Z̄, bending rigidity κ and viscosity contrast λ the
 linearised dynamics is diagonal, mode (l, m) relaxing at the classical rate

@@ -22,6 +22,7 @@ import numpy as np
 
 from . import _product
 from . import dense as dn
+from . import fields as fl
 from . import operators as op
 from .constraint import _Y00, _area_row, _constraint, _rows, _tforce
 from .force import bending_force, tension_force
@@ -71,7 +72,7 @@ def _single(P, F):
     fused = _product.fused_product(P)
     if _product.applies(fused, P, F):
         return _product.single_fused(fused, P, F)
-    return P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, F).reshape(-1))
+    return P.ops.single_from_coeffs(fl.cart_analysis(P.dgrid, F).reshape(-1))
 
 
 def _v_bend(P):
@@ -130,13 +131,13 @@ def _full_ops(P, free):
         v[1:, 0] = 0.0
         cart = P.ops.velocity_cartesian(v.reshape(-1, 1))  # shared by D and the constraint
         # 2 S[T z] + 2(1 − λ) D[v] on the grid, then one VSH analysis for both layers
-        dens = op.cart_analysis(P.dgrid, _tforce(P, z)).reshape(-1, 1)
+        dens = fl.cart_analysis(P.dgrid, _tforce(P, z)).reshape(-1, 1)
         vals = P.ops.single_values(2.0 * dens)
         if lam != 1.0:
             cd = 2.0 * (1.0 - lam) * cart
             vals = vals + P.ops.double_values(None, cart=cd,
                                               grid_values=P.ops.grid_values_of_cartesian(cd))
-        rv = (1.0 + lam) * v - op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
+        rv = (1.0 + lam) * v - fl.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))
         if lam != 1.0:
             rv = rv + (1.0 - lam) * P.c_N * np.sum(P.phi_N * v)
         rv[1:, 0] = x[ncoef], x[2 * ncoef]
@@ -239,7 +240,7 @@ def _right_hand_side(P, G, kappa, tension_mean, dtype, skip):
     ncoef = (P.degree + 1) ** 2
     v_rhs = np.zeros((3, ncoef), dtype=dtype)
     if not skip or np.any(G != 0):
-        v_rhs = v_rhs + op.vsh_analysis(P.grid, P.sg.R @ G.T)
+        v_rhs = v_rhs + fl.vsh_analysis(P.grid, P.sg.R @ G.T)
     if not skip or kappa != 0:
         v_rhs = v_rhs + kappa * _v_bend(P)
     z_fixed = np.zeros(ncoef, dtype=dtype)

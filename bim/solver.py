@@ -5,8 +5,8 @@ Equation (docs/conventions.md §5), for the membrane velocity v on ``R(x) = x(1 
     (1+λ) v = 2 u∞(R) + 2 S[F] + 2(1−λ) D[v],   u∞(X) = G X,
     F = κ·bending_force + tension_force(Z),
 
-with local inextensibility ``∫ Y_kl J div_Σ v d²x = 0`` (docs/conventions.md §6) and the kinematics
-``∂t f = v·n``, ``n = x − ∇_S f/(1+f)`` (docs/conventions.md §7).
+with local inextensibility ``∫ Y_kl J div_Σ v d²x = 0`` (docs/conventions.md §6) and the
+kinematics ``∂t f = v·n``, ``n = x − ∇_S f/(1+f)`` (docs/conventions.md §7).
 
 Discretisation: v in vector spherical harmonics of degree ≤ p (:mod:`bim.quadrature`), Z in
 scalar harmonics of degree ≤ p, Galerkin tests of the same spaces; layer operators from
@@ -48,6 +48,7 @@ import numpy as np
 
 from . import operators as op
 from . import quadrature as qd
+from . import workers as wk
 from ._checks import (
     FLOW_TRACE_TOL,
     check_choice,
@@ -260,9 +261,9 @@ def memory_estimate(p, lam=0.0, is_complex=False, method="gmres", lam1_shortcut=
     item = 16 if is_complex else 8
     ncoef = (p + 1) ** 2
     total = _stored_bytes(p, lam, is_complex, symmetric)
-    # assembly threads, at most (bim.operators.auto_threads may use fewer on a busy machine)
-    threads = 1 if p < op.PARALLEL_MIN_DEGREE else (op._cores() if op.THREADS is None
-                                                    else op.THREADS)
+    # assembly threads, at most (bim.workers.auto_threads may use fewer on a busy machine)
+    threads = 1 if p < wk.PARALLEL_MIN_DEGREE else (wk._cores() if wk.THREADS is None
+                                                    else wk.THREADS)
     q = p + 1
     nq = (q + 1) * (2 * q + 2)
     chunk = min(3 * op.ASSEMBLY_CHUNK_BYTES * item // 8, 3 * 12 * nq * (2 * p + 2) * item)

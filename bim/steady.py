@@ -1,7 +1,7 @@
 """Steady tank-treading (TT) states of the full equations, by Newton's method.
 
-Problem (docs/conventions.md §11). Find the shape coefficients c (degree p) with ``∂t f = 0`` on the
-manifold ``V = 4π/3``, ``A = 4π + Δ``. The free-tension dynamics conserves V and A, so the
+Problem (docs/conventions.md §11). Find the shape coefficients c (degree p) with ``∂t f = 0``
+on the manifold ``V = 4π/3``, ``A = 4π + Δ``. The free-tension dynamics conserves V and A, so the
 Jacobian of ∂t f has two (near) null directions, along the family of steady states of other
 (V, A); the equations solved are therefore the residual projected onto the tangent space of
 the manifold plus the two constraints, a square system::
@@ -14,23 +14,22 @@ variations δV = ∫(1+f)²δf, δA = ∫ −2H x·N dA δf, ``x·N dA = (1+f)²
 along g_V and g_A is the discrete violation of the conservation laws (spectrally small):
 ``residual`` reports the whole ∂t f, ``tangent_residual`` what Newton drives to zero.
 
-Symmetry. Linear flows are odd under the inversion x -> −x, and a flow in the (x, y) plane is
-even under the reflection z -> −z; a TT state inherits both. The real SH of degree l and
-order m have parity (−1)^l under inversion and (−1)^(l+m) under the reflection
-(:func:`symmetry_classes`), so the unknowns of the TT state are the class-0 coefficients
-(l and l + m even) only, and the linearisation splits into four independent blocks
-(:mod:`bim.stability`).
+Symmetry. A TT state is even under the inversion x -> −x and, in a planar flow, under the
+reflection z -> −z (:mod:`bim.linearisation`, :func:`bim.linearisation.symmetry_classes`),
+so its unknowns are the class-0 coefficients (l and l + m even) only.
 
-Jacobian. Columns by complex steps ``Im F(c + i h e_j)/h`` (h = 1e-20): exact to rounding,
-one complex solve each. The first Newton solves run at a lower degree, where the Jacobian is
-cheap; the degree-p iterations start from it (Broyden updates), the higher-degree unknowns
-being preconditioned by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
+Jacobian. Columns by complex steps ``Im F(c + i h e_j)/h`` (h = 1e-20,
+:func:`bim.linearisation.complex_step_block`): exact to rounding, one complex solve each.
+The first Newton solves run at a lower degree, where the Jacobian is cheap; the degree-p
+iterations start from it (Broyden updates), the higher-degree unknowns being preconditioned
+by the unit-sphere relaxation rates (:func:`bim.sphere_rates`).
 
-Branch. Several steady states coexist (docs/conventions.md §11); Newton starts from the leading-order
-shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`) and otherwise
-follows the TT branch from there by continuation (in κ, then in λ); where Newton from the
-leading-order shape is not trusted (Δ above :data:`DELTA_ENTRY`), the branch is entered by
-continuation in Δ from DELTA_ENTRY. :class:`NoSteadyState` says where the branch ended.
+Branch. Several steady states coexist (docs/conventions.md §11); Newton starts from the
+leading-order shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`)
+and otherwise follows the TT branch from there by continuation (in κ, then in λ); where
+Newton from the leading-order shape is not trusted (Δ above :data:`DELTA_ENTRY`), the branch
+is entered by continuation in Δ from DELTA_ENTRY. :class:`NoSteadyState` says where the
+branch ended.
 """
 
 import time
@@ -98,8 +97,9 @@ MAX_EXCESS_AREA = 3.0
 def leading_order_shape(excess_area, lam, p, flow=None):
     """The leading-order TT shape: f2 in the shear plane, ``f2 ∝ (x·e)² − (x·e⊥)²`` with the
     long axis e at the small-deformation angle ``ψ = π/4 − √Δ (23λ+32)/(16√(30π))``
-    (docs/conventions.md §11; for another planar flow, the extensional axis of its strain), brought
-    onto the manifold by :func:`to_manifold`. Returns the coefficients (ncoef,)."""
+    (docs/conventions.md §11; for another planar flow, the extensional axis of its strain),
+    brought onto the manifold by :func:`bim.linearisation.to_manifold`. Returns the
+    coefficients (ncoef,)."""
     G = SHEAR if flow is None else np.asarray(flow, dtype=float)
     S = 0.5 * (G + G.T)
     w, V = np.linalg.eigh(S[:2, :2])
@@ -135,7 +135,7 @@ class TankTreading:
     timings : seconds per phase (solves, jacobian, total) and the counts of real and
         complex solves
     eigenvalues : the spectrum of the linearisation on the manifold (computed on first
-        access, :func:`bim.stability.spectrum`)
+        access, :func:`bim.linearisation.spectrum`)
     """
 
     surface: Surface
@@ -164,7 +164,7 @@ class TankTreading:
         return self.spectrum().eigenvalues
 
     def spectrum(self):
-        """:class:`bim.stability.Spectrum` of the state (cached)."""
+        """:class:`bim.linearisation.Spectrum` of the state (cached)."""
         if self._spectrum is None:
             self._spectrum = spectrum(self)
         return self._spectrum
@@ -475,8 +475,8 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
               chord_maxiter=chord_maxiter)
     if guess is None and (lam0, kappa0) != (lam, kappa):
         # far from the leading-order regime the projected equations have other solutions
-        # (docs/conventions.md §11; at large κ spurious ones with ∂t f along the manifold normals and
-        # an eigenvalue ∝ κ): follow the TT branch from (λ0, κ0) instead
+        # (docs/conventions.md §11; at large κ spurious ones with ∂t f along the manifold
+        # normals and an eigenvalue ∝ κ): follow the TT branch from (λ0, κ0) instead
         return _branch(excess_area, lam, kappa, p, None if flow is None else G, lam0,
                        kappa0, **kw)
     if guess is None and excess_area > DELTA_ENTRY:

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import bim
+from bim import fields as fl
 from bim import operators as op
 from bim import quadrature as qd
 from bim.sh import SHGrid
@@ -56,7 +57,7 @@ def test_transforms_match_shgrid_and_are_adjoint():
     g = rng.standard_normal(v.shape)
     assert abs(np.sum(g * v) - np.sum(qd.vsh_proj(grid, g) * c)) < TRANSFORM_TOL * np.sum(g * g)
     # the Ψ part is the unit-sphere gradient
-    grad = op.vsh_synthesis(grid, np.stack([0 * a[:, 0], np.sqrt(sh.l_of * (sh.l_of + 1.0))
+    grad = fl.vsh_synthesis(grid, np.stack([0 * a[:, 0], np.sqrt(sh.l_of * (sh.l_of + 1.0))
                                             * a[:, 0], 0 * a[:, 0]]))
     assert np.abs(grad - sh.gradient(a[:, 0])).max() < TRANSFORM_TOL * p
 
@@ -130,7 +131,7 @@ def test_sphere_eigenvalues(sphere_ops):
                 # every degree up to p: a degree-p VSH density has Cartesian degree p + 1,
                 # which the density grid resolves
                 dgrid = ops.density_grid
-                dens = op.vsh_synthesis(qd.sphere_grid(p, dgrid.nlat, dgrid.nphi), c)
+                dens = fl.vsh_synthesis(qd.sphere_grid(p, dgrid.nlat, dgrid.nphi), c)
                 err_s = max(err_s, np.abs(ops.single(dens) - want_s).max())
     assert err_s < SPHERE_EIG_TOL
     assert err_d < SPHERE_EIG_TOL

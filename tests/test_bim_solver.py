@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import bim
-from bim.operators import vsh_synthesis
+from bim.fields import vsh_synthesis
 from bim.quadrature import sphere_grid
 from bim.sh import SHGrid, resample
 

@@ -11,9 +11,11 @@ import pytest
 
 import bim
 from bim import constraint as cn
+from bim import fields as fl
 from bim import operators as op
 from bim import quadrature as qd
 from bim import saddle as sd
+from bim import workers as wk
 from bim.krylov import gmres
 from bim.sh import degree_order
 
@@ -76,13 +78,13 @@ def test_saddle_product_matches_pieces(lam, cplx):
 
 
 def test_auto_threads_cached(monkeypatch):
-    monkeypatch.setattr(op, "_AUTO_THREADS", [])
-    n = op.auto_threads()
+    monkeypatch.setattr(wk, "_AUTO_THREADS", [])
+    n = wk.auto_threads()
     calls = []
-    monkeypatch.setattr(op, "_own_load", lambda: calls.append(1) or 1.0)
-    assert op.auto_threads() == n and not calls  # within AUTO_THREADS_TTL: not asked again
-    monkeypatch.setattr(op, "AUTO_THREADS_TTL", 0.0)
-    op.auto_threads()
+    monkeypatch.setattr(wk, "_own_load", lambda: calls.append(1) or 1.0)
+    assert wk.auto_threads() == n and not calls  # within AUTO_THREADS_TTL: not asked again
+    monkeypatch.setattr(wk, "AUTO_THREADS_TTL", 0.0)
+    wk.auto_threads()
     assert calls
 
 
@@ -168,7 +170,7 @@ def test_grid_values_from_cartesian(p):
     V = np.random.default_rng(0).standard_normal((3 * (p + 1) ** 2, 2)) * (1 + 0.5j)
     V.reshape(3, -1, 2)[1:, 0] = 0.0
     got = ops.grid_values_of_cartesian(ops.velocity_cartesian(V))
-    assert _rel(got, op._vsh_synth(ops.grid, V.reshape(3, -1, 2))) < 1e-13
+    assert _rel(got, fl._vsh_synth(ops.grid, V.reshape(3, -1, 2))) < 1e-13
 
 
 def test_synth_grad_in_reused_buffers():

@@ -11,6 +11,7 @@ from _shapes import speed_shape
 
 import bim
 from bim import constraint as cn
+from bim import fields as fl
 from bim import operators as op
 from bim import quadrature as qd
 from bim import saddle as sd
@@ -127,7 +128,7 @@ def test_solver_tension_force_and_constraint(cplx):
     assert _rel(cn._tforce(P, z), want) < PATH_TOL
     v = rng.standard_normal((3, ncoef))
     v[1:, 0] = 0.0
-    vg = op.vsh_synthesis(P.grid, v)
+    vg = fl.vsh_synthesis(P.grid, v)
     want = P.sg.grid.analysis(P.sg.J * P.sg.surface_divergence(vg))
     assert _rel(cn._constraint(P, v), want) < PATH_TOL
 

@@ -8,6 +8,7 @@ import pytest
 import bim
 from bim import operators as op
 from bim import quadrature as qd
+from bim import workers as wk
 from bim.sh import degree_order
 
 STRAIN = np.array([[0.3, 0.1, 0.0], [0.1, -0.5, 0.2], [0.0, 0.2, 0.2]])
@@ -30,19 +31,19 @@ def _coeffs(p, seed, even):
 
 @pytest.fixture
 def restore_threads():
-    old = op.THREADS, op.PARALLEL_MIN_DEGREE, op.PRODUCT_MIN_DEGREE
+    old = wk.THREADS, wk.PARALLEL_MIN_DEGREE, wk.PRODUCT_MIN_DEGREE
     yield
-    op.THREADS, op.PARALLEL_MIN_DEGREE, op.PRODUCT_MIN_DEGREE = old
+    wk.THREADS, wk.PARALLEL_MIN_DEGREE, wk.PRODUCT_MIN_DEGREE = old
 
 
 @pytest.mark.parametrize("even", [False, True])
 def test_threaded_assembly_equals_serial(even, restore_threads):
     p = 9
     a = _coeffs(p, 4, even)
-    op.PARALLEL_MIN_DEGREE = 0
-    op.set_threads(1)
+    wk.PARALLEL_MIN_DEGREE = 0
+    wk.set_threads(1)
     A = op.assemble_layers(a, p)
-    op.set_threads(2)
+    wk.set_threads(2)
     B = op.assemble_layers(a, p)
     assert A.timings["threads"] == 1 and B.timings["threads"] == 2
     assert A.sym == B.sym == even
@@ -56,10 +57,10 @@ def test_threaded_products_equal_serial(restore_threads):
     rng = np.random.default_rng(3)
     dens = rng.standard_normal((3 * (p + 2) ** 2, 2))
     V = rng.standard_normal((3 * (p + 1) ** 2, 1))
-    op.PRODUCT_MIN_DEGREE = 0
-    op.set_threads(1)
+    wk.PRODUCT_MIN_DEGREE = 0
+    wk.set_threads(1)
     s1, d1 = ops.single_values(dens), ops.double_values(V)
-    op.set_threads(2)
+    wk.set_threads(2)
     s2, d2 = ops.single_values(dens), ops.double_values(V)
     np.testing.assert_allclose(s2, s1, rtol=0, atol=1e-15 * np.abs(s1).max())
     np.testing.assert_allclose(d2, d1, rtol=0, atol=1e-15 * np.abs(d1).max())
@@ -69,11 +70,11 @@ def test_threaded_products_equal_serial(restore_threads):
 def test_threaded_solve_equals_serial(even, restore_threads):
     p = 10
     surf = bim.Surface(_coeffs(p, 6, even), p)
-    op.PARALLEL_MIN_DEGREE = 0
-    op.PRODUCT_MIN_DEGREE = 0
+    wk.PARALLEL_MIN_DEGREE = 0
+    wk.PRODUCT_MIN_DEGREE = 0
     sols = []
     for n in (1, 2):
-        op.set_threads(n)
+        wk.set_threads(n)
         sols.append(bim.solve(surf, 3.0, 1.0, STRAIN, method="gmres"))
     a, b = sols
     for x, y in ((a.dfdt, b.dfdt), (a.velocity, b.velocity), (a.tension, b.tension)):

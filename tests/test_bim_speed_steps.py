@@ -14,6 +14,7 @@ from bim import dense as dn
 from bim import operators as op
 from bim import quadrature as qd
 from bim import sh
+from bim import workers as wk
 from bim.complex_step import solve_complex_steps
 from bim.linearisation import COMPLEX_STEP, complex_step_block
 from bim.rates import dfdt_coeffs
@@ -172,9 +173,9 @@ def test_dense_tables_equal_batched_maps(p, kind):
 
 @pytest.fixture
 def restore_group():
-    old = op.ASSEMBLY_GROUP, op.THREADS
+    old = op.ASSEMBLY_GROUP, wk.THREADS
     yield
-    op.ASSEMBLY_GROUP, op.THREADS = old
+    op.ASSEMBLY_GROUP, wk.THREADS = old
 
 
 @pytest.mark.parametrize("p", range(1, 11))
@@ -183,7 +184,7 @@ def test_grouped_assembly_equals_one_latitude(p, kind, restore_group):
     a = _coeffs(p, 30 + p, kind == "even")
     if kind == "complex":
         a = a + 1e-3j * _coeffs(p, 50 + p, True)
-    op.set_threads(1)
+    wk.set_threads(1)
     op.ASSEMBLY_GROUP = 1
     A = op.assemble_layers(a, p)
     op.ASSEMBLY_GROUP = None

@@ -13,6 +13,7 @@ import bim
 from bim import _product
 from bim import _transforms as tk
 from bim import constraint as cn
+from bim import fields as fl
 from bim import operators as op
 from bim import saddle as sd
 from validation.bench import bench_shape
@@ -52,7 +53,7 @@ def test_stages_match_numpy(p, odd, cplx):
     cart = P.ops.velocity_cartesian(v.reshape(-1, 1))[:, 0]
     assert _rel(tk.csr_matvec(fp.indptr, fp.indices, fp.data, v.reshape(-1)), cart) < KERNEL_TOL
     F = cn._tforce(P, z)
-    dens = op.cart_analysis(P.dgrid, F)
+    dens = fl.cart_analysis(P.dgrid, F)
     got = tk.tension_density(z, fp.tabs_z, fp.Et_z, fp.H, fp.N, fp.u, fp.e_t, fp.e_p, fp.w,
                              fp.tabT_d, fp.E_d)
     assert got.shape == (3, ncd) and _rel(got, dens) < KERNEL_TOL
@@ -72,11 +73,11 @@ def test_stages_match_numpy(p, odd, cplx):
     assert _rel(vals, want) < KERNEL_TOL
     got = tk.vsh_analysis(vals, fp.points, fp.te, fp.tp, fp.tw, fp.tabT_v, fp.E_v,
                           fp.inv_sqrtL)
-    assert _rel(got, op.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))) < KERNEL_TOL
+    assert _rel(got, fl.vsh_analysis(P.ops.grid, vals.reshape(-1, 3))) < KERNEL_TOL
     got = tk.constraint(cart, fp.tabs_c, fp.Et_c, fp.a_t, fp.a_p, fp.w, fp.tabT_z, fp.E_z)
     assert _rel(got, cn._constraint(P, v, cart[:, None])) < KERNEL_TOL
     Fb = bim.force.bending_force(P.sg)
-    want = P.ops.single_from_coeffs(op.cart_analysis(P.dgrid, Fb).reshape(-1))
+    want = P.ops.single_from_coeffs(fl.cart_analysis(P.dgrid, Fb).reshape(-1))
     assert _rel(_product.single_fused(fp, P, Fb), want) < KERNEL_TOL
 
 
