@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ._checks import check_lam
+
 __all__ = [
     "AFFINE_NAMES",
     "PLAIN_NAMES",
@@ -47,13 +49,6 @@ PLAIN_NAMES = ("b1", "b2", "b3", "b4", "b5", "b6", "d1", "d2", "d3", "d5")
 ALL_NAMES = AFFINE_NAMES + PLAIN_NAMES
 
 
-def _check_lam(lam) -> float:
-    lam = float(lam)
-    if not math.isfinite(lam) or lam < 0.0:
-        raise ValueError(f"viscosity contrast lam must be finite and >= 0, got {lam}")
-    return lam
-
-
 def paper_parts(lam: float) -> dict:
     """The appendix's coefficients at viscosity contrast ``lam``.
 
@@ -63,7 +58,7 @@ def paper_parts(lam: float) -> dict:
         ``name -> (z0_part, kappa_part)`` for the affine a_i, c_i and ``name -> value`` for the
         b_i, d_i.
     """
-    l = _check_lam(lam)
+    l = check_lam(lam)
     p = 23.0 * l + 32.0
     q = 19.0 * l + 20.0
     r = 2.0 * l + 5.0
@@ -165,7 +160,7 @@ class CoefficientSet:
             if not all(math.isfinite(x) for x in v):
                 raise ValueError(f"{name} holds non-finite values: {v}")
             object.__setattr__(self, name, v)
-        object.__setattr__(self, "lam", _check_lam(self.lam))
+        object.__setattr__(self, "lam", check_lam(self.lam))
 
     @classmethod
     def paper(cls, lam: float) -> CoefficientSet:

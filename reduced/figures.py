@@ -9,9 +9,10 @@ import math
 
 import numpy as np
 
+from ._checks import check_delta
 from .dynamics import classify
 from .lot import big_lambda, lot_lambda_c, lot_tt_angle
-from .model import ReducedModel, check_delta
+from .model import ReducedModel
 from .stability import lambda_c_at_kappa, tt_angle, tt_state
 
 __all__ = ["phase_diagram", "plot_phase_diagram", "plot_lambda_c", "tt_angle_curves",

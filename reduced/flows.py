@@ -11,18 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import check_gradient
+
 __all__ = ["simple_shear", "planar_flow", "rotation_flow", "decompose", "strain_rotation"]
-
-
-def _check_gradient(G) -> np.ndarray:
-    G = np.asarray(G, dtype=float)
-    if G.shape != (3, 3):
-        raise ValueError(f"velocity gradient must be 3x3, got {G.shape}")
-    if not np.all(np.isfinite(G)):
-        raise ValueError("velocity gradient holds non-finite values")
-    if abs(np.trace(G)) > 1e-12 * max(1.0, np.abs(G).max()):
-        raise ValueError("velocity gradient must be traceless (incompressible flow)")
-    return G
 
 
 def simple_shear(rate: float = 1.0) -> np.ndarray:
@@ -54,7 +45,7 @@ def rotation_flow(omega) -> np.ndarray:
 
 def decompose(G) -> tuple[np.ndarray, np.ndarray]:
     """Strain ``S`` (3x3 symmetric) and rotation vector ``Ω`` with ``x × Ω = W x``."""
-    G = _check_gradient(G)
+    G = check_gradient(G)
     S = 0.5 * (G + G.T)
     W = 0.5 * (G - G.T)
     # W_ij = e_ijk Ω_k  ->  Ω_1 = W_23, Ω_2 = W_31, Ω_3 = W_12

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from . import _kernels
+from ._checks import check_delta, check_lam, check_nonnegative
 from .basis import N2, N4, eval_f2, eval_f4, eval_y2, eval_y4, f2_matrix, sphere_cubature
 from .coefficients import CoefficientSet
 from .flows import decompose, simple_shear
@@ -31,26 +32,6 @@ _PTS6, _W6 = sphere_cubature(6)  # exact for ∫ f2³
 _Y2_PTS6 = eval_y2(_PTS6)
 _PTS8, _W8 = sphere_cubature(8)  # exact for ∫ f2² f4, ∫ f2² Y4, ∫ f2 f4 Y2
 _Y2_PTS8, _Y4_PTS8 = eval_y2(_PTS8), eval_y4(_PTS8)
-
-
-def check_delta(delta) -> float:
-    """Validate the excess area Δ: finite, 0 < Δ < 4π."""
-    delta = float(delta)
-    if not math.isfinite(delta):
-        raise ValueError(f"excess area delta must be finite, got {delta}")
-    if delta <= 0.0:
-        raise ValueError(f"excess area delta must be > 0, got {delta}")
-    if delta >= FOUR_PI:
-        raise ValueError(f"excess area delta must be < 4*pi (area of the unit sphere), got {delta}")
-    return delta
-
-
-def check_lam(lam) -> float:
-    """Validate the viscosity contrast λ: finite, >= 0."""
-    lam = float(lam)
-    if not math.isfinite(lam) or lam < 0.0:
-        raise ValueError(f"viscosity contrast lam must be finite and >= 0, got {lam}")
-    return lam
 
 
 def kappa_bar_from_ca(ca, eps) -> float:
@@ -107,10 +88,7 @@ class ReducedModel:
             raise ValueError("give exactly one of ca and kappa_bar")
         if kappa_bar is None:
             kappa_bar = kappa_bar_from_ca(ca, self.eps)
-        kappa_bar = float(kappa_bar)
-        if not math.isfinite(kappa_bar) or kappa_bar < 0.0:
-            raise ValueError(f"kappa_bar must be finite and >= 0, got {kappa_bar}")
-        self.kappa_bar = kappa_bar
+        self.kappa_bar = kappa_bar = check_nonnegative("kappa_bar", kappa_bar)
         self.ca = math.inf if kappa_bar == 0.0 else self.eps / kappa_bar
         self.G = simple_shear() if flow is None else np.asarray(flow, dtype=float)
         self.S, self.Omega = decompose(self.G)

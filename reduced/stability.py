@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import null_space
 
+from ._checks import check_delta
 from .basis import N2, N4
 from .dynamics import integrate, tt_angle
 from .lot import big_lambda, lot_lambda_c
@@ -345,8 +346,6 @@ def lambda_c_ca(delta, ca, coeffs=None, omega_in_f4=True, leading_order=False) -
       inclination with Z0 → 0 where the spectrum is purely imaginary), so the limit κ̄ → 0⁺ is
       taken: λ_c at the κ̄ of :data:`KAPPA_BAR_CAINF`, extrapolated quadratically to κ̄ = 0.
     """
-    from .model import check_delta
-
     delta = check_delta(delta)
     ca = float(ca)
     if math.isnan(ca) or ca < 0:
