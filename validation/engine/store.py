@@ -13,9 +13,17 @@ checks the magic, the key, the length and the checksum; an entry that fails any 
 reported as corrupt, moved aside (``*.corrupt``) and never trusted.
 
 The key (:func:`task_key`) is the SHA-256 of the canonical JSON of the function's qualified name,
-its inputs and its code version (:func:`code_version`: the package version and a hash of the
-source files of the modules the task depends on), so an edit of those sources changes every key
-and a stale result is never served.
+its inputs and its code version, so an edit of the code a task runs changes its key and a stale
+result is never served. The code version is ``"<package version>+<16 hex digits>"``, the digits
+from a SHA-256 over
+
+- by default (:func:`task_code_version`), the sources the task can run, derived from the imports
+  (:func:`validation.engine.deps.derive_dependencies`: the task's own statements in its module,
+  every project module they import, closed over those modules' imports), and the data files the
+  task declares (``fn.sweep_data``);
+- for a task that names its sources by hand (``fn.sweep_deps``, or ``Task(deps=...)``), the source
+  files of those packages, modules and data files (:func:`code_version`), as before the
+  derivation existed (the keys of such tasks are unchanged).
 """
 
 from __future__ import annotations
@@ -30,12 +38,15 @@ from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-__all__ = ["ResultStore", "StoreError", "code_version", "task_key", "canonical_inputs",
-           "package_version", "clear_code_version_cache", "MAGIC"]
+from validation.engine import deps as _deps
+
+__all__ = ["ResultStore", "StoreError", "code_version", "task_code_version", "task_key",
+           "canonical_inputs", "package_version", "clear_code_version_cache", "MAGIC"]
 
 MAGIC = b"VVSTORE1\n"
 _DIST = "vesicle-verifier"
 _CACHE: dict = {}
+_TASK_CACHE: dict = {}
 
 
 class StoreError(ValueError):
@@ -63,8 +74,43 @@ def _source_files(dep: str) -> list[Path]:
 
 
 def clear_code_version_cache():
-    """Forget the cached source hashes (after editing sources in a running process)."""
+    """Forget the cached source hashes and derivations (after editing sources in a running
+    process)."""
     _CACHE.clear()
+    _TASK_CACHE.clear()
+    _deps.clear_cache()
+
+
+def task_code_version(fn, inputs=None) -> str:
+    """The code version of task ``fn`` from its derived dependencies and declared data files.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function of an importable project module.
+    inputs : dict, optional
+        The task's inputs (only passed to a callable ``fn.sweep_data``).
+
+    Returns
+    -------
+    str
+        ``"<package version>+<hash>"``: the first 16 hex digits of the SHA-256 over
+        :attr:`validation.engine.deps.Dependencies.digest` and the declared data files' names
+        and contents (:func:`validation.engine.deps.data_digest`). Cached per process (call
+        :func:`clear_code_version_cache` after editing a source or a data file).
+    """
+    data = _deps.data_files(fn, inputs)
+    key = (fn.__module__, fn.__qualname__, data)
+    hit = _TASK_CACHE.get(key)
+    if hit is not None:
+        return hit
+    dep = _deps.derive_dependencies(fn)
+    h = hashlib.sha256(f"sources {dep.digest}\n".encode())
+    if data:
+        h.update(f"data {_deps.data_digest(data, dep.root)[1]}\n".encode())
+    version = f"{package_version()}+{h.hexdigest()[:16]}"
+    _TASK_CACHE[key] = version
+    return version
 
 
 def code_version(deps) -> str:

@@ -4,9 +4,11 @@ A *task* is a pure function of plain-data inputs, ``fn(**inputs)``, with ``fn`` 
 module level (so worker processes, local or remote, can run it). :class:`Sweeper` runs a list of
 them:
 
-1. every task's key (:func:`validation.engine.store.task_key`: function, inputs, code version) is looked
-   up in the :class:`~validation.engine.store.ResultStore`; sound entries are served without computing
-   (``fresh=True`` ignores the store);
+1. every task's key (:func:`validation.engine.store.task_key`: function, inputs, code version) is
+   looked up in the :class:`~validation.engine.store.ResultStore`; sound entries are served without
+   computing (``fresh=True`` ignores the store). The code version covers the sources the task can
+   run, derived from its imports (:mod:`validation.engine.deps`), and the data files it declares
+   (``fn.sweep_data``), so that an edit of any of them keys a new result;
 2. the others run on the engine: a dask ``LocalCluster`` with one single-threaded worker process
    per core (BLAS, OpenMP and numba pinned to 1 thread, so workers do not oversubscribe the cores)
    by default, an existing cluster with ``scheduler=ADDRESS``, or the calling process itself with
@@ -34,13 +36,16 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from validation.engine.store import ResultStore, code_version, task_key
+from validation.engine.deps import data_digest, data_files, derive_dependencies
+from validation.engine.store import ResultStore, code_version, task_code_version, task_key
 
 __all__ = ["Task", "Sweeper", "SweepError", "SchedulerUnreachableError", "probe_task",
            "DEFAULT_DEPS", "WORKER_ENV", "add_sweep_arguments", "sweeper_from_args",
            "slurm_cluster", "THREAD_VARIABLES"]
 
-#: The sources a task depends on unless its function says otherwise (``fn.sweep_deps``).
+#: DEPRECATED, no longer a default: what the code version of a task without ``fn.sweep_deps``
+#: covered before the dependencies were derived (:mod:`validation.engine.deps`). Kept only until
+#: its last reader computes ``Task(fn, inputs).code_version()`` instead; then removed.
 DEFAULT_DEPS = ("bim", "reduced", "validation")
 #: Thread-count variables pinned to 1 on every worker process.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -75,7 +80,14 @@ def _fn_name(fn) -> str:
 
 @dataclass(frozen=True)
 class Task:
-    """One independent unit of work: ``fn(**inputs)``.
+    """One independent unit of work: ``fn(**inputs)``, keyed by its inputs and code.
+
+    The code version (:meth:`code_version`) hashes, by default, the sources the task can run —
+    derived from its imports by :func:`validation.engine.deps.derive_dependencies` — and the data
+    files it declares as ``fn.sweep_data`` (a tuple of paths relative to the project root, or a
+    callable of the inputs returning one). A task may instead name its sources by hand (the
+    form used before the derivation existed, kept so that stored keys do not change until each
+    task drops it): ``deps`` here, else ``fn.sweep_deps``.
 
     Attributes
     ----------
@@ -83,9 +95,10 @@ class Task:
         A module-level function (workers import it by name).
     inputs : dict
         Plain data (numbers, strings, lists, dicts): they key the store.
-    deps : tuple of str
-        Packages, modules or data files whose sources the result depends on (default:
-        ``fn.sweep_deps`` — a tuple, or a callable of the inputs — else :data:`DEFAULT_DEPS`).
+    deps : tuple of str, optional
+        Packages, modules or data files whose sources the result depends on, overriding the
+        derivation (see :func:`validation.engine.store.code_version`); default ``fn.sweep_deps``
+        (a tuple, or a callable of the inputs) when the function has one, else derived.
     """
 
     fn: object
@@ -97,16 +110,38 @@ class Task:
         """The function's qualified name."""
         return _fn_name(self.fn)
 
-    def dependencies(self) -> tuple:
-        """The sources hashed into this task's code version."""
+    def _named_deps(self):
+        """The hand-written dependencies (``deps``, else ``fn.sweep_deps``), or ``None``."""
         if self.deps is not None:
             return tuple(self.deps)
-        d = getattr(self.fn, "sweep_deps", DEFAULT_DEPS)
+        d = getattr(self.fn, "sweep_deps", None)
+        if d is None:
+            return None
         return tuple(d(self.inputs) if callable(d) else d)
 
+    def sources(self):
+        """The derived dependencies (:class:`validation.engine.deps.Dependencies`)."""
+        return derive_dependencies(self.fn)
+
+    def dependencies(self) -> tuple:
+        """The sources hashed into this task's code version (recorded in the provenance).
+
+        The hand-written ones when given; otherwise the derived project modules, then the
+        declared data files (their names relative to the project root).
+        """
+        named = self._named_deps()
+        if named is not None:
+            return named
+        data = data_files(self.fn, self.inputs)
+        names = data_digest(data, self.sources().root)[0] if data else ()
+        return self.sources().modules + names
+
     def code_version(self) -> str:
-        """Package version + hash of the dependencies' sources."""
-        return code_version(self.dependencies())
+        """Package version + hash of the dependencies' sources (and data files)."""
+        named = self._named_deps()
+        if named is not None:
+            return code_version(named)
+        return task_code_version(self.fn, self.inputs)
 
     def key(self) -> str:
         """The store key."""
@@ -146,8 +181,6 @@ def probe_task(x=0.0, seconds=0.0, fail=False, marker_dir=None):
         raise ValueError(f"probe task asked to fail at x={x!r}")
     return {"x": x, "value": float(np.sin(x + 0.1 * np.arange(1000)).sum())}
 
-
-probe_task.sweep_deps = ("validation.engine.sweep",)
 
 
 def _pin_threads():
@@ -488,7 +521,7 @@ def slurm_cluster(cores=16, memory="32GB", walltime="02:00:00", queue=None, acco
 
 
 def main(argv=None) -> int:
-    """``python -m validation.engine.sweep probe``: a sweep of :func:`probe_task` (tests, overheads).
+    """``python -m validation.engine.sweep probe``: a sweep of :func:`probe_task` (overheads).
 
     Prints one JSON object (``results``, ``stats``, ``seconds``) on stdout. Exit codes as the
     main command line: 0, 3 for failed tasks or no scheduler, 130 when interrupted.
