@@ -48,8 +48,10 @@ from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import lru_cache
+from types import SimpleNamespace
 
 import numpy as np
+import scipy.sparse
 
 from . import quadrature as qd
 from ._kernels import layer_weights_t_serial, store_rotated, sym6_apply
@@ -68,7 +70,7 @@ from .fields import (  # noqa: F401 - cart_synthesis, vsh_synthesis: bim.operato
     vsh_analysis,
     vsh_synthesis,
 )
-from .sh import degree_order
+from .sh import degree_order, legendre_table
 from .workers import (  # noqa: F401 - set_threads: its old home
     _product_pool,
     assembly_threads,
@@ -432,8 +434,6 @@ def _velocity_cartesian_matrix(p):
     3, sign of m) have disjoint supports: 54 probe columns through the transforms give the
     whole map (the entries below :data:`SPARSE_DROP` of the largest, rounding of exact
     zeros, dropped)."""
-    import scipy.sparse
-
     l_of, m_of = degree_order(p)
     ld, md = degree_order(p + 1)
     ncoef, ncd = (p + 1) ** 2, (p + 2) ** 2
@@ -469,10 +469,6 @@ def _cartesian_synthesis_grid(p):
     """Degree-(p + 1) synthesis tables on the nodes of ``sphere_grid(p)`` (a grid too coarse
     to analyse that degree, exact for synthesis): an object with ``p, nlat, nphi, P`` as
     :func:`bim.quadrature.synth` reads them."""
-    from types import SimpleNamespace
-
-    from .sh import legendre_table
-
     g = qd.sphere_grid(p)
     P = legendre_table(p + 1, g.cost, g.sint)
     P.setflags(write=False)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import bim
+import reduced
 from reduced.coefficients import CoefficientSet
 from validation.bridge.extraction import (
     FIT_CONDITION_MAX,
@@ -110,3 +111,32 @@ def test_convergence_warning_names_the_callers_line():
         bim.prepare(surf, 2.0 * bim.solver.LAM_ACCURACY_LIMIT)
     w = [c for c in caught if issubclass(c.category, bim.ConvergenceWarning)]
     assert len(w) == 1 and w[0].filename == __file__
+
+
+# ------------------------------------------------------------------ reduced input checks
+@pytest.mark.parametrize("call, match", [
+    (lambda: reduced.ReducedModel(-0.1, lam=1.0, ca=1.0), "delta must be > 0"),
+    (lambda: reduced.ReducedModel("x", lam=1.0, ca=1.0),
+     "excess area delta must be a real number, got 'x'"),
+    (lambda: reduced.ReducedModel(0.1, lam=-2.0, ca=1.0),
+     "viscosity contrast lam must be finite and >= 0, got -2.0"),
+    (lambda: reduced.ReducedModel(0.1, lam=1.0, kappa_bar=np.nan),
+     "kappa_bar must be finite and >= 0, got nan"),
+    (lambda: CoefficientSet.paper(1j), "viscosity contrast lam must be a real number"),
+    (lambda: reduced.decompose(np.eye(3)), r"traceless .*: tr G = "),
+    (lambda: reduced.decompose(np.eye(2)), "must be 3x3"),
+])
+def test_reduced_input_checks_name_the_parameter_and_value(call, match):
+    """The reduced model's checks live in reduced._checks; each refusal is a ValueError that
+    names the parameter and the value given."""
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_reduced_checks_have_one_home():
+    import reduced._checks as rc
+
+    assert reduced.model.check_delta is rc.check_delta
+    assert reduced.model.check_lam is rc.check_lam
+    assert reduced.coefficients.check_lam is rc.check_lam
+    assert reduced.flows.check_gradient is rc.check_gradient
