@@ -135,8 +135,8 @@ def test_worker_killed_mid_sweep(tmp_path):
 
 
 def _probe_cmd(store, marks, *extra):
-    return [sys.executable, "-m", "validation.engine.sweep", "probe", "--n", "16", "--seconds", "0.4",
-            "--marker-dir", str(marks), "--store", str(store), "--workers", "2", "--quiet",
+    return [sys.executable, "-m", "validation.engine.sweep", "probe", "--n", "16", "--seconds",
+            "0.4", "--marker-dir", str(marks), "--store", str(store), "--workers", "2", "--quiet",
             *extra]
 
 
@@ -218,6 +218,8 @@ def test_store_entry_keeps_provenance(tmp_path):
     assert prov["inputs"] == {"x": 1.5, "seconds": 0.01}
     assert prov["fn"] == "validation.engine.sweep.probe_task"
     assert prov["code_version"] == Task(probe_task, {"x": 1.5, "seconds": 0.01}).code_version()
+    # the derived dependencies (validation.engine.deps): the probe's module and its packages
+    assert prov["deps"] == ["validation", "validation.engine", "validation.engine.sweep"]
     assert prov["seconds"] >= 0.01 and prov["engine"] == "serial"
 
 

@@ -59,7 +59,7 @@ DATA_ATTRIBUTE = "sweep_data"
 #: Attributes that only talk to the engine: their assignments are not part of a task's code.
 ENGINE_ATTRIBUTES = frozenset({"sweep_deps", "sweep_data"})
 
-_INFO: dict = {}  # path -> _ModuleInfo
+_INFO: dict = {}  # (module, path) -> _ModuleInfo
 _DERIVED: dict = {}  # (module, qualname) -> Dependencies
 _DATA: dict = {}  # (root, paths) -> (names, digest)
 
@@ -314,7 +314,7 @@ def _refs(node) -> set:
 
 def _module_info(name: str, path: Path) -> _ModuleInfo:
     """The parsed top-level statements of one source file (cached per process)."""
-    info = _INFO.get(path)
+    info = _INFO.get((name, path))
     if info is not None:
         return info
     source = path.read_bytes()
@@ -339,7 +339,7 @@ def _module_info(name: str, path: Path) -> _ModuleInfo:
                            chains=frozenset(chains), top_chains=frozenset(top_chains),
                            kind=kind))
     info = _ModuleInfo(name, path, source, lines, stmts)
-    _INFO[path] = info
+    _INFO[(name, path)] = info
     return info
 
 

@@ -114,7 +114,11 @@ def task_code_version(fn, inputs=None) -> str:
 
 
 def code_version(deps) -> str:
-    """``"<package version>+<hash>"``: the hash covers the source of every dependency in ``deps``.
+    """``"<package version>+<hash>"`` of hand-named sources (``fn.sweep_deps``, ``Task(deps=)``).
+
+    The form used before the dependencies were derived (:func:`task_code_version` is the
+    default now); it gives the same value as then, so stored keys do not change until a task
+    drops its list.
 
     Parameters
     ----------
