@@ -21,6 +21,7 @@ _Y00 = 1.0 / np.sqrt(4.0 * np.pi)
 
 
 def _rows(P, free):
+    """The tension unknowns solved for: all (free tension), or all but the mean (prescribed)."""
     ncoef = (P.degree + 1) ** 2
     return np.arange(ncoef) if free else np.arange(1, ncoef)
 

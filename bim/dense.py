@@ -5,6 +5,11 @@ the batch axis last: every map here equals the corresponding one-vector map of t
 column by column (tested by ``A @ x == apply_A(x)``). Unknowns ``x = [v, z]``: v the VSH
 coefficients (3·ncoef, radial/Ψ/Φ component-major, :mod:`bim.quadrature`), z the SH
 coefficients of the tension (ncoef), z[0] carrying the uniform part.
+
+:func:`system_matrix` assembles the whole Galerkin matrix of a preparation (the saddle-point
+matrix on ``[v, z]``, or the λ = 1 tension Schur complement); ``_factor`` LU-factorises it
+once per tension mode (cached on the preparation, with the mean-tension column scaled as in
+:mod:`bim.solver`), and ``_lu_solve`` applies the factors.
 """
 
 import time
@@ -266,6 +271,9 @@ def _zbar_index(P):
 
 
 def _factor(P, free):
+    """LU factors of :func:`system_matrix` (mean-tension column scaled by ``P.zbar_scale``
+    for free tension), built on first use and cached on P with the matrix; None when the
+    system is singular (then GMRES solves it)."""
     if free not in P._lu:
         t = time.perf_counter()
         A = system_matrix(P, free)
@@ -286,6 +294,7 @@ def _factor(P, free):
 
 
 def _lu_solve(lu, b):
+    """Solve with the LU factors ``lu``; a complex b on real factors part by part."""
     if np.iscomplexobj(b) and not np.iscomplexobj(lu[0]):
         return (scipy.linalg.lu_solve(lu, b.real, check_finite=False)
                 + 1j * scipy.linalg.lu_solve(lu, b.imag, check_finite=False))

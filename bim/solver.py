@@ -59,14 +59,13 @@ from ._checks import (
 )
 from ._threads import limit_blas_threads
 from .constraint import _Y00
-from .dense import system_matrix
 from .saddle import _right_hand_side, _solve_system, _tension_blocks, _v_zbar
 from .surface import Surface
 
 __all__ = ["solve", "prepare", "Prepared", "Solution", "ConvergenceWarning", "memory_estimate",
            "FLOW_TRACE_TOL", "GMRES_TOL", "DIRECT_MAX_DEGREE", "DIRECT_MAX_DEGREE_SINGLE",
            "DIRECT_RESIDUAL_TOL", "VOLUME_DEFECT_WARN", "SPECTRAL_TAIL_WARN",
-           "LAM_ACCURACY_LIMIT", "NEAR_SPHERE_WARN", "system_matrix"]
+           "LAM_ACCURACY_LIMIT", "NEAR_SPHERE_WARN"]
 
 #: default relative residual at which GMRES stops.
 GMRES_TOL = 1e-13
