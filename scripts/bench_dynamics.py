@@ -13,7 +13,7 @@ real and complex solves, Newton evaluations and a yardstick (the best of 5 produ
 1500×1500 matrices on one BLAS thread, measured in the same run), and writes
 data/bench_dynamics.json.
 
-``--task``: the full-equation critical-λ task ``validation.studies.full.full_lambda_c_kappa(0.05,
+``--task``: the full-equation critical-λ task ``validation.studies.full_points.full_lambda_c_kappa(0.05,
 100.0, degree=6, lam_start=9.48, classes=[0], rtol=1e-5, check=False)`` in fresh processes,
 this tree and (``--against DIR``, e.g. an export of an older commit) another one
 interleaved, N repeats each; CPU seconds (the machine is shared: CPU time, not wall
@@ -41,7 +41,7 @@ OUT = os.path.join(ROOT, "data", "bench_dynamics.json")
 TASK = r"""
 import json, os, sys, time
 sys.path.insert(0, sys.argv[1])
-import bim, validation.studies.full as vf
+import bim, validation.studies.full_points as vf
 from validation.bench import yardstick
 assert os.path.realpath(bim.__file__).startswith(os.path.realpath(sys.argv[1]))
 load, y = os.getloadavg()[0], yardstick()

@@ -52,7 +52,7 @@ def _slope(x, y, mask):
 
 def main(argv=None):
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.studies.full import (
+    from validation.studies.fits import (
         closed_form_slopes,
         fit_fixed_slope,
         fit_inverse_eps,
@@ -333,7 +333,7 @@ def plot(path, parts, fits, red_asym, paper):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from validation.studies.full import closed_form_slopes
+    from validation.studies.fits import closed_form_slopes
 
     slopes = closed_form_slopes()
     fig, grid = plt.subplots(2, 2, figsize=(11, 8.5))

@@ -97,7 +97,7 @@ def sentences(res):
 def main(argv=None):
     from reduced.stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF
     from reduced.tables import SMALL_DELTAS, fit_small_delta, paper_tables
-    from validation.studies.full import closed_form_slopes, fit_fixed_slope
+    from validation.studies.fits import closed_form_slopes, fit_fixed_slope
     from validation.engine.sweep import add_sweep_arguments, sweeper_from_args
     from validation.studies.termwise import constraint_lambda_c
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from validation.studies import fig1
+from validation.studies import fig1, motion
 
 N_CIRCLE_STEP = 2 * np.pi / 1440  # resolution of inplane_max_direction
 
@@ -28,7 +28,7 @@ def _wrap(a):
 def test_rotating_direction_is_tb_with_one_pass_per_half_turn():
     t = np.linspace(0.0, 40.0, 401)
     psi = _wrap(0.25 * np.pi - 0.3 * t)  # rotates with the vorticity (clockwise)
-    c = fig1.classify_motion(t, psi)
+    c = motion.classify_motion(t, psi)
     assert c["kind"] == "TB"
     # passes through -pi/2 at 0.3 t = 3/4 pi + k pi
     expect = [(0.75 * np.pi + k * np.pi) / 0.3 for k in range(4)]
@@ -39,7 +39,7 @@ def test_rotating_direction_is_tb_with_one_pass_per_half_turn():
 def test_oscillation_about_the_flow_direction_is_vb():
     t = np.linspace(0.0, 60.0, 601)
     psi = 0.02 + 0.4 * np.sin(2 * np.pi * t / 15.0)
-    c = fig1.classify_motion(t, psi, t_skip=10.0)
+    c = motion.classify_motion(t, psi, t_skip=10.0)
     assert c["kind"] == "VB" and c["passes"] == []
     assert c["window"] == [10.0, 60.0]
     assert c["angle_range"][0] == pytest.approx(-0.38, abs=1e-3)
@@ -51,18 +51,18 @@ def test_oscillation_about_the_flow_direction_is_vb():
 def test_decaying_oscillation_is_vb_with_shrinking_swings():
     t = np.linspace(0.0, 60.0, 601)
     psi = 0.3 * np.exp(-0.03 * t) * np.cos(2 * np.pi * t / 12.0)
-    c = fig1.classify_motion(t, psi)
+    c = motion.classify_motion(t, psi)
     assert c["kind"] == "VB"
     assert all(b < a for a, b in zip(c["half_swings"][:-1], c["half_swings"][1:], strict=True))
 
 
 def test_steady_direction_is_tt_and_a_one_sided_drift_is_undecided():
     t = np.linspace(0.0, 20.0, 101)
-    assert fig1.classify_motion(t, 0.05 + 1e-5 * np.sin(t))["kind"] == "TT"
-    drift = fig1.classify_motion(t, 0.05 + 0.01 * t)
+    assert motion.classify_motion(t, 0.05 + 1e-5 * np.sin(t))["kind"] == "TT"
+    drift = motion.classify_motion(t, 0.05 + 0.01 * t)
     assert drift["kind"] == "undecided" and drift["passes"] == []
     # an oscillation that never crosses the flow direction is not "about" it
-    assert fig1.classify_motion(t, 0.3 + 0.1 * np.sin(t))["kind"] == "undecided"
+    assert motion.classify_motion(t, 0.3 + 0.1 * np.sin(t))["kind"] == "undecided"
 
 
 def test_classifier_agrees_with_the_reduced_models_rule():
@@ -75,19 +75,19 @@ def test_classifier_agrees_with_the_reduced_models_rule():
         assert classify(m, t_transient=150.0, t_window=60.0)["kind"] == kind
         t = np.linspace(150.0, 210.0, 601)
         tr = integrate(m, initial_state(m), 210.0, t_eval=t, rtol=1e-7, atol=1e-9)
-        assert fig1.classify_motion(t, inplane_axis_angle(m, tr.c))["kind"] == kind
+        assert motion.classify_motion(t, inplane_axis_angle(m, tr.c))["kind"] == kind
 
 
 def test_classifier_input_errors():
     t = np.linspace(0.0, 1.0, 5)
     with pytest.raises(ValueError, match="one length"):
-        fig1.classify_motion(t, np.zeros(4))
+        motion.classify_motion(t, np.zeros(4))
     with pytest.raises(ValueError, match="fewer than 3 samples"):
-        fig1.classify_motion(t, np.zeros(5), t_skip=0.9)
+        motion.classify_motion(t, np.zeros(5), t_skip=0.9)
     with pytest.raises(ValueError, match="finite"):
-        fig1.classify_motion(t, np.array([0, 0, np.nan, 0, 0.0]))
+        motion.classify_motion(t, np.array([0, 0, np.nan, 0, 0.0]))
     with pytest.raises(ValueError, match="increasing"):
-        fig1.classify_motion(t[::-1], np.zeros(5))
+        motion.classify_motion(t[::-1], np.zeros(5))
 
 
 # ---------------------------------------------------------------- through SH coefficients
@@ -104,20 +104,20 @@ def _ellipse(theta, p=6, a=0.2, b=0.05):
 
 def test_inplane_max_direction_of_a_tilted_shape():
     for theta in (0.3, -0.7, 1.2, 1.5):
-        psi = fig1.inplane_max_direction(_ellipse(theta))
+        psi = motion.inplane_max_direction(_ellipse(theta))
         assert abs(_wrap(psi - theta)) <= N_CIRCLE_STEP
     stack = np.array([_ellipse(th) for th in (0.1, 0.2)])
-    assert np.allclose(fig1.inplane_max_direction(stack), [0.1, 0.2], atol=N_CIRCLE_STEP)
+    assert np.allclose(motion.inplane_max_direction(stack), [0.1, 0.2], atol=N_CIRCLE_STEP)
     with pytest.raises(ValueError, match="coefficients"):
-        fig1.inplane_max_direction(np.zeros(10), degree=6)
+        motion.inplane_max_direction(np.zeros(10), degree=6)
 
 
 def test_synthetic_shape_trajectories_tb_and_vb():
     t = np.linspace(0.0, 30.0, 121)
     tb = np.array([_ellipse(0.7 - 0.35 * tk) for tk in t])
     vb = np.array([_ellipse(0.35 * math.sin(2 * math.pi * tk / 10.0), b=0.1) for tk in t])
-    assert fig1.classify_motion(t, fig1.inplane_max_direction(tb))["kind"] == "TB"
-    c = fig1.classify_motion(t, fig1.inplane_max_direction(vb))
+    assert motion.classify_motion(t, motion.inplane_max_direction(tb))["kind"] == "TB"
+    c = motion.classify_motion(t, motion.inplane_max_direction(vb))
     assert c["kind"] == "VB" and c["angle_range"][1] == pytest.approx(0.35, abs=0.01)
 
 
@@ -133,32 +133,32 @@ def test_reduced_to_full_is_on_the_manifold_and_keeps_the_direction():
     c = initial_state(m, angle=0.4)
     c[5:] = 0.1 * np.arange(1, 10) / 9.0  # some f4
     c = m.normalize(c)
-    coeffs = fig1.reduced_to_full(0.43, c, 8)
+    coeffs = motion.reduced_to_full(0.43, c, 8)
     s = bim.Surface(coeffs, 8, upsample=24)
     assert abs(s.volume() - 4 * np.pi / 3) < 1e-12
     assert abs(s.area() - 4 * np.pi - 0.43) < 1e-12
-    assert abs(_wrap(fig1.inplane_max_direction(coeffs) - inplane_axis_angle(m, c))) \
+    assert abs(_wrap(motion.inplane_max_direction(coeffs) - inplane_axis_angle(m, c))) \
         <= 2 * N_CIRCLE_STEP
     assert np.abs(coeffs[25:]).max() < 1e-15  # the reduced shape has degree <= 4
     with pytest.raises(ValueError, match="14"):
-        fig1.reduced_to_full(0.43, np.zeros(5), 8)
+        motion.reduced_to_full(0.43, np.zeros(5), 8)
 
 
 def test_reduced_start_at_tb_and_blowup_points():
-    tb = fig1.reduced_start(0.43, 1.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=30.0)
+    tb = motion.reduced_start(0.43, 1.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=30.0)
     assert tb["kind"] == "TB" and tb["start"] == "attractor"
     assert tb["follow"]["classification"]["kind"] == "TB" and len(tb["c0"]) == 14
-    bu = fig1.reduced_start(0.43, 30.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=60.0)
+    bu = motion.reduced_start(0.43, 30.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=60.0)
     assert bu["kind"] == "blowup" and bu["start"] == "initial"
     assert bu["follow"]["status"] == "blowup"
     assert 0 < bu["follow"]["times"][-1] < bu["follow"]["t_blowup"] < 60.0
-    assert fig1.reduced_start.sweep_deps and fig1.full_evolution_point.sweep_deps
+    assert motion.reduced_start.sweep_deps and motion.full_evolution_point.sweep_deps
 
 
 def test_full_run_from_the_reduced_attractor_starts_where_the_reduced_model_is():
     """One strain unit at p = 6 (a few seconds): the full direction starts on the reduced one."""
-    r = fig1.reduced_start(0.43, 1.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=1.0)
-    f = fig1.full_evolution_point(0.43, 1.0, 12.0, r["c0"], degree=6, t_end=1.0, dt_out=0.25,
+    r = motion.reduced_start(0.43, 1.0, 12.0, t_transient=150.0, t_window=60.0, t_follow=1.0)
+    f = motion.full_evolution_point(0.43, 1.0, 12.0, r["c0"], degree=6, t_end=1.0, dt_out=0.25,
                                   t_skip=0.0)
     assert f["status"] == "ok" and f["t_reached"] == 1.0 and len(f["times"]) == 5
     assert abs(_wrap(f["psi"][0] - r["follow"]["psi"][0])) <= 2 * N_CIRCLE_STEP
@@ -181,12 +181,12 @@ def test_full_evolution_point_rejects_bad_inputs(kw, match):
             "t_end": 1.0, "dt_out": 0.5}
     args.update(kw)
     with pytest.raises(ValueError, match=match):
-        fig1.full_evolution_point(**args)
+        motion.full_evolution_point(**args)
 
 
 def test_reduced_start_and_block_check_reject_bad_inputs():
     with pytest.raises(ValueError, match="ca"):
-        fig1.reduced_start(0.43, 0.0, 10.0)
+        motion.reduced_start(0.43, 0.0, 10.0)
     with pytest.raises(ValueError, match="lam"):
         fig1.block_check(0.43, 1.0, float("inf"))
 
@@ -211,7 +211,7 @@ def _synthetic_result():
              "degree_error": None, "full_minus_reduced": None, "resolved": False}]
     t = np.linspace(0, 60, 301)
     full = {"degree": 8, "t_end": 60.0, "t_reached": 60.0, "kind": "TB",
-            "classification": fig1.classify_motion(t, _wrap(0.7 - 0.3 * t), t_skip=20.0),
+            "classification": motion.classify_motion(t, _wrap(0.7 - 0.3 * t), t_skip=20.0),
             "status": "ok", "error": None, "steps": 400, "rhs_calls": 801, "seconds": 150.0,
             "seconds_per_unit": 2.5, "times": t.tolist(), "psi": _wrap(0.7 - 0.3 * t).tolist()}
     blow = dict(full, kind="undecided", t_reached=12.5, status="EvolutionError",

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from validation.studies import full
 from validation.cli import main
+from validation.studies import fits, full_points, reduced_points, shape
 
 SWEEP = ["--serial", "--quiet"]
 
@@ -30,7 +30,7 @@ def test_fit_inverse_eps_recovers_coefficients_within_error_bars():
     hits = 0
     for _ in range(200):
         y = 3.9 / e + 1.35 + 2.0 * e + sigma * rng.standard_normal(d.size)
-        f = full.fit_inverse_eps(d, y, sigma)
+        f = fits.fit_inverse_eps(d, y, sigma)
         hits += abs(f["slope"] - 3.9) <= f["slope_error_points"]
     # a 1-sigma bar covers the truth in 68 % of the draws: 200 draws give 0.68 +- 0.033
     assert 0.58 < hits / 200 < 0.78
@@ -39,7 +39,7 @@ def test_fit_inverse_eps_recovers_coefficients_within_error_bars():
 def test_fit_inverse_eps_is_exact_on_its_model_and_needs_three_points():
     d = np.array([0.01, 0.02, 0.05, 0.1])
     y = 4.7754 / np.sqrt(d) - 0.67 + 3.0 * np.sqrt(d)
-    f = full.fit_inverse_eps(d, y)
+    f = fits.fit_inverse_eps(d, y)
     assert abs(f["slope"] - 4.7754) < 1e-10 and abs(f["offset"] + 0.67) < 1e-9
     assert f["slope_error_window"] < 1e-9
     # one order less through the two smallest Δ misses by the cε term: exactly c·ε1·ε2 in the
@@ -48,27 +48,27 @@ def test_fit_inverse_eps_is_exact_on_its_model_and_needs_three_points():
     assert abs(f["slope_error_order"] - 3.0 * e1 * e2) < 1e-9
     assert abs(f["offset_error_order"] - 3.0 * (e1 + e2)) < 1e-9
     with pytest.raises(ValueError, match="three"):
-        full.fit_inverse_eps(d[:2], y[:2])
+        fits.fit_inverse_eps(d[:2], y[:2])
 
 
 def test_fit_fixed_slope_is_exact_on_its_model_and_measures_its_truncation():
     d = np.array([0.01, 0.02, 0.05, 0.1])
     e = np.sqrt(d)
     s = 4.7754
-    o, c, err, model = full.fit_fixed_slope(d, s / e - 0.67 + 3.0 * e, s)
+    o, c, err, model = fits.fit_fixed_slope(d, s / e - 0.67 + 3.0 * e, s)
     assert abs(o + 0.67) < 1e-12 and abs(c - 3.0) < 1e-12 and model < 1e-12
     # an ε² term the fit lacks: the model error is the change of o when it is added, which
     # recovers the exact offset here
     y = s / e - 0.67 + 3.0 * e + 5.0 * d
-    o, c, err, model = full.fit_fixed_slope(d, y, s)
+    o, c, err, model = fits.fit_fixed_slope(d, y, s)
     assert abs(o - model * np.sign(o + 0.67) + 0.67) < 1e-10 and err == model
     # point errors propagate through the estimator (linear in the errors)
     sigma = np.full(d.size, 1e-3)
-    _, _, err2, _ = full.fit_fixed_slope(d, s / e + 1.0 + e, s, sigma)
+    _, _, err2, _ = fits.fit_fixed_slope(d, s / e + 1.0 + e, s, sigma)
     P = np.linalg.pinv(np.stack([np.ones_like(e), e], axis=1))
     assert abs(err2 - 1e-3 * np.sqrt(np.sum(P[0] ** 2))) < 1e-15
     with pytest.raises(ValueError, match="two"):
-        full.fit_fixed_slope(d[:1], y[:1], s)
+        fits.fit_fixed_slope(d[:1], y[:1], s)
 
 
 def test_extrapolate_limit_equals_bims_critical_lambda_limit(monkeypatch):
@@ -85,9 +85,9 @@ def test_extrapolate_limit_equals_bims_critical_lambda_limit(monkeypatch):
                                   timings={"total": 0.0})
 
     monkeypatch.setattr(stability, "critical_lambda", fake)
-    for limit, kbs in (("ca0", full.KAPPA_BAR_CA0), ("cainf", stability.KAPPA_BAR_CAINF)):
+    for limit, kbs in (("ca0", fits.KAPPA_BAR_CA0), ("cainf", stability.KAPPA_BAR_CAINF)):
         ref = stability.critical_lambda_limit(0.05, 6, limit, kappa_bars=kbs)
-        val, err = full.extrapolate_limit(limit, kbs, [law(k) for k in kbs])
+        val, err = fits.extrapolate_limit(limit, kbs, [law(k) for k in kbs])
         assert abs(val - ref.lambda_c) < 1e-12 * abs(val)
         assert abs(err - ref.error_estimate) < 1e-12 * abs(val)
 
@@ -98,8 +98,8 @@ def test_extrapolate_limit_equals_bims_critical_lambda_limit(monkeypatch):
 @pytest.fixture(scope="module")
 def angles_small_delta():
     """Full (p = 6) and reduced TT angles at λ = 1, Ca = 10 and Δ = 0.01, 0.04."""
-    return {d: (full.full_tt_angle(d, 1.0, 10.0, degree=6, check=False),
-                full.reduced_tt_angle(d, 1.0, 10.0)) for d in (0.01, 0.04)}
+    return {d: (full_points.full_tt_angle(d, 1.0, 10.0, degree=6, check=False),
+                reduced_points.reduced_tt_angle(d, 1.0, 10.0)) for d in (0.01, 0.04)}
 
 
 def test_tt_angle_full_and_reduced_agree_at_the_theorys_order(angles_small_delta):
@@ -146,9 +146,9 @@ def test_shape_tail_of_a_pure_degree_two_shape_is_zero_and_of_a_top_degree_is_on
 
     c = np.zeros(49)
     c[6] = 0.1  # l = 2
-    assert full.shape_tail(bim.Surface(c, 6)) == 0.0
+    assert shape.shape_tail(bim.Surface(c, 6)) == 0.0
     c[36 + 6] = 0.1  # l = 6
-    assert abs(full.shape_tail(bim.Surface(c, 6)) - math.sqrt(0.5)) < 1e-12
+    assert abs(shape.shape_tail(bim.Surface(c, 6)) - math.sqrt(0.5)) < 1e-12
 
 
 # ---------------------------------------------------------------- slow
@@ -171,7 +171,7 @@ def test_full_tables_slopes_equal_the_closed_forms_within_their_error_bars(capsy
     code = main(["full-tables", "--quick", "--out", str(tmp_path), "--json"] + SWEEP)
     out = json.loads(capsys.readouterr().out)
     assert code == 0
-    slopes = full.closed_form_slopes()
+    slopes = fits.closed_form_slopes()
     for key in ("lambda_c0", "lambda_cinf"):
         e = out[key]
         assert {"full", "present", "paper"} <= set(e)
@@ -190,7 +190,7 @@ def test_branch_scan_rejects_bad_input(kwargs, match):
     args = dict(delta=0.05, kappa_bar=0.2, degree=4, lams=[2.0, 3.0])
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
-        full.full_branch_scan(**args)
+        full_points.full_branch_scan(**args)
 
 
 def test_branch_scan_follows_the_same_state_as_tank_treading():
@@ -201,7 +201,7 @@ def test_branch_scan_follows_the_same_state_as_tank_treading():
     import bim
 
     d, kb, p = 0.05, 0.2, 4
-    scan = full.full_branch_scan(d, kb, p, [1.0, 2.0, 3.0])
+    scan = full_points.full_branch_scan(d, kb, p, [1.0, 2.0, 3.0])
     tt = bim.tank_treading(d, 3.0, kb / math.sqrt(d), p)
     row = scan["rows"][-1]
     assert row["lam"] == 3.0 and scan["ended"] is None
@@ -222,18 +222,18 @@ def test_scan_crossing_finds_the_first_loss_of_stability_with_its_interpolation_
     interpolation between the rows at 2.5 and 3.5 misses by a known amount, which the
     quadratic through three rows (exact for this Re σ) reports as the error."""
     scan = _synthetic_scan(lambda x: (x - 3.0) * (x + 1.0) / 100, [1.5, 2.5, 3.5, 4.5])
-    c = full.scan_crossing(scan)
+    c = fits.scan_crossing(scan)
     lin = 2.5 + 1.0 * 0.0875 / (0.0875 + 0.1125)  # Re σ(2.5) = −0.0875, Re σ(3.5) = 0.1125
     assert c["lambda_c"] == pytest.approx(lin, abs=1e-12)
     assert c["interpolation_error"] == pytest.approx(abs(lin - 3.0), abs=1e-9)
     assert c["kind"] == "hopf" and c["bracket"] == [2.5, 3.5]
-    assert full.scan_crossing(_synthetic_scan(lambda x: -1.0, [1.0, 2.0, 3.0])) is None
+    assert fits.scan_crossing(_synthetic_scan(lambda x: -1.0, [1.0, 2.0, 3.0])) is None
 
 
 def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_bar():
     scans = [_synthetic_scan(lambda x, s=s: x - s, [0.0, 10.0, 20.0], kappa_bar=kb, degree=p)
              for kb, p, s in ((1e-3, 6, 5.0), (1e-3, 8, 5.5), (5e-4, 6, 5.2), (5e-4, 8, 5.75))]
-    (row,) = full.lambda_cinf_from_scans(scans)
+    (row,) = fits.lambda_cinf_from_scans(scans)
     assert (row["kappa_bar"], row["degree"]) == (5e-4, 8)
     assert row["lambda_c"] == pytest.approx(5.75)
     assert row["kappa_error"] == pytest.approx(0.25)  # from κ̄ = 1e-3 at p = 8
@@ -241,7 +241,7 @@ def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_
     assert row["error"] == pytest.approx(np.hypot(0.25, 0.55))
     # the second κ̄ only at the lower degree (as scripts/full_cainf.py runs it): the value at
     # p = 8, its κ̄ error from p = 6
-    (row,) = full.lambda_cinf_from_scans(scans[:3])
+    (row,) = fits.lambda_cinf_from_scans(scans[:3])
     assert (row["kappa_bar"], row["degree"]) == (1e-3, 8)
     assert row["lambda_c"] == pytest.approx(5.5)
     assert row["kappa_error"] == pytest.approx(0.2)
@@ -252,7 +252,7 @@ def test_lambda_cinf_from_scans_takes_the_highest_degree_and_its_smallest_kappa_
     # (the change between the two smallest κ̄, 0.05 here, would hide it)
     jump = scans[:2] + [_synthetic_scan(lambda x, s=s: x - s, [0.0, 10.0, 20.0], kappa_bar=kb,
                                         degree=6) for kb, s in ((5e-4, 2.05), (2.5e-4, 2.0))]
-    (row,) = full.lambda_cinf_from_scans(jump)
+    (row,) = fits.lambda_cinf_from_scans(jump)
     assert (row["kappa_bar"], row["degree"]) == (1e-3, 8)
     assert row["kappa_error"] == pytest.approx(3.0)  # 5.0 at κ̄ = 1e-3 to 2.0, p = 6
 
@@ -281,7 +281,7 @@ def test_branch_scan_takes_a_short_first_step_instead_of_jumping_to_another_stat
     another branch (a mirror state). The scan must step short first and then follow the
     secant, staying on the branch."""
     import bim
-    from validation.studies.full import full_branch_scan
+    from validation.studies.full_points import full_branch_scan
 
     base = np.zeros(9)
     base[0], base[8] = -0.01, 0.2

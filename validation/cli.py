@@ -361,7 +361,8 @@ def _full_error(exc):
 
 
 def cmd_full_lambda_c(args):
-    from validation.studies.full import full_lambda_c, preflight
+    from validation.studies.full import full_lambda_c
+    from validation.studies.shape import preflight
 
     t0 = time.perf_counter()
     try:
@@ -406,7 +407,6 @@ def cmd_full_tables(args):
     degrees = ((args.degree,) if args.quick else (args.degree - 2, args.degree)) \
         if args.degree else st["degrees"]
     try:
-        from validation.studies.full import _check_delta
 
         for d in deltas:
             _check_delta(d)
@@ -428,7 +428,8 @@ def cmd_full_tables(args):
 
 
 def cmd_tt_angle(args):
-    from validation.studies.full import full_tt_angle, reduced_tt_angle
+    from validation.studies.full_points import full_tt_angle
+    from validation.studies.reduced_points import reduced_tt_angle
 
     if not (0 < args.ca < math.inf):
         raise UsageError(f"--ca: the TT angle needs a finite capillary number > 0, got {args.ca}")

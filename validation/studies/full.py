@@ -1,37 +1,27 @@
-"""The full equations, the reduced model and the paper side by side (issue 9).
+"""The full equations, the reduced model and the paper side by side (issue 9): the studies.
 
 Three quantities are computed from the full boundary-integral equations (:mod:`bim`), from the
 paper's reduced model (:mod:`reduced`) and, where it has one, from the leading-order theory
 (LOT, :mod:`reduced.lot`):
 
-- the tank-treading (TT) inclination ψ at (Δ, λ, Ca);
+- the tank-treading (TT) inclination ψ at (Δ, λ, Ca) (:func:`angle_study`);
 - the critical viscosity contrast λ_c at (Δ, Ca), Ca a number or one of the limits Ca → 0 and
-  Ca → ∞, taken as the reduced model takes them (extrapolation in κ̄ = εκ, docs/conventions.md §11);
+  Ca → ∞, taken as the reduced model takes them (extrapolation in κ̄ = εκ,
+  docs/conventions.md §11; :func:`full_lambda_c`);
 - the small-Δ fit ``λ_c = s/ε + o + c·ε`` of λ_c0 and λ_c∞ with standard errors, beside the
-  closed-form slopes (Lebedev et al.) and the printed Tables 1 and 2.
+  closed-form slopes (Lebedev et al.) and the printed Tables 1 and 2 (:func:`lambda_c_study`).
 
-Tasks. Every independent solve is a module-level function of plain data returning plain data
-(:func:`full_tt_angle`, :func:`reduced_tt_angle`, :func:`full_lambda_c_kappa`), with a
-``sweep_deps`` attribute, so that :class:`validation.engine.sweep.Sweeper` runs them unchanged on a
-local cluster, a remote one or serially, and stores them (docs/sweeps.md). A limit Ca → 0 or
-Ca → ∞ is several tasks, one per κ̄, combined by :func:`extrapolate_limit`.
-
-Conventions. κ = 1/Ca in :mod:`bim`; κ̄ = ε/Ca in the reduced model. The full inclination is
-the long axis of the volume's second moments (:func:`bim.diagnostics.inclination`); the
-reduced model's is the long axis of f2 (:func:`reduced.dynamics.tt_angle`). The full shape's
-own f2 axis (:func:`f2_inclination`) is reported too: it is the quantity the reduced model's
-angle approximates term by term.
+The one-point tasks are in :mod:`validation.studies.full_points` and
+:mod:`validation.studies.reduced_points`, the limits and fits in :mod:`validation.studies.fits`,
+the resolution guard in :mod:`validation.studies.shape`. This module maps the tasks (through a
+:class:`validation.engine.sweep.Sweeper` when one is given), assembles the studies
+(:func:`short_study` for ``make run``, :func:`run_study`) and writes them as Markdown and plots.
 
 Orders. The reduced model's F2 and F4 differ from the full equations' at O(ε³) (measured,
 ``convergence``). The TT state solves ``ε·(rotation of f2) = F2``: order ε^k of F2 sets order
 ε^k of the angle's deviation from π/4, so the f2 angles differ at O(ε³) = O(Δ^(3/2)). The
 volume's axis differs from the f2 axis by the degree-2 part of f2·f4 and f2³ (relative order
 ε² of the second moments), i.e. by O(ε²) at most; :func:`angle_study` measures both.
-
-Resolution. A radial graph of degree p resolves a TT shape when the fraction of the
-deformation's L2 norm (degree 0 excluded) held by its two top degrees is at most
-:data:`TAIL_TOL`; :func:`check_resolved` raises :class:`UnresolvedShapeError` (a ValueError)
-otherwise, naming the tail and asking for a larger degree.
 """
 
 from __future__ import annotations
@@ -41,404 +31,20 @@ import time
 
 import numpy as np
 
-__all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
-           "check_resolved", "preflight", "KAPPA_BAR_CA0", "full_tt_angle", "reduced_tt_angle",
-           "full_lambda_c_kappa", "full_branch_scan", "reduced_branch_scan", "scan_crossing",
-           "lambda_cinf_from_scans",
-           "limit_kappa_bars", "extrapolate_limit", "full_lambda_c", "fit_inverse_eps",
-           "fit_fixed_slope",
-           "closed_form_slopes", "lambda_c_study", "angle_study", "SHORT_STUDY",
-           "short_study", "short_study_markdown", "study_markdown",
-           "plot_lambda_c_full", "plot_angles", "QUICK_STUDY", "FULL_STUDY"]
+from validation.studies.fits import (
+    closed_form_slopes,
+    combine_errors,
+    extrapolate_limit,
+    fit_inverse_eps,
+    limit_kappa_bars,
+)
+from validation.studies.full_points import full_branch_scan, full_lambda_c_kappa, full_tt_angle
+from validation.studies.reduced_points import reduced_tt_angle
+from validation.studies.shape import TAIL_TOL, check_delta
 
-#: largest fraction of the deformation's L2 norm (degree 0 excluded) in the two top degrees of
-#: a TT shape accepted as resolved by the radial graph of that degree
-TAIL_TOL = 1e-4
-#: smallest λ step (relative) of :func:`full_branch_scan` before the branch is declared ended
-BRANCH_SCAN_MIN_STEP = 1e-3
-#: relative λ step below which :func:`full_branch_scan` predicts by the last state alone
-BRANCH_SCAN_SHORT_STEP = 1e-2
-_FULL_DEPS = ("bim", "reduced", "validation.studies.full")
-_REDUCED_DEPS = ("reduced", "validation.studies.full")
-
-
-class UnresolvedShapeError(ValueError):
-    """The TT shape is not resolved by the requested degree (or Δ is beyond the radial graph)."""
-
-
-# --------------------------------------------------------------------------- diagnostics
-
-
-def shape_tail(surface) -> float:
-    """Fraction of the L2 norm of f's non-constant part held by its two top degrees."""
-    from bim.diagnostics import degree_norms
-
-    n = degree_norms(np.real(surface.coeffs))[1:]
-    total = float(np.sqrt(np.sum(n**2)))
-    return float(np.sqrt(np.sum(n[-2:] ** 2)) / total) if total > 0 else 0.0
-
-
-def f2_inclination(surface) -> float:
-    """Inclination (radians) of the long axis of the degree-2 part of f in the shear plane.
-
-    With f2 = xᵀAx, ``A_ij = 15/(8π) ∫ f x_i x_j d²x`` (the degree-0 part of f only shifts the
-    trace), and the angle is ``½ atan2(2A_xy, A_xx − A_yy)``.
-    """
-    g = surface.grid
-    f = g.synthesis(np.real(surface.coeffs))
-    x = g.points
-    axy = np.sum(g.weights * f * x[:, 0] * x[:, 1])
-    dxy = np.sum(g.weights * f * (x[:, 0] ** 2 - x[:, 1] ** 2))
-    return 0.5 * float(np.arctan2(2.0 * axy, dxy))
-
-
-def _kappa(ca):
-    ca = float(ca)
-    if not ca > 0 or math.isinf(ca):
-        raise ValueError(f"a finite capillary number > 0 is needed here, got {ca!r}")
-    return 1.0 / ca
-
-
-def check_resolved(surface, degree, what="the TT shape") -> float:
-    """The shape's :func:`shape_tail`; :class:`UnresolvedShapeError` above :data:`TAIL_TOL`."""
-    tail = shape_tail(surface)
-    if not tail <= TAIL_TOL:
-        raise UnresolvedShapeError(
-            f"{what} is not resolved by the radial graph at degree p = {degree}: its two top "
-            f"degrees hold {tail:.1e} of the deformation's L2 norm (> {TAIL_TOL:.0e}); raise "
-            f"the degree (--degree)")
-    return tail
-
-
-def _check_delta(delta):
-    from bim.steady import MAX_EXCESS_AREA
-
-    delta = float(delta)
-    if not (math.isfinite(delta) and delta > 0):
-        raise ValueError(f"excess area must be finite and > 0, got {delta!r}")
-    if delta > MAX_EXCESS_AREA:
-        raise UnresolvedShapeError(
-            f"excess area {delta:g} > {MAX_EXCESS_AREA:g}: beyond what the full solver's radial "
-            f"graph can represent (bim.steady.MAX_EXCESS_AREA)")
-    return delta
-
-
-def preflight(delta, ca, degree, lam=1.0) -> float:
-    """The guard of ``full-lambda-c``: Δ within the radial graph's range and the TT shape at
-    (Δ, ``lam``, Ca; κ = 1 for the limits) resolved at ``degree`` (:func:`check_resolved`).
-    One TT solve. Returns the tail.
-
-    Raises
-    ------
-    UnresolvedShapeError
-        Δ above :data:`bim.steady.MAX_EXCESS_AREA`, or a tail above :data:`TAIL_TOL`.
-    """
-    import bim
-
-    delta = _check_delta(delta)
-    ca = float(ca)
-    kappa = 1.0 if ca == 0 or math.isinf(ca) else 1.0 / ca
-    try:
-        tt = bim.tank_treading(delta, float(lam), kappa, int(degree))
-    except bim.NoSteadyState as exc:
-        raise UnresolvedShapeError(f"no TT state of the full equations at Δ = {delta:g}, "
-                                   f"λ = {lam:g}, p = {degree}: {exc}") from None
-    return check_resolved(tt.surface, degree, f"the TT shape at Δ = {delta:g}, λ = {lam:g}")
-
-
-# --------------------------------------------------------------------------- tasks
-
-
-def full_tt_angle(delta, lam, ca, degree=8, check=True) -> dict:
-    """The full equations' TT state at (Δ, λ, Ca), degree p: its inclinations and diagnostics.
-
-    Returns
-    -------
-    dict
-        ``inclination`` (volume's long axis, radians), ``f2_inclination`` (long axis of f's
-        degree-2 part), ``tension_mean``, ``residual``, ``tail`` (:func:`shape_tail`),
-        ``degree``, ``seconds``.
-
-    Raises
-    ------
-    UnresolvedShapeError
-        With ``check``, when the shape's tail exceeds :data:`TAIL_TOL`.
-    """
-    import bim
-
-    delta = _check_delta(delta)
-    t0 = time.perf_counter()
-    tt = bim.tank_treading(delta, float(lam), _kappa(ca), int(degree))
-    tail = check_resolved(tt.surface, degree) if check else shape_tail(tt.surface)
-    return {"delta": delta, "lam": float(lam), "ca": float(ca), "degree": int(degree),
-            "inclination": float(tt.inclination), "f2_inclination": f2_inclination(tt.surface),
-            "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
-            "tail": tail, "seconds": time.perf_counter() - t0}
-
-
-def reduced_tt_angle(delta, lam, ca) -> dict:
-    """The reduced model's and LOT's TT inclination at (Δ, λ, Ca) (κ̄ = ε/Ca).
-
-    Returns
-    -------
-    dict
-        ``reduced`` (radians, or None where no TT state is found), ``lot`` (radians, None
-        beyond the LOT fold), ``z0``.
-    """
-    from reduced.lot import lot_tt_angle
-    from reduced.stability import tt_angle, tt_state
-
-    delta, lam, ca = float(delta), float(lam), float(ca)
-    fp = tt_state(delta, lam, math.sqrt(delta) / ca, require_stable=False)
-    lot = lot_tt_angle(lam, delta)
-    return {"delta": delta, "lam": lam, "ca": ca,
-            "reduced": float(tt_angle(fp.c)) if fp.converged else None,
-            "z0": float(fp.z0) if fp.converged else None,
-            "lot": None if math.isnan(lot) else float(lot)}
-
-
-def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
-                        rtol=1e-4, check=True, record_failure=False,
-                        coarse_degree=None) -> dict:
-    """The full equations' λ_c at (Δ, κ̄ = εκ), degree p (:func:`bim.critical_lambda`).
-
-    Parameters
-    ----------
-    delta, kappa_bar : excess area and reduced bending rigidity (κ = κ̄/ε = 1/Ca)
-    degree : SH degree p of the location (the bracket runs at min(p, coarse_degree))
-    lam_start : λ where the branch is entered (must be stable there)
-    classes : symmetry classes monitored (None: all four, :func:`bim.steady.symmetry_classes`)
-    rtol : relative accuracy of the location in λ
-    check : raise :class:`UnresolvedShapeError` when the state nearest below λ_c is not
-        resolved (:func:`check_resolved`)
-    coarse_degree : degree of the bracketing march (None: bim.critical_lambda's 6). At
-        Δ = 0.2, κ̄ ≥ 50 degree 6 puts the fold 10% too high (11.39 at κ̄ = 100, against
-        10.28 at p = 8 and κ̄ = 25), too far for the final degree's 1% bracket
-    record_failure : return ``{"lambda_c": None, "failure": message}`` instead of raising
-        when the branch cannot be followed (:class:`bim.NoSteadyState`, or no stable state at
-        ``lam_start``) or the shape is not resolved (a study reports them; a result, so the
-        store keeps it until the code changes)
-
-    Returns
-    -------
-    dict
-        ``lambda_c``, ``kind``, ``block``, ``error_estimate`` (location), ``bracket``,
-        ``eigenvalue`` ([re, im]), ``inclination`` (of the state below λ_c), ``tail``,
-        ``n_evaluations``, ``seconds``, and the inputs.
-    """
-    import bim
-
-    delta = _check_delta(delta)
-    eps = math.sqrt(delta)
-    t0 = time.perf_counter()
-    inputs = {"delta": delta, "kappa_bar": float(kappa_bar), "degree": int(degree),
-              "lam_start": float(lam_start),
-              "classes": None if classes is None else [int(c) for c in classes]}
-    extra = {}
-    if coarse_degree is not None:  # only then in the inputs: the stored keys stay as they were
-        inputs["coarse_degree"] = extra["coarse_degree"] = int(coarse_degree)
-    try:
-        cr = bim.critical_lambda(delta, float(kappa_bar) / eps, int(degree),
-                                 lam_start=float(lam_start), classes=inputs["classes"],
-                                 rtol=float(rtol), **extra)
-        surf = cr.state.surface
-        tail = check_resolved(surf, degree, "the TT shape at lambda_c") if check \
-            else shape_tail(surf)
-    except (ValueError, RuntimeError) as exc:
-        if not record_failure:
-            raise
-        return dict(inputs, lambda_c=None, failure=f"{type(exc).__name__}: {exc}",
-                    seconds=time.perf_counter() - t0)
-    return {**inputs, "lambda_c": float(cr.lambda_c), "kind": cr.kind, "block": int(cr.block),
-            "error_estimate": float(cr.error_estimate),
-            "bracket": [float(b) for b in cr.bracket],
-            "eigenvalue": [float(np.real(cr.eigenvalue)), float(np.imag(cr.eigenvalue))],
-            "inclination": float(cr.state.inclination), "tail": tail,
-            "n_evaluations": len(cr.history), "seconds": time.perf_counter() - t0}
-
-
-def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> dict:
-    """The TT branch of the full equations at (Δ, κ̄) followed over ``lams`` (ascending), with
-    the leading eigenvalues at each λ: the raw material of the Ca → ∞ question, where the
-    leading pair is within 1e-3 of the imaginary axis and λ_c is a sign change of Re σ.
-
-    The first λ is entered by :func:`bim.tank_treading` (branch following), then a short step
-    (half :data:`BRANCH_SCAN_SHORT_STEP` of λ) makes a second state; each next one by
-    Newton from the linear extrapolation of the last two states, the step halved (the
-    intermediate λ recorded too) when Newton fails or lands more than
-    :data:`bim.steady.BRANCH_JUMP` steps from the predictor (measured: at Δ = 0.05,
-    κ̄ = 2e-3, p = 6 a step of 2.1 across the inclination collapse near λ = 16.5 landed on
-    another steady state, with a real eigenvalue +7.5e-3), down to
-    :data:`BRANCH_SCAN_MIN_STEP` of λ, where the branch is declared ended (``ended``).
-
-    Returns
-    -------
-    dict
-        the inputs and ``rows``: per λ ``lam``, ``inclination``, ``tension_mean``,
-        ``f2_inclination``, ``residual``, ``tail`` and, unless ``classes`` is ``[]`` (no
-        spectrum), ``eigenvalues`` (the ``n_eigs`` of largest real part, as [re, im]),
-        ``blocks`` (their classes), ``re_over_kappa_bar`` (leading Re σ / κ̄);
-        ``crossings`` (linear interpolation of the leading Re σ's sign changes between rows),
-        ``ended``, ``seconds``.
-    """
-    import bim
-    from bim.steady import BRANCH_JUMP
-
-    delta = _check_delta(delta)
-    eps = math.sqrt(delta)
-    kb = float(kappa_bar)
-    if not kb > 0:
-        raise ValueError(f"kappa_bar must be > 0, got {kappa_bar!r}")
-    lams = [float(x) for x in lams]
-    if len(lams) < 2 or any(b <= a for a, b in zip(lams, lams[1:], strict=False)):
-        raise ValueError("lams must be at least two ascending values")
-    t0 = time.perf_counter()
-    kappa, p = kb / eps, int(degree)
-    cls = None if classes is None else [int(c) for c in classes]
-    rows, states, ended = [], [], None
-    todo = list(lams)
-    while todo and ended is None:
-        lam = todo[0]
-        if len(states) == 1 and lam - states[0][0] > BRANCH_SCAN_SHORT_STEP * lam:
-            # a long first step has no predictor to test the corrector against (from
-            # Δ = 0.43, λ = 6.39 a step to 7.18 across the collapse landed on the mirror
-            # state): take a short one first, which makes the secant predictor
-            todo.insert(0, states[0][0] + 0.5 * BRANCH_SCAN_SHORT_STEP * lam)
-            lam = todo[0]
-        guess = None
-        # a linear predictor, except for steps refined below BRANCH_SCAN_SHORT_STEP of λ,
-        # which start from the last state: right after the collapse the last two states
-        # straddle its kink and extrapolating them points the wrong way
-        short = bool(states) and lam - states[-1][0] < BRANCH_SCAN_SHORT_STEP * lam
-        if len(states) >= 2 and not short:
-            (l1, c1), (l2, c2) = states[-2], states[-1]
-            guess = c2 + (lam - l2) / (l2 - l1) * (c2 - c1)
-        elif states:
-            guess = states[-1][1]
-        try:
-            tt = bim.tank_treading(delta, lam, kappa, p, guess=guess)
-            if len(states) >= 2 and not short:  # the corrector must stay near the predictor
-                c = tt.surface.coeffs
-                jump = (np.linalg.norm(c - guess)
-                        / max(np.linalg.norm(c - states[-1][1]), 1e-300))
-                if jump > BRANCH_JUMP:
-                    raise bim.NoSteadyState(f"corrector {jump:.2f} steps from the predictor "
-                                            f"at λ = {lam:g}")
-        except bim.NoSteadyState as exc:
-            gap = lam - states[-1][0] if states else 0.0
-            if states and gap > BRANCH_SCAN_MIN_STEP * lam:  # refine towards the target
-                todo.insert(0, states[-1][0] + 0.5 * gap)
-                continue
-            ended = {"lam": lam, "failure": str(exc)}
-            break
-        todo.pop(0)
-        states.append((lam, tt.surface.coeffs))
-        row = {"lam": lam, "inclination": float(tt.inclination),
-               "f2_inclination": f2_inclination(tt.surface),
-               "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
-               "tail": shape_tail(tt.surface)}
-        if cls != []:
-            sp = bim.spectrum(tt, cls)
-            ev, bl = sp.eigenvalues[:int(n_eigs)], sp.blocks[:int(n_eigs)]
-            row.update(eigenvalues=[[float(z.real), float(z.imag)] for z in ev],
-                       blocks=[int(b) for b in bl],
-                       re_over_kappa_bar=float(ev[0].real) / kb)
-        rows.append(row)
-    crossings = []
-    for a, b in zip(rows, rows[1:] if cls != [] else [], strict=False):
-        ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
-        if (ra < 0) != (rb < 0):
-            crossings.append(a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb))
-    return {"delta": delta, "kappa_bar": kb, "degree": p, "lams": lams, "classes": cls,
-            "rows": rows, "crossings": crossings, "ended": ended,
-            "seconds": time.perf_counter() - t0}
-
-
-full_tt_angle.sweep_deps = full_branch_scan.sweep_deps = full_lambda_c_kappa.sweep_deps = _FULL_DEPS
-reduced_tt_angle.sweep_deps = _REDUCED_DEPS
-
-
-# --------------------------------------------------------------------------- limits
-
-
-#: κ̄ of the full equations' limit Ca → 0 (λ_c − λ_c0 ∝ 1/κ̄²). Not bim's (1e2, 1e3, 1e4):
-#: at Δ = 0.05, p = 6 the TT state found at κ̄ = 1e4 is unstable already at λ = 1 (a real
-#: eigenvalue +2.0 in the z-odd block), so ``bim.critical_lambda_limit(..., "ca0")`` stops
-#: there; the reduced model's λ_c(κ̄) is within 1e-3 of its limit at κ̄ = 1e2 (1e-5 at 1e3)
-KAPPA_BAR_CA0 = (25.0, 50.0, 100.0)
-
-
-def limit_kappa_bars(ca):
-    """The κ̄ sequence of a capillary number: one κ̄ = ε/Ca is not a limit (returns None);
-    ``0`` gives :data:`KAPPA_BAR_CA0`, ``inf`` :data:`bim.stability.KAPPA_BAR_CAINF`."""
-    from bim.stability import KAPPA_BAR_CAINF
-
-    ca = float(ca)
-    if ca == 0.0:
-        return list(KAPPA_BAR_CA0)
-    if math.isinf(ca):
-        return list(KAPPA_BAR_CAINF)
-    return None
-
-
-def extrapolate_limit(limit, kappa_bars, lambda_cs):
-    """The limit of λ_c(κ̄) as :func:`bim.stability.critical_lambda_limit` takes it.
-
-    ``"ca0"``: λ_∞ + A/κ̄² through the two largest κ̄, error = change when the smallest replaces
-    the largest. ``"cainf"``: the quadratic through the three smallest κ̄ at κ̄ = 0, error from
-    the quadratic through the three largest. Returns ``(value, extrapolation_error)``.
-    """
-    kb = np.asarray(kappa_bars, dtype=float)
-    lc = np.asarray(lambda_cs, dtype=float)
-    if kb.size < 3:
-        raise ValueError("the extrapolation needs at least three kappa_bars (one for its error)")
-    order = np.argsort(kb)
-    if limit == "ca0":
-        def ex(i, j):
-            k1, k2, l1, l2 = kb[i], kb[j], lc[i], lc[j]
-            return (l2 * k2**2 - l1 * k1**2) / (k2**2 - k1**2)
-
-        best, other = ex(order[-2], order[-1]), ex(order[-3], order[-2])
-    elif limit == "cainf":
-        best = float(np.polyval(np.polyfit(kb[order[:3]], lc[order[:3]], 2), 0.0))
-        other = float(np.polyval(np.polyfit(kb[order[-3:]], lc[order[-3:]], 2), 0.0))
-    else:
-        raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
-    return float(best), float(abs(best - other))
-
-
-def reduced_branch_scan(delta, kappa_bar, lams) -> dict:
-    """The reduced model's counterpart of :func:`full_branch_scan`: its TT fixed point followed
-    over ``lams`` (each λ from the state of the one below) and the leading eigenvalue of its
-    spectrum, as ``rows`` with ``lam``, ``inclination``, ``z0``, ``eigenvalues`` ([re, im] of
-    the two of largest real part) and ``re_over_kappa_bar``; a λ without a fixed point ends
-    the scan."""
-    from reduced.coefficients import CoefficientSet
-    from reduced.dynamics import tt_angle
-    from reduced.model import ReducedModel
-    from reduced.stability import tt_spectrum, tt_state
-
-    delta, kb = float(delta), float(kappa_bar)
-    rows, guess = [], None
-    for lam in (float(x) for x in lams):
-        fp = tt_state(delta, lam, kb, guess=guess)
-        if not fp.converged:
-            break
-        guess = fp.c
-        ev = tt_spectrum(ReducedModel(delta, coeffs=CoefficientSet.paper(lam), kappa_bar=kb),
-                         fp.c)[0]
-        rows.append({"lam": lam, "inclination": float(tt_angle(fp.c)), "z0": float(fp.z0),
-                     "eigenvalues": [[float(z.real), float(z.imag)] for z in ev[:2]],
-                     "re_over_kappa_bar": float(ev[0].real) / kb})
-    return {"delta": delta, "kappa_bar": kb, "rows": rows}
-
-
-def _lam_start(delta, ca):
-    """A λ safely below λ_c where TT is stable: half the reduced model's λ_c (at least 1)."""
-    from validation.tasks import lambda_c_point
-
-    lc, _ = lambda_c_point(float(delta), float(ca))
-    return max(1.0, 0.5 * lc), lc
+__all__ = ["full_lambda_c", "lambda_c_study", "angle_study", "SHORT_STUDY", "short_study",
+           "short_study_markdown", "study_markdown", "plot_lambda_c_full", "plot_angles",
+           "pyplot", "QUICK_STUDY", "FULL_STUDY", "run_study"]
 
 
 def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
@@ -458,7 +64,7 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
     """
     from reduced.tables import lambda_c as reduced_lambda_c
 
-    delta = _check_delta(delta)
+    delta = check_delta(delta)
     ca = float(ca)
     red = reduced_lambda_c(delta, ca)
     start = max(1.0, 0.5 * red["lambda_c"]) if lam_start is None else float(lam_start)
@@ -482,206 +88,10 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
             "points": pts, "lam_start": start,
             "seconds_tasks": sum(p["seconds"] for p in pts)}
 
-
 def _map(sweeper, fn, inputs, desc):
     if sweeper is None:
         return [fn(**kw) for kw in inputs]
     return sweeper.map(fn, inputs, desc=desc)
-
-
-# --------------------------------------------------------------------------- fits
-
-
-def closed_form_slopes() -> dict:
-    """Lebedev et al.'s small-Δ slopes of λ_c·ε (docs/conventions.md §11): Ca → 0 and Ca → ∞."""
-    from reduced.lot import LEBEDEV_SLOPE_C0, LEBEDEV_SLOPE_CINF
-
-    return {"lambda_c0": LEBEDEV_SLOPE_C0, "lambda_cinf": LEBEDEV_SLOPE_CINF}
-
-
-def fit_inverse_eps(deltas, values, errors=None) -> dict:
-    """Least-squares fit ``λ_c = s/ε + o + c·ε`` (ε = √Δ) with standard errors.
-
-    Parameters
-    ----------
-    deltas, values : the points (at least 3)
-    errors : per-point standard errors (optional): they weight the fit and propagate into
-        ``*_error_points``
-
-    Returns
-    -------
-    dict
-        ``slope``, ``offset``, ``eps_coeff``; ``*_error_points`` (the point errors propagated,
-        (AᵀWA)⁻¹), ``*_error_residual`` (the residual-scaled covariance, None without degrees
-        of freedom), ``*_error_window`` (the change when the largest Δ is dropped, None with
-        fewer than 4 points), ``*_error_order`` (slope and offset: the change when the fit
-        drops its last term, s/ε + o through the two smallest Δ; the fit's truncation, the
-        only estimate of it with three points; None for ``eps_coeff``), ``max_residual``,
-        ``n_points``.
-    """
-    d = np.asarray(deltas, dtype=float)
-    y = np.asarray(values, dtype=float)
-    if d.size < 3:
-        raise ValueError("the fit s/eps + o + c*eps needs at least three excess areas")
-    e = np.sqrt(d)
-    A = np.stack([1.0 / e, np.ones_like(e), e], axis=1)
-    s = np.ones_like(y) if errors is None else np.maximum(np.asarray(errors, float), 1e-300)
-    Aw, yw = A / s[:, None], y / s
-    par, *_ = np.linalg.lstsq(Aw, yw, rcond=None)
-    cov = np.linalg.inv(Aw.T @ Aw)
-    resid = y - A @ par
-    dof = d.size - 3
-    names = ("slope", "offset", "eps_coeff")
-    out = {n: float(v) for n, v in zip(names, par, strict=True)}
-    out.update(n_points=int(d.size), max_residual=float(np.abs(resid).max()),
-               delta_range=[float(d.min()), float(d.max())],
-               fit="slope/eps + offset + eps_coeff*eps")
-    for i, n in enumerate(names):
-        out[f"{n}_error_points"] = (float(np.sqrt(cov[i, i])) if errors is not None else None)
-        out[f"{n}_error_residual"] = (float(np.sqrt(cov[i, i] * np.sum((resid / s) ** 2) / dof))
-                                      if dof > 0 else None)
-    two = np.argsort(d)[:2]  # s/ε + o through the two smallest Δ: one order less
-    s2, o2 = np.linalg.solve(A[two, :2], y[two])
-    out.update(slope_error_order=abs(float(s2) - out["slope"]),
-               offset_error_order=abs(float(o2) - out["offset"]), eps_coeff_error_order=None)
-    if d.size >= 4:
-        keep = d < d.max()
-        sub = fit_inverse_eps(d[keep], y[keep], None if errors is None else s[keep])
-        for n in names:
-            out[f"{n}_error_window"] = abs(sub[n] - out[n])
-    else:
-        for n in names:
-            out[f"{n}_error_window"] = None
-    return out
-
-
-def fit_fixed_slope(deltas, values, slope, errors=None):
-    """Least-squares fit ``λ_c − s/ε = o + c·ε`` (ε = √Δ) with the slope s fixed (the closed
-    form), unweighted.
-
-    Returns ``(o, c, error of o, model error of o)``: the error combines in quadrature the
-    point errors propagated through the estimator (``errors``; none: 0) with the model
-    error, the change of o when a c2·ε² term is added (the truncation of the fit itself;
-    needs three points, else 0).
-    """
-    e = np.sqrt(np.asarray(deltas, float))
-    y = np.asarray(values, float) - slope / e
-    if e.size < 2:
-        raise ValueError("the fit o + c*eps needs at least two excess areas")
-    P = np.linalg.pinv(np.stack([np.ones_like(e), e], axis=1))
-    o, c = P @ y
-    err = np.zeros_like(e) if errors is None else np.asarray(errors, float)
-    point = float(np.sqrt(np.sum((P[0] * err) ** 2)))
-    model = 0.0
-    if e.size >= 3:
-        o3 = (np.linalg.pinv(np.stack([np.ones_like(e), e, e * e], axis=1)) @ y)[0]
-        model = float(abs(o3 - o))
-    return float(o), float(c), float(np.hypot(point, model)), model
-
-
-def scan_crossing(scan):
-    """The first loss of stability along a :func:`full_branch_scan`: the λ where the leading
-    Re σ first changes sign from negative to positive (linear interpolation), with an
-    interpolation error (the change when the quadratic through the three nearest rows is used
-    instead), the kind (``"hopf"`` when the leading eigenvalue there is complex) and the
-    frequency. ``None`` when Re σ does not become positive on the scan."""
-    rows = [r for r in scan["rows"] if r.get("eigenvalues")]
-    for i in range(1, len(rows)):
-        a, b = rows[i - 1], rows[i]
-        ra, rb = a["eigenvalues"][0][0], b["eigenvalues"][0][0]
-        if ra < 0 <= rb:
-            lin = a["lam"] + (b["lam"] - a["lam"]) * ra / (ra - rb)
-            j = min(max(i - 1, 1), len(rows) - 2) if len(rows) >= 3 else None
-            err = None
-            if j is not None:
-                x = [rows[k]["lam"] for k in (j - 1, j, j + 1)]
-                y = [rows[k]["eigenvalues"][0][0] for k in (j - 1, j, j + 1)]
-                roots = np.roots(np.polyfit(x, y, 2))
-                roots = roots[np.isreal(roots)].real
-                near = roots[(roots >= a["lam"]) & (roots <= b["lam"])]
-                err = float(abs(near[0] - lin)) if near.size else None
-            im = 0.5 * (abs(a["eigenvalues"][0][1]) + abs(b["eigenvalues"][0][1]))
-            return {"lambda_c": float(lin), "interpolation_error": err,
-                    "kind": "hopf" if im > 0 else "fold", "frequency": float(im),
-                    "bracket": [a["lam"], b["lam"]], "tail": max(a["tail"], b["tail"]),
-                    "re_over_kappa_bar_slope": float((rb - ra) / (b["lam"] - a["lam"])
-                                                     / scan["kappa_bar"])}
-    return None
-
-
-def lambda_cinf_from_scans(scans, points=()) -> list:
-    """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
-    at the highest degree (its smallest κ̄ there), with its errors: ``kappa_error`` (the larger
-    of the change from the next larger κ̄ at the same degree and the largest change to a
-    smaller κ̄ at the highest degree that has both; else between the two smallest κ̄ at the
-    highest degree that has two; ``kappa_error_from`` says which), ``degree_error`` (change
-    from the next lower degree, same κ̄), ``interpolation_error``; ``error`` combines them in
-    quadrature.
-    Each row also lists every (κ̄, p) crossing. ``points``: :func:`full_lambda_c_kappa`
-    results (``bim.critical_lambda``) used like scan crossings, their location error as the
-    interpolation error."""
-    by_delta = {}
-    for sc in scans:
-        by_delta.setdefault(float(sc["delta"]), []).append(sc)
-    for pt in points:
-        by_delta.setdefault(float(pt["delta"]), []).append(pt)
-    out = []
-    for d in sorted(by_delta):
-        pts = {}
-        for sc in by_delta[d]:
-            if "rows" in sc:
-                c = scan_crossing(sc)
-            elif sc.get("lambda_c") is None:
-                c = None
-            else:
-                c = {"lambda_c": sc["lambda_c"], "interpolation_error": sc["error_estimate"],
-                     "kind": sc["kind"], "frequency": abs(sc["eigenvalue"][1]),
-                     "tail": sc["tail"]}
-            pts[(float(sc["kappa_bar"]), int(sc["degree"]))] = c
-        found = {k: v for k, v in pts.items() if v is not None}
-        row = {"delta": d, "crossings": [[k[0], k[1], None if v is None else v["lambda_c"]]
-                                         for k, v in sorted(pts.items())]}
-        if not found:
-            out.append(dict(row, lambda_c=None))
-            continue
-        ps = sorted({k[1] for k in found})
-        p = ps[-1]
-        kbs = sorted(k for k, q in found if q == p)
-        kb = kbs[0]
-        best = found[(kb, p)]
-        k_err = next((abs(best["lambda_c"] - found[(k, p)]["lambda_c"]) for k in kbs[1:]
-                      if (k, p) in found), None)
-        k_from = "same degree" if k_err is not None else None
-        # towards the limit: the largest change from κ̄ to any smaller κ̄ at a degree that has
-        # both (Δ = 0.43: 11.02 at κ̄ = 2e-3, 7.09 at 2.5e-4, p = 12)
-        for q in ps[::-1]:
-            smaller = [k for k, qq in found if qq == q and k < kb]
-            if (kb, q) in found and smaller:
-                down = max(abs(found[(k, q)]["lambda_c"] - found[(kb, q)]["lambda_c"])
-                           for k in smaller)
-                if k_err is None or down > k_err:
-                    k_err, k_from = down, f"smaller κ̄ at p = {q}"
-                break
-        if k_err is None:  # the κ̄ change at this Δ at another degree
-            for q in ps[::-1]:
-                ks = sorted(k for k, qq in found if qq == q)
-                if len(ks) >= 2:
-                    k_err = abs(found[(ks[0], q)]["lambda_c"] - found[(ks[1], q)]["lambda_c"])
-                    k_from = f"p = {q}"
-                    break
-        p_err = next((abs(best["lambda_c"] - found[(kb, q)]["lambda_c"]) for q in ps[-2::-1]
-                      if (kb, q) in found), None)
-        out.append(dict(row, lambda_c=best["lambda_c"], kappa_bar=kb, degree=p,
-                        kind=best["kind"], frequency=best["frequency"], tail=best["tail"],
-                        kappa_error=k_err, kappa_error_from=k_from, degree_error=p_err,
-                        interpolation_error=best["interpolation_error"],
-                        error=_combine(k_err, p_err, best["interpolation_error"])))
-    return out
-
-
-def _combine(*parts):
-    vals = [p for p in parts if p is not None]
-    return float(np.sqrt(np.sum(np.square(vals)))) if vals else None
 
 
 # --------------------------------------------------------------------------- studies
@@ -692,6 +102,7 @@ QUICK_STUDY = {"lc_deltas": (0.01, 0.02, 0.05), "degrees": (6,), "lc_classes": (
                "angle_deltas": (0.005, 0.01, 0.02, 0.05), "angle_lams": (1.0,),
                "angle_cas": (10.0,), "angle_degree": 6, "curve_deltas": (),
                "curve_cas": (), "curve_n": 0}
+
 #: the full study (scripts/full_study.py)
 FULL_STUDY = {"lc_deltas": (0.01, 0.015, 0.02, 0.03, 0.05, 0.07, 0.1), "degrees": (6, 8),
               "lc_classes": None,
@@ -722,13 +133,12 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     ``paper``, ``closed_form_slope``, ``gaps``), ``settings``, ``seconds``.
     """
     from reduced.tables import paper_tables
-
     from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
     deltas = [float(d) for d in deltas]
     for d in deltas:
-        _check_delta(d)
+        check_delta(d)
     degrees = sorted(int(p) for p in degrees)
     red = _map(sweeper, lambda_c_point, [{"delta": d, "ca": ca} for ca in (0.0, math.inf)
                                          for d in deltas], "reduced lambda_c")
@@ -791,7 +201,7 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
         if present is not None:
             present["points"] = [[d, v] for d, v in zip(deltas, rlc, strict=True)]
             present["kind"] = sorted({red[(ca, d)][1] for d in deltas})
-        point_err = [_combine(r["extrapolation_error"], r["location_error"]) for r in top]
+        point_err = [combine_errors(r["extrapolation_error"], r["location_error"]) for r in top]
         fit = None
         if len(top) >= 3:
             fit = fit_inverse_eps(dd, [r["lambda_c"] for r in top], point_err)
@@ -804,13 +214,14 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
                             if v is not None)
                 fit[f"{n}_error_fit"] = f_err
                 fit[f"{n}_error_degree"] = None if fit_low is None else abs(fit[n] - fit_low[n])
-                fit[f"{n}_error"] = _combine(f_err, fit[f"{n}_error_degree"],
+                fit[f"{n}_error"] = combine_errors(f_err, fit[f"{n}_error_degree"],
                                              fit[f"{n}_error_window"], fit[f"{n}_error_order"])
             fit["points"] = [[r["delta"], r["lambda_c"]] for r in top]
             fit["degree"] = degrees[-1]
         gaps = [{"delta": r["delta"], "full": r["lambda_c"], "reduced": red[(ca, r["delta"])][0],
                  "gap": r["lambda_c"] - red[(ca, r["delta"])][0],
-                 "gap_error": _combine(point_err[i], r.get("degree_error")), "kind": r["kind"],
+                 "gap_error": combine_errors(point_err[i], r.get("degree_error")),
+                 "kind": r["kind"],
                  "reduced_kind": red[(ca, r["delta"])][1], "tail": r["tail"]}
                 for i, r in enumerate(top)]
         out[key] = {"full": fit, "full_by_degree": {str(p): rows for p, rows in by_p.items()},
@@ -821,12 +232,10 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     out["seconds"] = time.perf_counter() - t0
     return out
 
-
 def _exponent(x, y):
     """Least-squares slope of log|y| against log x."""
     x, y = np.asarray(x, float), np.abs(np.asarray(y, float))
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
-
 
 def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
                 lams=QUICK_STUDY["angle_lams"], cas=QUICK_STUDY["angle_cas"],
@@ -846,7 +255,6 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
     ``curves``, ``limit_check`` ((π/4 − ψ)/ε against (23λ+32)/(16√(30π))), ``seconds``.
     """
     from reduced.lot import big_lambda
-
     from validation.tasks import lambda_c_point
 
     t0 = time.perf_counter()
@@ -911,7 +319,6 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
 
 def _fmt(v, spec=".4g"):
     return "—" if v is None else format(v, spec)
-
 
 def study_markdown(result) -> str:
     """The study (``lambda_c`` and/or ``angles`` parts) as Markdown tables."""
@@ -991,8 +398,8 @@ def study_markdown(result) -> str:
         lines.append("")
     return "\n".join(lines)
 
-
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (files only, no display)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -1000,10 +407,9 @@ def _pyplot():
 
     return plt
 
-
 def plot_lambda_c_full(path, lc):
     """λ_c against Δ^(−1/2): full points with error bars and fit, reduced, printed lines."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     for ax, key, title in ((axes[0], "lambda_c0", "Ca → 0"), (axes[1], "lambda_cinf", "Ca → ∞")):
         e = lc[key]
@@ -1031,10 +437,9 @@ def plot_lambda_c_full(path, lc):
     plt.close(fig)
     return path
 
-
 def plot_angles(path, an):
     """|full − reduced| angle against Δ (log-log), and the curves against Λ."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     ax = axes[0]
     for i, c in enumerate(an["convergence"]):
@@ -1130,7 +535,6 @@ def short_study(sweeper=None, settings=None) -> dict:
             "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
             "seconds": time.perf_counter() - t0}
 
-
 def short_study_markdown(result, stored=None) -> str:
     """The short study as Markdown; ``stored`` (data/full_summary.json, optional) is quoted
     beside it, labelled as stored with the command that remakes it."""
@@ -1188,7 +592,6 @@ def short_study_markdown(result, stored=None) -> str:
                 lines.append(f"- stored: {v}")
     lines.append("")
     return "\n".join(lines)
-
 
 def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
     """Both parts ((a) angles, (b) λ_c) with ``settings`` (default :data:`QUICK_STUDY`);
