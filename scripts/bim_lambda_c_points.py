@@ -1,69 +1,28 @@
-"""Critical viscosity contrasts of the full equations at Δ = 0.05, and the TT branch at small κ.
+"""Remake data/bim_lambda_c_points.json: critical viscosity contrasts of the full equations at
+Δ = 0.05 and the TT branch at κ̄ = 0.004 (validation.benchmarks.lambda_c_points).
 
-Usage::
-
-    python scripts/bim_lambda_c_points.py          # writes data/bim_lambda_c_points.json
-
-Computes with bim.critical_lambda (TT block monitored) at Δ = 0.05:
-Ca = 1 at p = 6 and 10; κ̄ = √Δ κ = 100 (towards Ca → 0) at p = 6; κ̄ = 0.004 (towards
-Ca → ∞) at p = 6 and 9; and the reduced model's values at the same (Δ, Ca). Then follows the
-TT branch at κ̄ = 0.004, p = 6, for λ = 14..26 in steps of 0.5, recording the inclination,
-Z̄ and the leading eigenvalues of the classes 0 and 1 (the near-degenerate window where the
-inclination vanishes and Re σ is of order 1e-4). About 30 minutes on the 2-core machine.
+``python scripts/bim_lambda_c_points.py``; the file's own ``seconds`` of the five critical
+points sum to 1397 s (the branch is not timed): about 30 minutes on 2 cores.
 """
 
-import json
-import os
+import argparse
 import sys
-import time
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
+from validation.benchmarks.lambda_c_points import lambda_c_points
+from validation.studies.records import write_json
 
-import numpy as np  # noqa: E402
-
-import bim  # noqa: E402
-from reduced.stability import lambda_c_ca  # noqa: E402
-
-DELTA = 0.05
-EPS = float(np.sqrt(DELTA))
-POINTS = [(1.0, 6), (1.0, 10), (100.0 / EPS, 6), (0.004 / EPS, 6), (0.004 / EPS, 9)]
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def main():
-    out = dict(delta=DELTA, script="scripts/bim_lambda_c_points.py", machine=f"{os.cpu_count()}"
-               " cores", points=[], branch=[])
-    for kappa, p in POINTS:
-        t = time.perf_counter()
-        cr = bim.critical_lambda(DELTA, kappa, p, classes=[0])
-        red = lambda_c_ca(DELTA, 1.0 / kappa)
-        row = dict(kappa=kappa, kappa_bar=EPS * kappa, ca=1.0 / kappa, degree=p,
-                   lambda_c=cr.lambda_c, kind=cr.kind, error_estimate=cr.error_estimate,
-                   eigenvalue=[cr.eigenvalue.real, cr.eigenvalue.imag],
-                   seconds=time.perf_counter() - t, reduced=red.lambda_c,
-                   reduced_kind=red.kind)
-        out["points"].append(row)
-        print(row, flush=True)
-    kappa, p = 0.004 / EPS, 6
-    states, J = [], None
-    for lam in np.arange(14.0, 26.01, 0.5):
-        guess = None
-        if len(states) >= 2:
-            (l1, c1), (l2, c2) = states[-2], states[-1]
-            guess = c2 + (lam - l2) / (l2 - l1) * (c2 - c1)
-        tt = bim.tank_treading(DELTA, float(lam), kappa, p, guess=guess,
-                               coarse_degree=p if guess is not None else 6, jac0=J)
-        sp = bim.spectrum(tt, [0, 1])
-        J = sp.jacobians[0][1]
-        states.append((float(lam), tt.surface.coeffs))
-        e0, e1 = sp.by_block(0)[0], sp.by_block(1)[0]
-        row = dict(lam=float(lam), inclination=tt.inclination, tension_mean=tt.tension_mean,
-                   residual=tt.residual, sigma0=[e0.real, e0.imag], sigma1=[e1.real, e1.imag])
-        out["branch"].append(row)
-        print(row, flush=True)
-    with open(os.path.join(ROOT, "data", "bim_lambda_c_points.json"), "w") as fh:
-        json.dump(out, fh, indent=1, default=float)
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", default=str(ROOT / "data" / "bim_lambda_c_points.json"))
+    args = ap.parse_args(argv)
+    write_json(args.data, lambda_c_points(log=lambda row: print(row, flush=True)),
+               default=float)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
