@@ -59,6 +59,18 @@ FILES = {
             return gamma.tool.twice(x)  # a submodule reached as an attribute
 
 
+        def dotted(x):
+            import beta.consts
+
+            return beta.consts.FACTOR * x
+
+
+        def via_package(x):
+            import beta
+
+            return beta.cli() + x  # a function of the package itself
+
+
         from pathlib import Path  # noqa: E402  (a late import the task needs)
 
         task.sweep_data = ("alpha/data/table.txt",)
@@ -195,6 +207,17 @@ def test_submodule_reached_as_an_attribute(project):
     assert Task(chained, {"x": 1.0}).key() != before
 
 
+def test_parent_package_runs_but_its_functions_only_when_named(project):
+    """``import beta.consts``: beta's module code runs, not the import inside beta.cli; naming
+    ``beta.cli`` makes that import (gamma.cli) a dependency."""
+    _task()
+    tasks = sys.modules["alpha.tasks"]
+    assert derive_dependencies(tasks.dotted).modules == ("alpha", "alpha.tasks", "beta",
+                                                         "beta.consts")
+    assert derive_dependencies(tasks.via_package).modules == ("alpha", "alpha.tasks", "beta",
+                                                              "gamma", "gamma.cli")
+
+
 def test_sweep_recomputes_after_an_edit(project):
     """End to end: the stored result is served until a used module changes, then recomputed."""
     store = ResultStore(project / "store")
@@ -270,6 +293,16 @@ def _traced(fn, **inputs):
     return out, calls
 
 
+def _catalogue_task(module, name):
+    """The task ``name``: from the catalogue (validation.tasks) once it is there, else from the
+    study module that defines it today."""
+    for m in ("validation.tasks", module):
+        fn = getattr(importlib.import_module(m), name, None)
+        if fn is not None:
+            return fn
+    raise AssertionError(f"no task {name!r} in validation.tasks or {module}")
+
+
 CHEAP = [
     ("validation.tasks", "lambda_c_point", {"delta": 0.2, "ca": float("inf")}),
     ("validation.tasks", "lambda_c_point", {"delta": 0.1, "ca": 1.0, "coeffs": "corrected"}),
@@ -284,7 +317,7 @@ CHEAP = [
 def test_every_executed_line_is_a_derived_source(module, name, inputs):
     """Trace a cheap run: every project function it calls is in the hashed sources (a whole
     module, or a hashed statement of the task's own module)."""
-    fn = getattr(importlib.import_module(module), name)
+    fn = _catalogue_task(module, name)
     clear_code_version_cache()
     dep = derive_dependencies(fn)
     _, calls = _traced(fn, **inputs)
@@ -346,7 +379,7 @@ def test_every_named_project_function_is_a_derived_source(module, name, helper):
     """Statically (no run): the module of every project function the task names, followed
     through the live objects, is among the derived modules — e.g. the module of ``shape_tail``
     for the Fig. 1 evolution, which the hand-written list once omitted."""
-    fn = getattr(importlib.import_module(module), name)
+    fn = _catalogue_task(module, name)
     clear_code_version_cache()
     dep = derive_dependencies(fn)
     mods = _project_function_modules(fn, ROOT)

@@ -13,16 +13,16 @@ module is imported, nothing is executed), by :func:`derive_dependencies`:
    task in a catalogue module therefore leaves the other tasks' keys alone.
 2. **Every project module those statements import**, by a module-level import, a
    ``from x import y`` or an import inside a function (relative imports resolved), and every
-   submodule reached as an attribute of an imported module (``import bim`` then
-   ``bim.steady.f``). Such a module is *used*: its whole file is hashed and **every** import in
-   it, inside functions included, is followed in turn, to closure. When a used module imports
-   names from the task's own module, those names join item 1 (the whole file is hashed only when
-   the module object itself is imported).
+   module reached as an attribute of an imported module (``import a`` then ``a.b.f``: the
+   submodule ``a.b``, or ``a`` itself when ``b`` is not a submodule). Such a module is *used*:
+   its whole file is hashed and **every** import in it, inside functions included, is followed
+   in turn, to closure. When a used module imports names from the task's own module, those
+   names join item 1 (the whole file is hashed only when the module object itself is imported).
 3. **The parent packages** of every module reached (``a/__init__.py`` and ``a/b/__init__.py``
    of ``a.b.c``), which run on import. A package that is only a parent is *imported*: its whole
    file is hashed, but only the imports its module-level code executes are followed (not those
    inside its function bodies, which run only when called, and then through a reference that
-   item 2 follows).
+   item 2 follows). ``import a.b.c`` uses ``a.b.c``; ``a`` and ``a.b`` are its parents.
 
 "Project" means the source tree of the task's top-level package: the folder holding it (its
 siblings there are project packages too) — never a folder of installed packages
@@ -440,10 +440,8 @@ class _Closure:
             self._queue.append(("own", None))
 
     def follow_import(self, imp: _Import):
-        if imp.names is None:  # import a.b.c: a, a.b and a.b.c are all bound and usable
-            parts = imp.target.split(".")
-            for k in range(1, len(parts) + 1):
-                self.request_used(".".join(parts[:k]))
+        if imp.names is None:  # import a.b.c: a.b.c is used, a and a.b run (chains: a.f)
+            self.request_used(imp.target)
             return
         names = [n for n, _ in imp.names]
         if imp.target == self.own and "*" not in names:
@@ -456,21 +454,23 @@ class _Closure:
                 self.request_used(f"{imp.target}.{n}")
 
     def follow_chains(self, info: _ModuleInfo, stmts, toplevel_only):
-        """Submodules reached as attributes of imported modules (``bim.steady.f``)."""
+        """Modules reached as attributes of imported modules: ``a.b.f`` after ``import a``
+        makes the submodule ``a.b`` used (or ``a`` itself when ``b`` is no submodule)."""
         aliases = {}
         for s in info.stmts:  # every binding of a module name in the file (over-approximated)
             for imp in s.imports:
                 for bound, mod in imp.bindings():
-                    aliases.setdefault(bound, set()).add(mod)
+                    if self.project.file(mod) is not None:
+                        aliases.setdefault(bound, set()).add(mod)
         for s in stmts:
             for chain in (s.top_chains if toplevel_only else s.chains):
                 head, *attrs = chain.split(".")
                 for base in aliases.get(head, ()):
                     for a in attrs:
-                        base = f"{base}.{a}"
-                        if self.project.file(base) is None:
+                        if self.project.file(f"{base}.{a}") is None:
                             break
-                        self.request_used(base)
+                        base = f"{base}.{a}"
+                    self.request_used(base)
 
     # processing -----------------------------------------------------
 
