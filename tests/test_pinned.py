@@ -13,8 +13,9 @@ A changed stored file, a changed solver result or a changed document fails a tes
 meta-tests at the end show that each kind of check rejects a perturbed copy. The last test
 keeps machine paths out of the stored files.
 
-Measured on the shared 2-core machine (load 2-4, OPENBLAS_NUM_THREADS=1): the three
-full-equation λ_c reruns (marked slow) 25, 30 and 23 s; everything else a few seconds.
+Measured on the shared 2-core machine (load 3-5, OPENBLAS_NUM_THREADS=1): the four
+full-equation λ_c reruns (marked slow) 23-45 s each, about 2 minutes together; the rest about
+20 s (the p = 10 coefficient rerun 6 s).
 """
 
 import copy
@@ -240,6 +241,21 @@ def test_tt_angle_exponents_from_stored_points():
     _doc(f"{min(local):.2f}–{max(local):.2f}", f"{min(local):.2f} to {max(local):.2f}")
 
 
+def test_fig1_border_from_stored_points():
+    """Fig. 1 at Δ = 0.43: the full TT border lies up to 0.83 below and 2.85 above the reduced
+    one, from data/full_fig1.json's border points."""
+    rows = load("full_fig1.json")["border"]["rows"]
+    gaps = []
+    for r in rows:
+        gap = r["full"]["lambda_c"] - r["reduced"]["lambda_c"]
+        _close(gap, r["full_minus_reduced"], f"full − reduced (Ca = {r['ca']:g})")
+        _close(abs(r["full"]["lambda_c"] - r["check"]["lambda_c"]), r["degree_error"],
+               f"degree error (Ca = {r['ca']:g})")
+        gaps.append(gap)
+    _doc(f"{-min(gaps):.2f} below", f"{min(gaps):+.2f}")
+    _doc(f"{max(gaps):.2f} above", f"{max(gaps):+.2f}")
+
+
 def _stored_extraction_result(values):
     from validation.bridge.extraction import ExtractionResult
 
@@ -358,6 +374,25 @@ def test_lambda_c_points_rerun():
     tol = pt["error_estimate"] + cr.error_estimate
     assert abs(cr.lambda_c - pt["lambda_c"]) <= tol, (cr.lambda_c, pt["lambda_c"], tol)
     assert cr.kind == pt["kind"]
+
+
+@pytest.mark.slow
+def test_fig1_border_point_rerun():
+    """The Ca = 1 border point of Fig. 1 at its check degree p = 8 (about 30 s), with the
+    inputs and the location rtol stored beside it: within the stored location error plus the
+    rerun's; the best border point (p = 10) holds it within the stored degree error."""
+    from validation.studies.full_points import full_lambda_c_kappa
+
+    fig1 = load("full_fig1.json")
+    row = next(r for r in fig1["border"]["rows"] if r["ca"] == 1.0)
+    pt = row["check"]
+    r = full_lambda_c_kappa(delta=pt["delta"], kappa_bar=pt["kappa_bar"], degree=pt["degree"],
+                            lam_start=pt["lam_start"], classes=pt["classes"],
+                            rtol=fig1["settings"]["rtol"], check=False)
+    tol = pt["error_estimate"] + r["error_estimate"]
+    assert abs(r["lambda_c"] - pt["lambda_c"]) <= tol, (r["lambda_c"], pt["lambda_c"], tol)
+    assert abs(r["lambda_c"] - row["full"]["lambda_c"]) <= row["degree_error"] + tol
+    assert r["kind"] == pt["kind"]
 
 
 def test_lambda_c_points_reduced_rerun():
