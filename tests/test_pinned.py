@@ -576,7 +576,7 @@ def test_meta_changed_stored_point_or_solver_fails_link2(monkeypatch, tmp_path):
         check_reduced_constraint_rerun(perfect)
 
 
-def test_meta_full_rerun_check_rejects_a_moved_answer(monkeypatch, tmp_path):
+def test_meta_full_rerun_check_rejects_a_moved_answer():
     """The full-equation rerun checks: the stored answer passes, one moved by twice the
     tolerance fails (the solver is replayed from the stored files, no solve)."""
     cic = load("full_cainf_critical.json")
