@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from validation.studies import fig1, motion
+from validation.tasks import TASKS
 
 N_CIRCLE_STEP = 2 * np.pi / 1440  # resolution of inplane_max_direction
 
@@ -152,7 +153,7 @@ def test_reduced_start_at_tb_and_blowup_points():
     assert bu["kind"] == "blowup" and bu["start"] == "initial"
     assert bu["follow"]["status"] == "blowup"
     assert 0 < bu["follow"]["times"][-1] < bu["follow"]["t_blowup"] < 60.0
-    assert motion.reduced_start.sweep_deps and motion.full_evolution_point.sweep_deps
+    assert {"reduced_start", "full_evolution_point"} <= set(TASKS)  # in the catalogue
 
 
 def test_full_run_from_the_reduced_attractor_starts_where_the_reduced_model_is():

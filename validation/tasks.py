@@ -1,109 +1,66 @@
-"""The project's sweepable tasks and the studies built from them (see :mod:`validation.engine.sweep`).
+"""The task catalogue: every sweep task of the project, and the sweeps built from them.
 
-Each task is a module-level function of plain-data inputs that returns plain data; its
-``sweep_deps`` names the sources its result depends on (they key the result store):
+A *task* is a module-level function of plain-data inputs that returns plain data
+(:class:`validation.engine.sweep.Sweeper` runs it locally, on a cluster or serially, and stores
+its result). Its result is keyed by the sources it can run, which the engine derives from the
+imports (:mod:`validation.engine.deps`): no task names its dependencies by hand. A task that
+reads a data file declares it (``fn.sweep_data``: :func:`lambda_c_point` with
+``coeffs="corrected"`` reads :data:`validation.bridge.reference.REFERENCE_FILE`).
 
-- :func:`lambda_c_point`: one reduced-model λ_c at (Δ, Ca), for the tables;
-- :func:`phase_border`, :func:`phase_point`: the TT border at one Ca, and the motion at one
-  (Ca, λ) point above it, for the reduced phase diagram;
-- :func:`coefficient_comparison`: every coefficient extracted from the full solver at one λ;
-- :func:`convergence_point`: one λ's ε-convergence study (as
-  :func:`validation.bridge.convergence.convergence_study`);
-- :func:`bench_task`: the full solver's work-precision benchmark (one task: timings of tasks that
-  share the cores are not benchmarks).
+:data:`TASKS` lists every task by name. Those of the studies are defined in their subject
+modules and registered here; the front's own (:func:`coefficient_comparison`,
+:func:`convergence_point`, :func:`bench_task`) are defined here:
 
-The studies (:func:`sweep_tables`, :func:`sweep_phase_diagram`, :func:`sweep_coefficients`,
+- reduced model (:mod:`validation.studies.reduced_points`): ``lambda_c_point`` (one λ_c at
+  (Δ, Ca), for the tables), ``phase_border``, ``phase_point`` (the phase diagram),
+  ``reduced_tt_angle``, ``reduced_branch_scan``;
+- full equations (:mod:`validation.studies.full_points`): ``full_tt_angle``,
+  ``full_lambda_c_kappa`` (λ_c at one κ̄), ``full_branch_scan``;
+- motion above the TT border (:mod:`validation.studies.motion`): ``reduced_start``,
+  ``full_evolution_point``; Fig. 1 (:mod:`validation.studies.fig1`): ``block_check``;
+- term by term (:mod:`validation.studies.termwise`): ``hybrid_lambda_c``,
+  ``hybrid_fold_lambda``, ``constraint_lambda_c``;
+- coefficient bridge: :func:`coefficient_comparison` (every coefficient extracted from the full
+  solver at one λ), :func:`convergence_point` (one λ's ε-convergence study);
+  :func:`bench_task` (the work-precision benchmark: one task, as timings of tasks that share
+  the cores are not benchmarks).
+
+The sweeps (:func:`sweep_tables`, :func:`sweep_phase_diagram`, :func:`sweep_coefficients`,
 :func:`sweep_convergence`) return exactly what the serial functions of ``reduced`` and
-``validation`` return (the tests check it bitwise). A future full-equation sweep (``full-tables``)
-adds one task function here, e.g. ``full_lambda_c_point(delta, ca, degree)``, and maps it with
-``Sweeper.map``.
+``validation`` return (the tests check it bitwise). A new task is a function of plain data in
+its subject module, added to :data:`TASKS`, and mapped with ``Sweeper.map``.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from validation.bridge.reference import REFERENCE_FILE
+from validation.studies.fig1 import block_check
+from validation.studies.full_points import full_branch_scan, full_lambda_c_kappa, full_tt_angle
+from validation.studies.motion import full_evolution_point, reduced_start
+from validation.studies.reduced_points import (
+    COEFFICIENT_SETS,
+    lambda_c_point,
+    phase_border,
+    phase_point,
+    reduced_branch_scan,
+    reduced_tt_angle,
+)
+from validation.studies.termwise import constraint_lambda_c, hybrid_fold_lambda, hybrid_lambda_c
 
-__all__ = ["lambda_c_point", "phase_border", "phase_point", "coefficient_comparison",
+__all__ = ["TASKS", "lambda_c_point", "phase_border", "phase_point", "reduced_tt_angle",
+           "reduced_branch_scan", "full_tt_angle", "full_lambda_c_kappa", "full_branch_scan",
+           "reduced_start", "full_evolution_point", "block_check", "hybrid_lambda_c",
+           "hybrid_fold_lambda", "constraint_lambda_c", "coefficient_comparison",
            "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
-           "sweep_coefficients", "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS", "COEFFICIENT_SETS"]
-
-#: the coefficient sets a reduced-model task can name: the appendix's, or the one rebuilt from
-#: the integer numerators recovered from the full solver (data/coefficients_reference.json).
-COEFFICIENT_SETS = ("paper", "corrected")
-_REDUCED_DEPS = ("reduced", "validation.tasks")
-_CORRECTED_DEPS = _REDUCED_DEPS + ("validation.bridge.reference", "validation.bridge.rational",
-                                   str(REFERENCE_FILE))
-_FULL_DEPS = ("bim", "reduced", "validation")
-_corrected_cache = {}
-
-
-def _coeffs(name):
-    """``None`` (the appendix's set) or the corrected ``lam -> CoefficientSet``."""
-    if name == "paper":
-        return None
-    if name == "corrected":
-        if "make" not in _corrected_cache:
-            from validation.bridge.reference import corrected_coefficients, load_reference
-
-            _corrected_cache["make"] = corrected_coefficients(load_reference())
-        return _corrected_cache["make"]
-    raise ValueError(f"unknown coefficient set {name!r}; expected one of {COEFFICIENT_SETS}")
-
-
-def lambda_c_point(delta, ca, omega_in_f4=True, coeffs="paper"):
-    """The reduced model's ``(lambda_c, kind)`` at excess area ``delta`` and capillary ``ca``.
-
-    ``ca`` may be ``0.0`` or ``inf`` (the limits); ``coeffs`` names the coefficient set
-    (:data:`COEFFICIENT_SETS`).
-    """
-    from reduced.stability import lambda_c_ca
-
-    r = lambda_c_ca(float(delta), float(ca), coeffs=_coeffs(coeffs),
-                    omega_in_f4=bool(omega_in_f4))
-    return float(r.lambda_c), r.kind
-
-
-lambda_c_point.sweep_deps = lambda inputs: (_CORRECTED_DEPS if inputs.get("coeffs") == "corrected"
-                                            else _REDUCED_DEPS)
+           "sweep_coefficients", "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS",
+           "COEFFICIENT_SETS"]
 
 
 #: the phase diagram's defaults (those of :func:`reduced.figures.phase_diagram`).
 PHASE_DIAGRAM_DEFAULTS = {"ca_range": (0.1, 100.0), "lam_range": (0.5, 20.0),
                           "t_transient": 300.0, "t_window": 150.0}
-
-
-def phase_border(delta, ca):
-    """The TT border of the phase diagram at one Ca: ``{"ca", "lambda_c", "kind"}``.
-
-    As in :func:`reduced.figures.phase_diagram`: λ_c by continuation at κ̄ = ε/Ca, or
-    ``lambda_c = None`` and ``kind = "none (...)"`` when there is no TT branch to continue.
-    """
-    from reduced.stability import lambda_c_at_kappa
-
-    try:
-        lc = lambda_c_at_kappa(delta, math.sqrt(delta) / ca)
-        border, kind = lc.lambda_c, lc.kind
-    except RuntimeError as exc:  # no TT branch to continue: classify every point
-        border, kind = -math.inf, f"none ({exc})"
-    return {"ca": float(ca), "lambda_c": border if math.isfinite(border) else None,
-            "kind": kind}
-
-
-def phase_point(delta, ca, lam, t_transient=300.0, t_window=150.0):
-    """The motion (:func:`reduced.dynamics.classify`) at one (Ca, λ) above the TT border."""
-    from reduced.coefficients import CoefficientSet
-    from reduced.dynamics import classify
-    from reduced.model import ReducedModel
-
-    m = ReducedModel(delta, coeffs=CoefficientSet.paper(float(lam)), ca=float(ca))
-    return classify(m, t_transient=t_transient, t_window=t_window)["kind"]
-
-
-phase_border.sweep_deps = phase_point.sweep_deps = _REDUCED_DEPS
 
 
 def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_points=16,
@@ -114,9 +71,9 @@ def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_
     -------
     dict
         ``lam``, ``degree``, ``radius``, ``n_points``, ``n_states``, ``max_order``,
-        ``taylor_error``, ``flag_rel_tol``, ``coefficients`` (:func:`validation.bridge.extraction.compare`)
-        ``residual`` (``"part/eq/orderN"`` -> relative residual) and ``condition`` (the fit
-        matrices' condition numbers, same keys).
+        ``taylor_error``, ``flag_rel_tol``, ``coefficients``
+        (:func:`validation.bridge.extraction.compare`), ``residual`` (``"part/eq/orderN"`` ->
+        relative residual) and ``condition`` (the fit matrices' condition numbers, same keys).
     """
     from reduced.coefficients import CoefficientSet
     from validation.bridge.extraction import bim_sampler, compare, extract
@@ -131,17 +88,11 @@ def coefficient_comparison(lam, degree=10, n_states=4, n_flows=2, radius=0.1, n_
             "condition": {f"{p}/{e}/order{o}": c for (p, e, o), c in res.condition.items()}}
 
 
-coefficient_comparison.sweep_deps = _FULL_DEPS
-
-
 def convergence_point(lam, degree=16, n_states=2, seed=0):
     """One λ's ε-convergence study (:func:`validation.bridge.convergence.convergence_study`)."""
     from validation.bridge.convergence import convergence_study
 
     return convergence_study(lam=lam, degree=degree, n_states=n_states, seed=seed)
-
-
-convergence_point.sweep_deps = _FULL_DEPS
 
 
 def bench_task(degrees=(8, 12, 16, 24, 32)):
@@ -151,7 +102,12 @@ def bench_task(degrees=(8, 12, 16, 24, 32)):
     return run_bench(degrees=tuple(int(p) for p in degrees), progress=False)
 
 
-bench_task.sweep_deps = _FULL_DEPS
+#: every sweep task, by name (its store key uses ``fn.__module__`` and ``fn.__qualname__``)
+TASKS = {fn.__name__: fn for fn in (
+    lambda_c_point, phase_border, phase_point, reduced_tt_angle, reduced_branch_scan,
+    full_tt_angle, full_lambda_c_kappa, full_branch_scan, reduced_start, full_evolution_point,
+    block_check, hybrid_lambda_c, hybrid_fold_lambda, constraint_lambda_c,
+    coefficient_comparison, convergence_point, bench_task)}
 
 
 # ---------------------------------------------------------------------- studies

@@ -60,7 +60,7 @@ def resolution_row(case, delta, degrees, log=None) -> dict:
     """
     import bim
     from validation.studies.shape import TAIL_TOL, shape_tail
-    from validation.tasks import lambda_c_point
+    from validation.studies.reduced_points import lambda_c_point
 
     eps = math.sqrt(delta)
     kb = CASES[case] if CASES[case] is not None else eps / 10.0
@@ -197,7 +197,7 @@ def lambda_c0_study(sweeper, deltas, degrees, coarse_degree=None, log=None):
     """
     from validation.studies.fits import KAPPA_BAR_CA0, extrapolate_limit
     from validation.studies.full_points import full_lambda_c_kappa
-    from validation.tasks import lambda_c_point
+    from validation.studies.reduced_points import lambda_c_point
 
     deltas = [float(d) for d in deltas]
     red = {d: lambda_c_point(d, 0.0)[0] for d in deltas}

@@ -36,8 +36,6 @@ __all__ = ["DELTA", "FIG1_STUDY", "QUICK_FIG1", "block_check", "border_inputs", 
 
 #: the paper's Fig. 1
 DELTA = 0.43
-_FULL_DEPS = ("bim", "reduced", "validation.studies.fig1", "validation.studies.motion",
-              "validation.studies.shape")
 
 #: the study of scripts/full_fig1.py. Border: 7 log-spaced Ca from 0.1 to 100 at p = 10 (the
 #: degree error from p = 8), from λ = 4 (TT stable there at every Ca: the reduced border is
@@ -110,9 +108,6 @@ def block_check(delta, ca, lam, degree=8, lam_start=4.0, n_steps=6) -> dict:
             "seconds": time.perf_counter() - t0}
 
 
-block_check.sweep_deps = _FULL_DEPS
-
-
 # --------------------------------------------------------------------------- studies
 
 
@@ -120,6 +115,7 @@ def _map(sweeper, fn, inputs, desc):
     if sweeper is None:
         return [fn(**kw) for kw in inputs]
     return sweeper.map(fn, inputs, desc=desc)
+
 
 def border_inputs(settings=None) -> list:
     """The inputs of the full border's
@@ -134,6 +130,7 @@ def border_inputs(settings=None) -> list:
              "rtol": float(st["rtol"]), "check": False, "record_failure": True}
             for p in degrees for ca in st["cas"]]
 
+
 def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     """The full border (at ``degree`` and ``check_degree``) and the reduced one at each Ca;
     the reduced border on ``reduced_cas`` too; :func:`block_check` at ``block_check_cas``.
@@ -146,7 +143,7 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     (in the order of :func:`border_inputs`) instead of computed (e.g. read from a store
     written by an earlier code version).
     """
-    from validation.tasks import phase_border
+    from validation.studies.reduced_points import phase_border
 
     st = dict(FIG1_STUDY if settings is None else settings)
     t0 = time.perf_counter()
@@ -191,6 +188,7 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     return {"delta": delta, "degrees": degrees, "tail_tol": TAIL_TOL, "rows": rows,
             "reduced_curve": red, "block_checks": checks, "seconds": time.perf_counter() - t0}
 
+
 def evolution_study(sweeper=None, settings=None) -> dict:
     """At each point of ``points``: :func:`reduced_start`, then :func:`full_evolution_point`
     from its start state. Returns ``{"points": [{"reduced", "full"}, ...], "seconds"}``."""
@@ -212,6 +210,7 @@ def evolution_study(sweeper=None, settings=None) -> dict:
     return {"points": [{"ca": ca, "lam": lam, "reduced": r, "full": f}
                        for (ca, lam), r, f in zip(pts, red, full, strict=True)],
             "seconds": time.perf_counter() - t0}
+
 
 def run_fig1(sweeper=None, settings=None, out=None, progress_log=None,
              lambda_c_results=None) -> dict:
@@ -243,6 +242,7 @@ def run_fig1(sweeper=None, settings=None, out=None, progress_log=None,
 
 def _fmt(v, spec=".4f"):
     return "—" if v is None else format(v, spec)
+
 
 def fig1_markdown(result) -> str:
     """The border table and the evolution table of a :func:`run_fig1` result (Markdown)."""
@@ -323,6 +323,7 @@ def fig1_markdown(result) -> str:
     return "\n".join(lines)
 
 _MARK = {"TB": "^", "VB": "s", "TT": "o", "undecided": "x"}
+
 
 def plot_fig1(path, result):
     """Left: full and reduced borders in the (Ca, λ) plane (log Ca), the evolution points

@@ -40,6 +40,7 @@ def limit_kappa_bars(ca):
         return list(KAPPA_BAR_CAINF)
     return None
 
+
 def extrapolate_limit(limit, kappa_bars, lambda_cs):
     """The limit of λ_c(κ̄) as :func:`bim.stability.critical_lambda_limit` takes it.
 
@@ -65,11 +66,13 @@ def extrapolate_limit(limit, kappa_bars, lambda_cs):
         raise ValueError(f"limit must be 'ca0' or 'cainf', got {limit!r}")
     return float(best), float(abs(best - other))
 
+
 def closed_form_slopes() -> dict:
     """Lebedev et al.'s small-Δ slopes of λ_c·ε (docs/conventions.md §11): Ca → 0 and Ca → ∞."""
     from reduced.lot import LEBEDEV_SLOPE_C0, LEBEDEV_SLOPE_CINF
 
     return {"lambda_c0": LEBEDEV_SLOPE_C0, "lambda_cinf": LEBEDEV_SLOPE_CINF}
+
 
 def fit_inverse_eps(deltas, values, errors=None) -> dict:
     """Least-squares fit ``λ_c = s/ε + o + c·ε`` (ε = √Δ) with standard errors.
@@ -126,6 +129,7 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
             out[f"{n}_error_window"] = None
     return out
 
+
 def fit_fixed_slope(deltas, values, slope, errors=None):
     """Least-squares fit ``λ_c − s/ε = o + c·ε`` (ε = √Δ) with the slope s fixed (the closed
     form), unweighted.
@@ -148,6 +152,7 @@ def fit_fixed_slope(deltas, values, slope, errors=None):
         o3 = (np.linalg.pinv(np.stack([np.ones_like(e), e, e * e], axis=1)) @ y)[0]
         model = float(abs(o3 - o))
     return float(o), float(c), float(np.hypot(point, model)), model
+
 
 def scan_crossing(scan):
     """The first loss of stability along a :func:`full_branch_scan`: the λ where the leading
@@ -177,6 +182,7 @@ def scan_crossing(scan):
                     "re_over_kappa_bar_slope": float((rb - ra) / (b["lam"] - a["lam"])
                                                      / scan["kappa_bar"])}
     return None
+
 
 def lambda_cinf_from_scans(scans, points=()) -> list:
     """λ_c∞ per Δ from :func:`full_branch_scan` results at several κ̄ and degrees: the value
@@ -246,6 +252,7 @@ def lambda_cinf_from_scans(scans, points=()) -> list:
                         interpolation_error=best["interpolation_error"],
                         error=combine_errors(k_err, p_err, best["interpolation_error"])))
     return out
+
 
 def combine_errors(*parts):
     """The parts that are not None in quadrature (None when all are)."""

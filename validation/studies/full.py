@@ -88,6 +88,7 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
             "points": pts, "lam_start": start,
             "seconds_tasks": sum(p["seconds"] for p in pts)}
 
+
 def _map(sweeper, fn, inputs, desc):
     if sweeper is None:
         return [fn(**kw) for kw in inputs]
@@ -133,7 +134,7 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     ``paper``, ``closed_form_slope``, ``gaps``), ``settings``, ``seconds``.
     """
     from reduced.tables import paper_tables
-    from validation.tasks import lambda_c_point
+    from validation.studies.reduced_points import lambda_c_point
 
     t0 = time.perf_counter()
     deltas = [float(d) for d in deltas]
@@ -232,10 +233,12 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     out["seconds"] = time.perf_counter() - t0
     return out
 
+
 def _exponent(x, y):
     """Least-squares slope of log|y| against log x."""
     x, y = np.asarray(x, float), np.abs(np.asarray(y, float))
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
 
 def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
                 lams=QUICK_STUDY["angle_lams"], cas=QUICK_STUDY["angle_cas"],
@@ -255,7 +258,7 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
     ``curves``, ``limit_check`` ((π/4 − ψ)/ε against (23λ+32)/(16√(30π))), ``seconds``.
     """
     from reduced.lot import big_lambda
-    from validation.tasks import lambda_c_point
+    from validation.studies.reduced_points import lambda_c_point
 
     t0 = time.perf_counter()
     conv_in = [{"delta": float(d), "lam": float(lam), "ca": float(ca)} for lam in lams
@@ -319,6 +322,7 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
 
 def _fmt(v, spec=".4g"):
     return "—" if v is None else format(v, spec)
+
 
 def study_markdown(result) -> str:
     """The study (``lambda_c`` and/or ``angles`` parts) as Markdown tables."""
@@ -398,6 +402,7 @@ def study_markdown(result) -> str:
         lines.append("")
     return "\n".join(lines)
 
+
 def pyplot():
     """matplotlib.pyplot on the Agg backend (files only, no display)."""
     import matplotlib
@@ -406,6 +411,7 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
 
 def plot_lambda_c_full(path, lc):
     """λ_c against Δ^(−1/2): full points with error bars and fit, reduced, printed lines."""
@@ -436,6 +442,7 @@ def plot_lambda_c_full(path, lc):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
 
 def plot_angles(path, an):
     """|full − reduced| angle against Δ (log-log), and the curves against Λ."""
@@ -535,6 +542,7 @@ def short_study(sweeper=None, settings=None) -> dict:
             "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
             "seconds": time.perf_counter() - t0}
 
+
 def short_study_markdown(result, stored=None) -> str:
     """The short study as Markdown; ``stored`` (data/full_summary.json, optional) is quoted
     beside it, labelled as stored with the command that remakes it."""
@@ -592,6 +600,7 @@ def short_study_markdown(result, stored=None) -> str:
                 lines.append(f"- stored: {v}")
     lines.append("")
     return "\n".join(lines)
+
 
 def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
     """Both parts ((a) angles, (b) λ_c) with ``settings`` (default :data:`QUICK_STUDY`);

@@ -30,14 +30,13 @@ BRANCH_SCAN_MIN_STEP = 1e-3
 #: relative λ step below which :func:`full_branch_scan` predicts by the last state alone
 BRANCH_SCAN_SHORT_STEP = 1e-2
 
-_FULL_DEPS = ("bim", "reduced", "validation.studies.full_points", "validation.studies.shape")
-
 
 def _kappa(ca):
     ca = float(ca)
     if not ca > 0 or math.isinf(ca):
         raise ValueError(f"a finite capillary number > 0 is needed here, got {ca!r}")
     return 1.0 / ca
+
 
 def full_tt_angle(delta, lam, ca, degree=8, check=True) -> dict:
     """The full equations' TT state at (Δ, λ, Ca), degree p: its inclinations and diagnostics.
@@ -64,6 +63,7 @@ def full_tt_angle(delta, lam, ca, degree=8, check=True) -> dict:
             "inclination": float(tt.inclination), "f2_inclination": f2_inclination(tt.surface),
             "tension_mean": float(tt.tension_mean), "residual": float(tt.residual),
             "tail": tail, "seconds": time.perf_counter() - t0}
+
 
 def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
                         rtol=1e-4, check=True, record_failure=False,
@@ -123,6 +123,7 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
             "eigenvalue": [float(np.real(cr.eigenvalue)), float(np.imag(cr.eigenvalue))],
             "inclination": float(cr.state.inclination), "tail": tail,
             "n_evaluations": len(cr.history), "seconds": time.perf_counter() - t0}
+
 
 def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> dict:
     """The TT branch of the full equations at (Δ, κ̄) followed over ``lams`` (ascending), with
@@ -219,7 +220,3 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     return {"delta": delta, "kappa_bar": kb, "degree": p, "lams": lams, "classes": cls,
             "rows": rows, "crossings": crossings, "ended": ended,
             "seconds": time.perf_counter() - t0}
-
-
-full_tt_angle.sweep_deps = full_branch_scan.sweep_deps = _FULL_DEPS
-full_lambda_c_kappa.sweep_deps = _FULL_DEPS

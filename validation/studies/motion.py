@@ -33,8 +33,6 @@ __all__ = ["ANGLE_STEADY_TOL", "inplane_max_direction", "classify_motion", "chec
 ANGLE_STEADY_TOL = 1e-3
 
 _N_CIRCLE = 1440
-_FULL_DEPS = ("bim", "reduced", "validation.studies.motion", "validation.studies.shape")
-_REDUCED_DEPS = ("reduced", "validation.studies.motion")
 
 
 # --------------------------------------------------------------------------- classification
@@ -43,6 +41,7 @@ _REDUCED_DEPS = ("reduced", "validation.studies.motion")
 def _circle(n=_N_CIRCLE):
     phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
     return phi, np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
+
 
 def inplane_max_direction(coeffs, degree=None, n=_N_CIRCLE) -> np.ndarray:
     """Direction (radians, in [−π/2, π/2)) of the maximum of f on the shear-plane circle.
@@ -64,6 +63,7 @@ def inplane_max_direction(coeffs, degree=None, n=_N_CIRCLE) -> np.ndarray:
     psi = np.mod(psi + 0.5 * np.pi, np.pi) - 0.5 * np.pi
     return psi if np.ndim(coeffs) > 1 else float(psi[0])
 
+
 def _extrema(psi):
     """Indices of the turning points of a sampled angle (local maxima and minima)."""
     d = np.sign(np.diff(psi))
@@ -73,6 +73,7 @@ def _extrema(psi):
     dd = d[nz]
     turn = np.flatnonzero(dd[1:] != dd[:-1])
     return nz[turn + 1]
+
 
 def classify_motion(times, psi, t_skip=0.0, steady_tol=ANGLE_STEADY_TOL) -> dict:
     """The motion of a sampled in-plane direction ``psi(t)`` of the maximum of f.
@@ -155,6 +156,7 @@ def check_point(delta, ca, lam):
         raise ValueError(f"lam (viscosity contrast) must be >= 0, got {lam!r}")
     return out["delta"], out["ca"], out["lam"]
 
+
 def reduced_to_full(delta, c, degree):
     """The reduced state ``c`` (14,) as the full shape's SH coefficients at ``degree``.
 
@@ -173,6 +175,7 @@ def reduced_to_full(delta, c, degree):
     m = ReducedModel(float(delta), lam=1.0, ca=1.0)  # shape() depends on Δ only
     s = bim.Surface.from_function(lambda x: m.shape(c, x), int(degree))
     return to_manifold(s.coeffs, int(degree), float(delta))
+
 
 def reduced_start(delta, ca, lam, t_transient=300.0, t_window=150.0, t_follow=60.0,
                   dt_out=0.2) -> dict:
@@ -230,6 +233,7 @@ def reduced_start(delta, ca, lam, t_transient=300.0, t_window=150.0, t_follow=60
             "message": cl["message"], "angle_range": list(cl["angle_range"]),
             "start": start, "c0": [float(v) for v in c0], "follow": follow,
             "seconds": time.perf_counter() - t0}
+
 
 def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t_skip=20.0,
                          rtol=1e-3) -> dict:
@@ -296,7 +300,3 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
             "rejected": last(traj.rejected), "rhs_calls": last(traj.rhs_calls),
             "start_tail": shape_tail(surf), "seconds": secs,
             "seconds_per_unit": secs / t_reached if t_reached > 0 else None}
-
-
-reduced_start.sweep_deps = _REDUCED_DEPS
-full_evolution_point.sweep_deps = _FULL_DEPS

@@ -1,18 +1,89 @@
-"""The reduced model's one-point tasks beside the full equations': a TT angle, a branch in λ.
+"""The reduced model's one-point tasks: λ_c, the phase diagram's points, a TT angle, a branch.
 
 Module-level functions of plain data returning plain data (:mod:`validation.tasks` lists them):
-:func:`reduced_tt_angle` (the reduced model's and LOT's TT inclination, the long axis of f2,
-:func:`reduced.dynamics.tt_angle`) and :func:`reduced_branch_scan` (the counterpart of
-:func:`validation.studies.full_points.full_branch_scan`).
+
+- :func:`lambda_c_point`: one reduced-model λ_c at (Δ, Ca), for the tables, with the
+  appendix's coefficients or the set rebuilt from the numerators recovered from the full solver
+  (:data:`COEFFICIENT_SETS`; the latter reads :data:`validation.bridge.reference.REFERENCE_FILE`);
+- :func:`phase_border`, :func:`phase_point`: the TT border at one Ca, and the motion at one
+  (Ca, λ) point above it, for the phase diagram;
+- :func:`reduced_tt_angle`: the reduced model's and LOT's TT inclination (the long axis of f2,
+  :func:`reduced.dynamics.tt_angle`) beside the full equations';
+- :func:`reduced_branch_scan`: the counterpart of
+  :func:`validation.studies.full_points.full_branch_scan`.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["reduced_tt_angle", "reduced_branch_scan"]
+from validation.bridge.reference import REFERENCE_FILE
 
-_REDUCED_DEPS = ("reduced", "validation.studies.reduced_points")
+__all__ = ["COEFFICIENT_SETS", "lambda_c_point", "phase_border", "phase_point",
+           "reduced_tt_angle", "reduced_branch_scan"]
+
+#: the coefficient sets a reduced-model task can name: the appendix's, or the one rebuilt from
+#: the integer numerators recovered from the full solver (data/coefficients_reference.json).
+COEFFICIENT_SETS = ("paper", "corrected")
+_corrected_cache = {}
+
+
+def _coeffs(name):
+    """``None`` (the appendix's set) or the corrected ``lam -> CoefficientSet``."""
+    if name == "paper":
+        return None
+    if name == "corrected":
+        if "make" not in _corrected_cache:
+            from validation.bridge.reference import corrected_coefficients, load_reference
+
+            _corrected_cache["make"] = corrected_coefficients(load_reference())
+        return _corrected_cache["make"]
+    raise ValueError(f"unknown coefficient set {name!r}; expected one of {COEFFICIENT_SETS}")
+
+
+def lambda_c_point(delta, ca, omega_in_f4=True, coeffs="paper"):
+    """The reduced model's ``(lambda_c, kind)`` at excess area ``delta`` and capillary ``ca``.
+
+    ``ca`` may be ``0.0`` or ``inf`` (the limits); ``coeffs`` names the coefficient set
+    (:data:`COEFFICIENT_SETS`).
+    """
+    from reduced.stability import lambda_c_ca
+
+    r = lambda_c_ca(float(delta), float(ca), coeffs=_coeffs(coeffs),
+                    omega_in_f4=bool(omega_in_f4))
+    return float(r.lambda_c), r.kind
+
+
+#: the coefficient reference is read only by the corrected set
+lambda_c_point.sweep_data = lambda inputs: ((REFERENCE_FILE,) if inputs.get("coeffs") == "corrected"
+                                            else ())
+
+
+def phase_border(delta, ca):
+    """The TT border of the phase diagram at one Ca: ``{"ca", "lambda_c", "kind"}``.
+
+    As in :func:`reduced.figures.phase_diagram`: λ_c by continuation at κ̄ = ε/Ca, or
+    ``lambda_c = None`` and ``kind = "none (...)"`` when there is no TT branch to continue.
+    """
+    from reduced.stability import lambda_c_at_kappa
+
+    try:
+        lc = lambda_c_at_kappa(delta, math.sqrt(delta) / ca)
+        border, kind = lc.lambda_c, lc.kind
+    except RuntimeError as exc:  # no TT branch to continue: classify every point
+        border, kind = -math.inf, f"none ({exc})"
+    return {"ca": float(ca), "lambda_c": border if math.isfinite(border) else None,
+            "kind": kind}
+
+
+def phase_point(delta, ca, lam, t_transient=300.0, t_window=150.0):
+    """The motion (:func:`reduced.dynamics.classify`) at one (Ca, λ) above the TT border."""
+    from reduced.coefficients import CoefficientSet
+    from reduced.dynamics import classify
+    from reduced.model import ReducedModel
+
+    m = ReducedModel(delta, coeffs=CoefficientSet.paper(float(lam)), ca=float(ca))
+    return classify(m, t_transient=t_transient, t_window=t_window)["kind"]
 
 
 def reduced_tt_angle(delta, lam, ca) -> dict:
@@ -34,6 +105,7 @@ def reduced_tt_angle(delta, lam, ca) -> dict:
             "reduced": float(tt_angle(fp.c)) if fp.converged else None,
             "z0": float(fp.z0) if fp.converged else None,
             "lot": None if math.isnan(lot) else float(lot)}
+
 
 def reduced_branch_scan(delta, kappa_bar, lams) -> dict:
     """The reduced model's counterpart of :func:`full_branch_scan`: its TT fixed point followed
@@ -60,5 +132,3 @@ def reduced_branch_scan(delta, kappa_bar, lams) -> dict:
                      "re_over_kappa_bar": float(ev[0].real) / kb})
     return {"delta": delta, "kappa_bar": kb, "rows": rows}
 
-
-reduced_tt_angle.sweep_deps = reduced_branch_scan.sweep_deps = _REDUCED_DEPS

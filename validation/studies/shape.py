@@ -26,6 +26,7 @@ __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
 #: a TT shape accepted as resolved by the radial graph of that degree
 TAIL_TOL = 1e-4
 
+
 class UnresolvedShapeError(ValueError):
     """The TT shape is not resolved by the requested degree (or Δ is beyond the radial graph)."""
 
@@ -37,6 +38,7 @@ def shape_tail(surface) -> float:
     n = degree_norms(np.real(surface.coeffs))[1:]
     total = float(np.sqrt(np.sum(n**2)))
     return float(np.sqrt(np.sum(n[-2:] ** 2)) / total) if total > 0 else 0.0
+
 
 def f2_inclination(surface) -> float:
     """Inclination (radians) of the long axis of the degree-2 part of f in the shear plane.
@@ -51,6 +53,7 @@ def f2_inclination(surface) -> float:
     dxy = np.sum(g.weights * f * (x[:, 0] ** 2 - x[:, 1] ** 2))
     return 0.5 * float(np.arctan2(2.0 * axy, dxy))
 
+
 def check_resolved(surface, degree, what="the TT shape") -> float:
     """The shape's :func:`shape_tail`; :class:`UnresolvedShapeError` above :data:`TAIL_TOL`."""
     tail = shape_tail(surface)
@@ -60,6 +63,7 @@ def check_resolved(surface, degree, what="the TT shape") -> float:
             f"degrees hold {tail:.1e} of the deformation's L2 norm (> {TAIL_TOL:.0e}); raise "
             f"the degree (--degree)")
     return tail
+
 
 def check_delta(delta) -> float:
     """``delta`` as a float, if the full solver's radial graph can take it.
@@ -81,6 +85,7 @@ def check_delta(delta) -> float:
             f"excess area {delta:g} > {MAX_EXCESS_AREA:g}: beyond what the full solver's radial "
             f"graph can represent (bim.steady.MAX_EXCESS_AREA)")
     return delta
+
 
 def preflight(delta, ca, degree, lam=1.0) -> float:
     """The guard of ``full-lambda-c``: Δ within the radial graph's range and the TT shape at
