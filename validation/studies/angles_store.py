@@ -208,7 +208,7 @@ def complete_angles(old, sweeper, settings=None) -> dict:
     """
     from validation.engine.store import code_version
     from validation.engine.sweep import DEFAULT_DEPS
-    from validation.studies.full import full_branch_scan
+    from validation.studies.full_points import full_branch_scan
 
     st = _study_settings(settings)
     t0 = time.perf_counter()
