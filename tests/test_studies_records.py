@@ -134,3 +134,47 @@ def test_speed_reference_differences():
     d = largest_differences({"a": np.array([1.0, -2.5]), "b": np.array([4.0])}, ref)
     assert d == {"a": 0.25, "b": 0.0}
     assert math.isclose(largest_differences(ref, ref)["a"], 0.0)
+
+
+class _Sweeper:
+    """Answers the branch scans with one row and counts them; has the sweeper's ``stats``."""
+
+    def __init__(self):
+        self.calls, self.stats = [], {"tasks": 0}
+
+    def map(self, fn, inputs, desc=""):
+        self.calls += list(inputs)
+        self.stats["tasks"] += len(inputs)
+        return [dict(kw, rows=[{"lam": kw["lams"][0], "inclination": 0.6,
+                                "f2_inclination": 0.61, "tail": 1e-6, "residual": 1e-12}],
+                     crossings=[], ended=None, seconds=5.0) for kw in inputs]
+
+
+def test_complete_angles_computes_the_listed_curves_and_records_their_version():
+    import numpy as np
+
+    from validation.engine.sweep import Task
+    from validation.studies.angles_store import complete_angles
+    from validation.studies.full_points import full_branch_scan
+    from validation.tasks import lambda_c_point
+
+    st = {"angle_deltas": (0.01,), "angle_lams": (1.0,), "angle_cas": (10.0,),
+          "angle_degree": 8, "curve_deltas": (0.05,), "curve_cas": (10.0,), "curve_n": 2,
+          "curve_degree": 12}
+    grid = [float(x) for x in np.linspace(0.0, 0.9 * lambda_c_point(0.05, 10.0)[0], 2)]
+    scan = {"delta": 0.05, "kappa_bar": math.sqrt(0.05) / 10.0, "degree": 12, "lams": grid,
+            "classes": []}
+    conv = {"delta": 0.01, "lam": 1.0, "ca": 10.0, "full": 0.75, "full_f2": 0.75,
+            "tail": 1e-8, "residual": 1e-12}
+    old = {"angles": {"degree": 8, "convergence": [{"rows": [conv]}], "curves": []},
+           "not_computed": [scan], "wall_seconds": 100.0, "code_versions": ["v0"],
+           "note": "n"}
+    sw = _Sweeper()
+    out = complete_angles(old, sw, settings=st)
+    assert sw.calls == [scan] and out["not_computed"] == []
+    assert out["wall_seconds"] == 105.0
+    assert out["code_versions"] == sorted({"v0", Task(full_branch_scan, scan).code_version()})
+    assert out["completed"]["curves"] == [{k: scan[k] for k in ("delta", "kappa_bar",
+                                                                 "degree")}]
+    assert [r["full"] for r in out["angles"]["curves"]] == [0.6, None]
+    assert out["angles"]["convergence"][0]["rows"][0]["full"] == 0.75

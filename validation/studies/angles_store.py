@@ -114,12 +114,14 @@ class FromData(StoredOnly):
     ----------
     computed : list of dict
         The branch scans computed now.
+    computed_inputs : list of dict
+        Their inputs.
     """
 
     def __init__(self, data, sweeper):
         self.found, self.versions, self.missing, self.corrupt = {}, {}, [], []
         self.sweeper = sweeper
-        self.computed = []
+        self.computed, self.computed_inputs = [], []
         an = data["angles"]
         for c in an["convergence"]:
             for r in c["rows"]:
@@ -153,6 +155,7 @@ class FromData(StoredOnly):
                           strict=True):
             out[i] = res
             self.computed.append(res)
+            self.computed_inputs.append(inputs[i])
         return out
 
 
@@ -206,8 +209,7 @@ def complete_angles(old, sweeper, settings=None) -> dict:
         seconds added to ``wall_seconds``, their code version added to ``code_versions`` and a
         ``completed`` record (curves, wall seconds, the sweep's statistics).
     """
-    from validation.engine.store import code_version
-    from validation.engine.sweep import DEFAULT_DEPS
+    from validation.engine.sweep import Task
     from validation.studies.full_points import full_branch_scan
 
     st = _study_settings(settings)
@@ -215,8 +217,9 @@ def complete_angles(old, sweeper, settings=None) -> dict:
     sw = FromData(old, sweeper)
     an = _angle_study(sw, st)
     stats = dict(sweeper.stats)
-    deps = getattr(full_branch_scan, "sweep_deps", DEFAULT_DEPS)
-    version = code_version(deps(None) if callable(deps) else deps)  # of the curves run now
+    # the code version of the curves run now (the first one's: they share their sources)
+    version = Task(full_branch_scan,
+                   sw.computed_inputs[0] if sw.computed_inputs else {}).code_version()
     return dict(old, angles=an, not_computed=[],
                 wall_seconds=old["wall_seconds"] + sum(r.get("seconds", 0.0)
                                                        for r in sw.computed),
