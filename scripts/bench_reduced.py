@@ -1,6 +1,6 @@
 """Benchmark of the reduced model: RHS cost, Tables 1-2, the Δ = 0.43 phase diagram
-(validation.benchmarks.reduced_speed). Writes under ``--out`` only (nothing in data/);
-a few minutes.
+(validation.benchmarks.reduced_speed). Writes under ``--out`` only (nothing in data/, so
+no stored timing; the run prints its own).
 
 Usage: python scripts/bench_reduced.py [--skip-phase] [--n 40] [--out out/]
 Prints a small table (stdout); progress bars go to stderr.

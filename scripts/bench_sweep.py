@@ -1,6 +1,6 @@
 """Speed-up of the sweep layer on this machine, its overheads, and a projection to 64 cores
-(validation.benchmarks.sweep_speed.sweep_benchmark). Stores nothing in data/; a few minutes
-(``--quick``: under one).
+(validation.benchmarks.sweep_speed.sweep_benchmark). Stores nothing in data/ (no stored
+timing; the output has each study's serial and parallel seconds).
 
     python scripts/bench_sweep.py [--quick] [--json PATH]
 """

@@ -1,6 +1,6 @@
 """Speed of the full solver in plain processes, with and without OPENBLAS_NUM_THREADS=1
-(validation.benchmarks.threads). Prints; nothing in data/ (numbers in docs/bim.md,
-"Threads"); about a minute.
+(validation.benchmarks.threads). Prints; nothing in data/ (no stored timing; numbers in
+docs/bim.md, "Threads").
 
 Usage: ``python scripts/bench_threads.py [--degrees 12 16 24] [--load] [--json]``.
 """

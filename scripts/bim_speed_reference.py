@@ -5,7 +5,7 @@
     python scripts/bim_speed_reference.py [path]          # compare the current code with it
 
 The comparison prints the largest relative difference (max |Δ| / max |ref|) per case and
-field, and fails above SPEED_TOL. About 10 s.
+field, and fails above SPEED_TOL. No stored timing (the run prints each solve's seconds).
 """
 
 import argparse
