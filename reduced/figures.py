@@ -14,6 +14,7 @@ from .dynamics import classify
 from .lot import big_lambda, lot_lambda_c, lot_tt_angle
 from .model import ReducedModel
 from .stability import lambda_c_at_kappa, tt_angle, tt_state
+from .units import eps_from_delta, kappa_bar_from_ca
 
 __all__ = ["phase_diagram", "plot_phase_diagram", "plot_lambda_c", "tt_angle_curves",
            "plot_tt_angle"]
@@ -54,7 +55,7 @@ def phase_diagram(delta=0.43, ca_values=None, lam_values=None, coeffs=None, prog
     from .coefficients import CoefficientSet
 
     delta = check_delta(delta)
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     if ca_values is None:
         ca_values = np.geomspace(ca_range[0], ca_range[1], int(n_ca))
     if lam_values is None:
@@ -68,7 +69,7 @@ def phase_diagram(delta=0.43, ca_values=None, lam_values=None, coeffs=None, prog
     bar = tqdm(total=kinds.size, disable=not progress, desc=f"phase diagram delta={delta}")
     for j, ca in enumerate(ca_values):
         try:
-            lc = lambda_c_at_kappa(delta, eps / ca, coeffs=coeffs)
+            lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), coeffs=coeffs)
             border, kind = lc.lambda_c, lc.kind
         except RuntimeError as exc:  # no TT branch to continue: classify every point
             border, kind = -math.inf, f"none ({exc})"
@@ -153,12 +154,13 @@ def tt_angle_curves(deltas=(0.15, 0.24, 0.42), ca=100.0, n=30, coeffs=None,
     out = {"ca": float(ca), "curves": []}
     for delta in tqdm(deltas, disable=not progress, desc="TT angle"):
         eps = math.sqrt(check_delta(delta))
-        lc = lambda_c_at_kappa(delta, eps / ca, coeffs=coeffs).lambda_c
+        lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), coeffs=coeffs).lambda_c
         lams = np.linspace(0.0, lc, n + 1)[:-1]
         guess = None
         rows = []
         for lam in lams:
-            fp = tt_state(delta, float(lam), eps / ca, coeffs=coeffs, guess=guess)
+            fp = tt_state(delta, float(lam), kappa_bar_from_ca(ca, eps), coeffs=coeffs,
+                          guess=guess)
             if not fp.converged:
                 break
             guess = fp.c

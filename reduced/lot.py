@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+from .units import eps_from_delta
+
 __all__ = [
     "LOT_SLOPE",
     "LOT_OFFSET",
@@ -34,7 +36,7 @@ def _eps(delta) -> float:
     delta = float(delta)
     if not math.isfinite(delta) or delta <= 0.0 or delta >= 4.0 * math.pi:
         raise ValueError(f"excess area delta must be finite with 0 < delta < 4*pi, got {delta}")
-    return math.sqrt(delta)
+    return eps_from_delta(delta)
 
 
 def big_lambda(lam, delta) -> float:

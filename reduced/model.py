@@ -24,6 +24,8 @@ from .basis import N2, N4, eval_f2, eval_f4, eval_y2, eval_y4, f2_matrix, sphere
 from .coefficients import CoefficientSet
 from .flows import decompose, simple_shear
 from .projections import node_data
+from .units import ca_from_kappa_bar, eps_from_delta
+from .units import kappa_bar_from_ca as _kappa_bar_from_ca
 
 __all__ = ["ReducedModel", "check_delta", "check_lam", "kappa_bar_from_ca", "FOUR_PI"]
 
@@ -39,7 +41,7 @@ def kappa_bar_from_ca(ca, eps) -> float:
     ca = float(ca)
     if math.isnan(ca) or ca <= 0.0:
         raise ValueError(f"capillary number Ca must be > 0 (or inf), got {ca}")
-    return 0.0 if math.isinf(ca) else eps / ca
+    return _kappa_bar_from_ca(ca, eps)
 
 
 class ReducedModel:
@@ -73,7 +75,7 @@ class ReducedModel:
     def __init__(self, delta, lam=None, ca=None, kappa_bar=None, coeffs=None, flow=None,
                  omega_in_f4=True, leading_order=False, area_f4=False):
         self.delta = check_delta(delta)
-        self.eps = math.sqrt(self.delta)
+        self.eps = eps_from_delta(self.delta)
         if coeffs is None:
             if lam is None:
                 raise ValueError("give lam or coeffs")
@@ -89,7 +91,7 @@ class ReducedModel:
         if kappa_bar is None:
             kappa_bar = kappa_bar_from_ca(ca, self.eps)
         self.kappa_bar = kappa_bar = check_nonnegative("kappa_bar", kappa_bar)
-        self.ca = math.inf if kappa_bar == 0.0 else self.eps / kappa_bar
+        self.ca = ca_from_kappa_bar(kappa_bar, self.eps)
         self.G = simple_shear() if flow is None else np.asarray(flow, dtype=float)
         self.S, self.Omega = decompose(self.G)
         self.omega_in_f4 = bool(omega_in_f4)

@@ -30,6 +30,7 @@ from .basis import N2, N4
 from .dynamics import integrate, tt_angle
 from .lot import big_lambda, lot_lambda_c
 from .model import ReducedModel
+from .units import eps_from_delta, kappa_bar_from_ca
 
 __all__ = ["FixedPoint", "LambdaC", "tt_fixed_point", "tt_spectrum", "tt_state", "lot_guess",
            "tt_angle", "z_odd_fraction", "lambda_c_at_kappa", "lambda_c_ca", "KAPPA_BAR_CA0",
@@ -189,7 +190,7 @@ def tt_state(delta, lam, kappa_bar, coeffs=None, omega_in_f4=True, flow=None, gu
     """
     coeffs = _coeff_factory(coeffs)
     omega_in_f4 = _options(omega_in_f4, leading_order)
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
 
     def accept(fp):
         if not fp.converged:
@@ -350,7 +351,7 @@ def lambda_c_ca(delta, ca, coeffs=None, omega_in_f4=True, leading_order=False) -
     ca = float(ca)
     if math.isnan(ca) or ca < 0:
         raise ValueError(f"capillary number must be >= 0 or inf, got {ca}")
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     kw = dict(coeffs=coeffs, omega_in_f4=omega_in_f4, leading_order=leading_order)
     if ca == 0.0:
         runs = [lambda_c_at_kappa(delta, kb, **kw) for kb in KAPPA_BAR_CA0]
@@ -369,4 +370,4 @@ def lambda_c_ca(delta, ca, coeffs=None, omega_in_f4=True, leading_order=False) -
         return LambdaC(float(poly[-1]), last.kind, delta, 0.0, last.z0, last.frequency,
                        [(float(k), float(v)) for k, v in zip(kb, lc, strict=True)], last.mode_z_odd,
                        last.tilt)
-    return lambda_c_at_kappa(delta, eps / ca, **kw)
+    return lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), **kw)

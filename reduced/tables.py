@@ -16,6 +16,7 @@ import numpy as np
 
 from .lot import LOT_OFFSET, LOT_SLOPE, lot_lambda_c
 from .stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF, lambda_c_ca
+from .units import eps_from_delta
 
 __all__ = ["TABLE_DELTAS", "LINEAR_DELTA_MAX", "FIT_WINDOWS", "tables", "lambda_c",
            "tables_markdown", "paper_tables", "fit_lambda_c", "fit_small_delta", "SMALL_DELTAS"]
@@ -47,7 +48,7 @@ def fit_lambda_c(deltas, lam_c, delta_max=None, windows=FIT_WINDOWS) -> dict:
     d = np.asarray(deltas, dtype=float)
     y = np.asarray(lam_c, dtype=float)
     sel = np.ones_like(d, dtype=bool) if delta_max is None else d <= delta_max
-    inv = 1.0 / np.sqrt(d)
+    inv = 1.0 / eps_from_delta(d)
     lin = np.polyfit(inv[sel], y[sel], 1)
     win = []
     for a, b in windows:
@@ -81,7 +82,7 @@ def fit_small_delta(deltas, lam_c) -> dict:
     """Asymptotic coefficients from small Δ: λ_c = s/ε + o + c1 ε + c2 ε² (and the 3-term fit)."""
     d = np.asarray(deltas, dtype=float)
     y = np.asarray(lam_c, dtype=float)
-    e = np.sqrt(d)
+    e = eps_from_delta(d)
     A4 = np.stack([1 / e, np.ones_like(e), e, e * e], axis=1)
     p4, *_ = np.linalg.lstsq(A4, y, rcond=None)
     p3, *_ = np.linalg.lstsq(A4[:, :3], y, rcond=None)

@@ -21,11 +21,11 @@ Motion above the border: the tasks of :mod:`validation.studies.motion` at the po
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
+from reduced.units import ca_from_kappa_bar, eps_from_delta, kappa_bar_from_ca, kappa_from_ca
 from validation.studies.full import pyplot
 from validation.studies.full_points import full_lambda_c_kappa
 from validation.studies.motion import check_point, full_evolution_point, reduced_start
@@ -89,9 +89,9 @@ def block_check(delta, ca, lam, degree=8, lam_start=4.0, n_steps=6) -> dict:
     lams = float(lam_start) * (lam / float(lam_start)) ** (np.arange(1, int(n_steps) + 1)
                                                           / int(n_steps))
     try:
-        tt = bim.tank_treading(delta, float(lam_start), 1.0 / ca, int(degree))
+        tt = bim.tank_treading(delta, float(lam_start), kappa_from_ca(ca), int(degree))
         for lm in lams:
-            tt = bim.tank_treading(delta, float(lm), 1.0 / ca, int(degree),
+            tt = bim.tank_treading(delta, float(lm), kappa_from_ca(ca), int(degree),
                                    guess=tt.surface.coeffs)
     except (RuntimeError, ValueError) as exc:
         return {"delta": delta, "ca": ca, "lam": lam, "degree": int(degree),
@@ -122,10 +122,11 @@ def border_inputs(settings=None) -> list:
     :func:`validation.studies.full_points.full_lambda_c_kappa` tasks: every Ca at ``degree``,
     then every Ca at ``check_degree``."""
     st = dict(FIG1_STUDY if settings is None else settings)
-    delta, eps = float(st["delta"]), math.sqrt(float(st["delta"]))
+    delta = float(st["delta"])
+    eps = eps_from_delta(delta)
     degrees = [int(st["degree"])] + ([int(st["check_degree"])]
                                      if int(st["check_degree"]) != int(st["degree"]) else [])
-    return [{"delta": delta, "kappa_bar": eps / float(ca), "degree": p,
+    return [{"delta": delta, "kappa_bar": kappa_bar_from_ca(ca, eps), "degree": p,
              "lam_start": float(st["lam_start"]), "classes": [int(c) for c in st["classes"]],
              "rtol": float(st["rtol"]), "check": False, "record_failure": True}
             for p in degrees for ca in st["cas"]]
@@ -147,7 +148,8 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
 
     st = dict(FIG1_STUDY if settings is None else settings)
     t0 = time.perf_counter()
-    delta, eps = float(st["delta"]), math.sqrt(float(st["delta"]))
+    delta = float(st["delta"])
+    eps = eps_from_delta(delta)
     cas = [float(c) for c in st["cas"]]
     degrees = [int(st["degree"])] + ([int(st["check_degree"])]
                                      if int(st["check_degree"]) != int(st["degree"]) else [])
@@ -157,7 +159,7 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
            if lambda_c_results is None else list(lambda_c_results))
     if len(res) != len(inputs):
         raise ValueError(f"{len(res)} lambda_c results given for {len(inputs)} tasks")
-    by = {(r["degree"], round(eps / r["kappa_bar"], 12)): r for r in res}
+    by = {(r["degree"], round(ca_from_kappa_bar(r["kappa_bar"], eps), 12)): r for r in res}
     rcas = sorted(set(cas) | {float(c) for c in st["reduced_cas"]})
     red = _map(sweeper, phase_border, [{"delta": delta, "ca": c} for c in rcas],
                f"reduced border delta={delta:g}")
@@ -171,7 +173,8 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
                 f.get("lambda_c") is not None and g.get("lambda_c") is not None else None)
         gap = (f["lambda_c"] - r["lambda_c"] if f.get("lambda_c") is not None and
                r["lambda_c"] is not None else None)
-        rows.append({"ca": ca, "kappa_bar": eps / ca, "full": f, "check": g, "reduced": r,
+        rows.append({"ca": ca, "kappa_bar": kappa_bar_from_ca(ca, eps), "full": f, "check": g,
+                     "reduced": r,
                      "degree_error": derr, "full_minus_reduced": gap,
                      "resolved": (f.get("tail") is not None and f["tail"] <= TAIL_TOL)})
     checks = []

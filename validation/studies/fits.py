@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from reduced.units import eps_from_delta
+
 __all__ = ["KAPPA_BAR_CA0", "limit_kappa_bars", "extrapolate_limit", "closed_form_slopes",
            "fit_inverse_eps", "fit_fixed_slope", "scan_crossing", "lambda_cinf_from_scans",
            "combine_errors"]
@@ -98,7 +100,7 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
     y = np.asarray(values, dtype=float)
     if d.size < 3:
         raise ValueError("the fit s/eps + o + c*eps needs at least three excess areas")
-    e = np.sqrt(d)
+    e = eps_from_delta(d)
     A = np.stack([1.0 / e, np.ones_like(e), e], axis=1)
     s = np.ones_like(y) if errors is None else np.maximum(np.asarray(errors, float), 1e-300)
     Aw, yw = A / s[:, None], y / s
@@ -139,7 +141,7 @@ def fit_fixed_slope(deltas, values, slope, errors=None):
     error, the change of o when a c2·ε² term is added (the truncation of the fit itself;
     needs three points, else 0).
     """
-    e = np.sqrt(np.asarray(deltas, float))
+    e = eps_from_delta(np.asarray(deltas, float))
     y = np.asarray(values, float) - slope / e
     if e.size < 2:
         raise ValueError("the fit o + c*eps needs at least two excess areas")

@@ -31,6 +31,7 @@ import time
 
 import numpy as np
 
+from reduced.units import eps_from_delta, kappa_bar_from_ca
 from validation.studies.fits import (
     closed_form_slopes,
     combine_errors,
@@ -68,7 +69,7 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
     ca = float(ca)
     red = reduced_lambda_c(delta, ca)
     start = max(1.0, 0.5 * red["lambda_c"]) if lam_start is None else float(lam_start)
-    kbs = limit_kappa_bars(ca) or [math.sqrt(delta) / ca]
+    kbs = limit_kappa_bars(ca) or [kappa_bar_from_ca(ca, eps_from_delta(delta))]
     inputs = [{"delta": delta, "kappa_bar": float(k), "degree": int(degree), "lam_start": start,
                "classes": classes, "rtol": rtol, "check": False} for k in kbs]
     pts = _map(sweeper, full_lambda_c_kappa, inputs, f"full lambda_c delta={delta:g}")
@@ -270,7 +271,8 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
             lc = lambda_c_point(float(d), float(ca))[0]
             grid = [float(x) for x in np.linspace(0.0, 0.9 * lc, int(curve_n))]
             curve_in += [{"delta": float(d), "lam": lam, "ca": float(ca)} for lam in grid]
-            scans_in.append({"delta": float(d), "kappa_bar": math.sqrt(d) / float(ca),
+            scans_in.append({"delta": float(d),
+                             "kappa_bar": kappa_bar_from_ca(ca, eps_from_delta(d)),
                              "degree": cdeg, "lams": grid, "classes": []})
     allin = conv_in + curve_in
     full = _map(sweeper, full_tt_angle, [dict(kw, degree=int(degree), check=False)
@@ -286,7 +288,7 @@ def angle_study(sweeper=None, deltas=QUICK_STUDY["angle_deltas"],
     red = _map(sweeper, reduced_tt_angle, allin, "reduced TT angle")
     rows = []
     for kw, f, r in zip(allin, full, red, strict=True):
-        eps = math.sqrt(kw["delta"])
+        eps = eps_from_delta(kw["delta"])
         lim = (23 * kw["lam"] + 32) / (16 * math.sqrt(30 * math.pi))
         none = r["reduced"] is None or f["inclination"] is None
         rows.append(dict(kw, full=f["inclination"], full_f2=f["f2_inclination"],

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from reduced.units import eps_from_delta, kappa_from_ca, kappa_from_kappa_bar
 from validation.studies.shape import check_delta, check_resolved, f2_inclination, shape_tail
 
 __all__ = ["BRANCH_SCAN_MIN_STEP", "BRANCH_SCAN_SHORT_STEP", "full_tt_angle",
@@ -35,7 +36,7 @@ def _kappa(ca):
     ca = float(ca)
     if not ca > 0 or math.isinf(ca):
         raise ValueError(f"a finite capillary number > 0 is needed here, got {ca!r}")
-    return 1.0 / ca
+    return kappa_from_ca(ca)
 
 
 def full_tt_angle(delta, lam, ca, degree=8, check=True) -> dict:
@@ -97,7 +98,7 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
     import bim
 
     delta = check_delta(delta)
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     t0 = time.perf_counter()
     inputs = {"delta": delta, "kappa_bar": float(kappa_bar), "degree": int(degree),
               "lam_start": float(lam_start),
@@ -106,7 +107,7 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
     if coarse_degree is not None:  # only then in the inputs: the stored keys stay as they were
         inputs["coarse_degree"] = extra["coarse_degree"] = int(coarse_degree)
     try:
-        cr = bim.critical_lambda(delta, float(kappa_bar) / eps, int(degree),
+        cr = bim.critical_lambda(delta, kappa_from_kappa_bar(kappa_bar, eps), int(degree),
                                  lam_start=float(lam_start), classes=inputs["classes"],
                                  rtol=float(rtol), **extra)
         surf = cr.state.surface
@@ -153,7 +154,7 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     from bim.steady import BRANCH_JUMP
 
     delta = check_delta(delta)
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     kb = float(kappa_bar)
     if not kb > 0:
         raise ValueError(f"kappa_bar must be > 0, got {kappa_bar!r}")
@@ -161,7 +162,7 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     if len(lams) < 2 or any(b <= a for a, b in zip(lams, lams[1:], strict=False)):
         raise ValueError("lams must be at least two ascending values")
     t0 = time.perf_counter()
-    kappa, p = kb / eps, int(degree)
+    kappa, p = kappa_from_kappa_bar(kb, eps), int(degree)
     cls = None if classes is None else [int(c) for c in classes]
     rows, states, ended = [], [], None
     todo = list(lams)

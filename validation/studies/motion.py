@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from reduced.units import kappa_from_ca
 from validation.studies.shape import shape_tail
 
 __all__ = ["ANGLE_STEADY_TOL", "inplane_max_direction", "classify_motion", "check_point",
@@ -269,7 +270,8 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
     t_out = np.linspace(dt_out, t_end, n)[:-1]
     status, error = "ok", None
     try:
-        traj = bim.evolve(surf, lam, 1.0 / ca, bim.SHEAR, t_end, rtol=float(rtol), t_out=t_out)
+        traj = bim.evolve(surf, lam, kappa_from_ca(ca), bim.SHEAR, t_end, rtol=float(rtol),
+                          t_out=t_out)
     except bim.EvolutionError as exc:
         status, error, traj = "EvolutionError", str(exc), exc.trajectory
     times = np.asarray(traj.times, dtype=float)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from reduced.units import eps_from_delta, kappa_bar_from_ca
 from validation.bridge.reference import REFERENCE_FILE
 
 __all__ = ["COEFFICIENT_SETS", "lambda_c_point", "phase_border", "phase_point",
@@ -68,7 +69,7 @@ def phase_border(delta, ca):
     from reduced.stability import lambda_c_at_kappa
 
     try:
-        lc = lambda_c_at_kappa(delta, math.sqrt(delta) / ca)
+        lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps_from_delta(delta)))
         border, kind = lc.lambda_c, lc.kind
     except RuntimeError as exc:  # no TT branch to continue: classify every point
         border, kind = -math.inf, f"none ({exc})"
@@ -99,7 +100,7 @@ def reduced_tt_angle(delta, lam, ca) -> dict:
     from reduced.stability import tt_angle, tt_state
 
     delta, lam, ca = float(delta), float(lam), float(ca)
-    fp = tt_state(delta, lam, math.sqrt(delta) / ca, require_stable=False)
+    fp = tt_state(delta, lam, kappa_bar_from_ca(ca, eps_from_delta(delta)), require_stable=False)
     lot = lot_tt_angle(lam, delta)
     return {"delta": delta, "lam": lam, "ca": ca,
             "reduced": float(tt_angle(fp.c)) if fp.converged else None,

@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from reduced.units import kappa_from_ca
+
 __all__ = ["TAIL_TOL", "UnresolvedShapeError", "shape_tail", "f2_inclination",
            "check_resolved", "check_delta", "preflight"]
 
@@ -101,7 +103,7 @@ def preflight(delta, ca, degree, lam=1.0) -> float:
 
     delta = check_delta(delta)
     ca = float(ca)
-    kappa = 1.0 if ca == 0 or math.isinf(ca) else 1.0 / ca
+    kappa = 1.0 if ca == 0 or math.isinf(ca) else kappa_from_ca(ca)  # κ = 1 for the limits
     try:
         tt = bim.tank_treading(delta, float(lam), kappa, int(degree))
     except bim.NoSteadyState as exc:

@@ -43,6 +43,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import null_space
 
+from reduced.units import eps_from_delta
+
 __all__ = [
     "PIECES",
     "CONSTRAINTS",
@@ -165,7 +167,7 @@ def full_pieces(c, delta, lam, hydro_degree=4, which=("G", "Z", "K")):
     p = int(hydro_degree)
     if p < 4:
         raise ValueError(f"hydro_degree must be >= 4 (the shape has degree 4), got {p}")
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     x4, area, grad = full_geometry(c, eps)
     out = {"area": area, "grad_area": grad}
     if not which:
@@ -203,7 +205,7 @@ def reduced_pieces(c, delta, coeffs, omega_in_f4=True):
     from reduced.projections import project_terms
 
     c = np.asarray(c, dtype=float)
-    eps = math.sqrt(delta)
+    eps = eps_from_delta(delta)
     S, Om = decompose(simple_shear())
     A = f2_matrix(c[:N2])
     M = S @ A
@@ -292,7 +294,7 @@ class Hybrid:
         from reduced.coefficients import CoefficientSet
 
         self.coeffs = CoefficientSet.paper(self.lam)
-        self.eps = math.sqrt(self.delta)
+        self.eps = eps_from_delta(self.delta)
 
     @property
     def label(self):
