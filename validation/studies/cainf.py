@@ -40,7 +40,8 @@ def cainf_grid(deltas, degrees, kappa_bars, kappa_error_deltas):
 
 
 def reduced_lambda_cinf(deltas) -> dict:
-    """``{str(Δ): the reduced model's λ_c∞}`` (:func:`validation.tasks.lambda_c_point`)."""
+    """``{str(Δ): the reduced model's λ_c∞}``
+    (:func:`validation.studies.reduced_points.lambda_c_point`)."""
     from validation.studies.reduced_points import lambda_c_point
 
     return {str(d): lambda_c_point(d, float("inf"))[0] for d in deltas}

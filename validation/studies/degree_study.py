@@ -59,8 +59,8 @@ def resolution_row(case, delta, degrees, log=None) -> dict:
         ``resolved_degree`` (None when no degree resolved the shape).
     """
     import bim
-    from validation.studies.shape import TAIL_TOL, shape_tail
     from validation.studies.reduced_points import lambda_c_point
+    from validation.studies.shape import TAIL_TOL, shape_tail
 
     eps = math.sqrt(delta)
     kb = CASES[case] if CASES[case] is not None else eps / 10.0
