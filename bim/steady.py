@@ -127,7 +127,7 @@ class TankTreading:
     inclination : radians, long axis from x towards y in the shear plane
         (:func:`bim.diagnostics.inclination`)
     tension_mean : Z̄ of the steady state
-    residual : rms(∂t f) / rms(|v|), the relative size of ∂t f at the returned shape
+    residual : ``rms(∂t f) / rms(|v|)``, the relative size of ∂t f at the returned shape
     tangent_residual : the same for the projected residual Newton solves (see module)
     history : relative projected residual per Newton iteration, all levels in order
     levels : degrees of the Newton levels; iterations : Newton iterations in all

@@ -57,8 +57,11 @@ def _write_reference():
     import pkgutil
     from pathlib import Path
 
+    import shutil
+
     out = Path(__file__).parent / "reference"
-    out.mkdir(exist_ok=True)
+    shutil.rmtree(out, ignore_errors=True)  # pages of names no longer exported go too
+    out.mkdir()
     titles = {"bim": "bim: the full boundary-integral solver",
               "reduced": "reduced: the paper's reduced model",
               "validation": "validation: the bridge, the studies, the sweep engine"}

@@ -124,7 +124,7 @@ def z_odd_fraction(v) -> float:
 class LambdaC:
     """Result of :func:`lambda_c_at_kappa` / :func:`lambda_c_ca`.
 
-    ``kind``: "fold", "hopf" or "pitchfork"; ``frequency``: |Im| of the critical eigenvalue;
+    ``kind``: "fold", "hopf" or "pitchfork"; ``frequency``: ``|Im σ|`` of the critical eigenvalue;
     ``mode_z_odd``: z-odd fraction of the critical eigenvector (0: in-plane mode, 1: out of the
     shear plane); ``tilt``: z-odd fraction of the TT state itself (0: branch in the shear plane).
     """

@@ -104,7 +104,7 @@ def lambda_c(delta, ca, coeffs=None, omega_in_f4=True) -> dict:
     dict
         ``lambda_c``, ``kind`` ("fold", "hopf" or "pitchfork"), ``delta``, ``ca``,
         ``kappa_bar`` (the κ̄ used; for Ca = inf the extrapolation points), ``lot``, ``z0``,
-        ``frequency`` (|Im| of the critical eigenvalue), ``omega_in_f4``, ``mode_z_odd``
+        ``frequency`` (``|Im σ|`` of the critical eigenvalue), ``omega_in_f4``, ``mode_z_odd``
         (fraction of the critical eigenvector odd under z -> −z: 0 = in the shear plane) and
         ``tilt`` (the same for the TT state: 0 = branch in the shear plane).
     """
