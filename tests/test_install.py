@@ -1,5 +1,5 @@
 """``pip install .`` (not editable) gives a working command line from any folder: the data files
-(printed tables, stored coefficient reference) ship as package data."""
+(printed tables, stored coefficient reference, stored full-study summary) ship as package data.
 
 import json
 import os
@@ -18,7 +18,8 @@ def test_installed_package_runs_tables_from_another_folder(tmp_path):
                         "--no-build-isolation", "--target", str(target), ROOT],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    for name in ("reduced/data/paper_tables.json", "validation/data/coefficients_reference.json"):
+    for name in ("reduced/data/paper_tables.json", "validation/data/coefficients_reference.json",
+                 "validation/data/full_summary.json"):
         assert (target / name).exists(), name
     work = tmp_path / "elsewhere"
     work.mkdir()
@@ -34,3 +35,25 @@ def test_installed_package_runs_tables_from_another_folder(tmp_path):
     d = json.loads(r.stdout)
     assert d["lambda_c0"]["paper"]["Present"]["slope"] == 3.89  # read from the package data
     assert "corrected" in d["lambda_c0"]
+    # the stored verdict the report quotes comes from the package data, not from data/
+    r = subprocess.run([sys.executable, "-c", _STORED_VERDICT], capture_output=True, text=True,
+                       env=env, cwd=work, timeout=300)
+    assert r.returncode == 0, r.stderr
+    with open(os.path.join(ROOT, "data", "full_summary.json")) as fh:
+        verdict = json.load(fh)["verdict"]
+    shown = json.loads(r.stdout)
+    assert shown["file"].startswith(str(target))
+    for key in ("lambda_c0", "lambda_cinf"):
+        assert f"- stored: {verdict[key]}" in shown["short"]
+
+
+#: run from another folder against the installed package: where the stored summary is read from
+#: and what the short study's report says with it
+_STORED_VERDICT = """
+import json
+from validation.studies import summary
+from validation.studies.full import short_study_markdown
+res = {"angles": {"degree": 6, "convergence": []}, "settings": {"lc_degree": 6}, "lambda_c": []}
+print(json.dumps({"file": str(summary.STORED_SUMMARY),
+                  "short": short_study_markdown(res, summary.load_stored_summary())}))
+"""

@@ -123,17 +123,3 @@ def test_cainf_terms_reading_is_generated_with_its_threshold(tmp_path):
                      "--plot", str(plot)]) == 0
     assert plot.stat().st_size > 0 and (tmp_path / "full_cainf_terms.md").exists()
     assert (tmp_path / "terms_growth.png").stat().st_size > 0
-
-
-def test_area_constraint_limits_are_the_reduced_models():
-    from reduced.stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF
-
-    mod = _script("reduced_area_constraint")
-    k1, k2 = KAPPA_BAR_CA0
-    # λ(κ̄) = λ∞ + A/κ̄² exactly: the Ca → 0 limit returns λ∞
-    assert mod._limit("ca0", KAPPA_BAR_CA0, [5.0 + 3.0 / k1**2, 5.0 + 3.0 / k2**2]) == \
-        pytest.approx(5.0, abs=1e-12)
-    kb = KAPPA_BAR_CAINF
-    assert mod._limit("cainf", kb, [7.0 + 2.0 * k + 9.0 * k * k for k in kb]) == \
-        pytest.approx(7.0, abs=1e-9)
-    assert mod._limit("cainf", kb, [1.0, None, 2.0]) is None

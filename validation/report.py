@@ -457,16 +457,11 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         full_study = run_study(out, sweeper)
     elif full == "short":
         from validation.studies.full import short_study, short_study_markdown
+        from validation.studies.summary import load_stored_summary
 
         full_short = short_study(sweeper)
-        stored_path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                   "data", "full_summary.json")
-        stored = None
-        if os.path.exists(stored_path):
-            with open(stored_path) as fh:
-                stored = json.load(fh)
         with open(os.path.join(out, "full_short.md"), "w") as fh:
-            fh.write(short_study_markdown(full_short, stored))
+            fh.write(short_study_markdown(full_short, load_stored_summary()))
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
                 "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
     md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,

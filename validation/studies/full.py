@@ -546,8 +546,9 @@ def short_study(sweeper=None, settings=None) -> dict:
 
 
 def short_study_markdown(result, stored=None) -> str:
-    """The short study as Markdown; ``stored`` (data/full_summary.json, optional) is quoted
-    beside it, labelled as stored with the command that remakes it."""
+    """The short study as Markdown; ``stored`` (the stored summary,
+    :func:`validation.studies.summary.load_stored_summary`; None when absent, which is said) is
+    quoted beside it, labelled as stored with the command that remakes it."""
     an = result["angles"]
     lines = ["# Full equations in this run (short study) beside the reduced model", "",
              f"TT inclination at λ = 1, Ca = 10, p = {an['degree']} (full: f2 axes; the theory "
@@ -600,6 +601,10 @@ def short_study_markdown(result, stored=None) -> str:
             v = stored.get("verdict", {}).get(key)
             if v:
                 lines.append(f"- stored: {v}")
+    else:
+        lines += ["", "No stored full study to quote: the package data "
+                      "validation/data/full_summary.json is absent (`python "
+                      "scripts/full_summary.py` makes it from the stored studies in data/)."]
     lines.append("")
     return "\n".join(lines)
 
