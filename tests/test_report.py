@@ -115,6 +115,49 @@ def test_misprint_evidence_follows_the_checks(exact):
     assert "= 1.0e-03 on a non-spherical shape" in md and ">= PV_CHECK_TOL" in md
 
 
+#: lines the opening summary may take: one screen
+SUMMARY_MAX_LINES = 30
+STORED = {"command": "python scripts/full_summary.py",
+          "verdict": {"lambda_c0": "lambda_c0: planted verdict one.",
+                      "lambda_cinf": "lambda_cinf: planted verdict two."}}
+
+
+def _summary_part(md):
+    head, _, rest = md.partition("## Settings")
+    assert rest, "no detail after the summary"
+    return head
+
+
+def test_report_opens_with_a_one_screen_summary_of_its_verdicts(exact):
+    comps, nums = exact
+    md = report.errata_markdown(comps, SETTINGS, nums, _conv(3.0), None, CHECKS,
+                                stored_summary=STORED)
+    head = _summary_part(md)
+    assert md.index("## Summary") < md.index("## Every coefficient")
+    assert len(head.splitlines()) <= SUMMARY_MAX_LINES
+    n = len(LAMS) * 18
+    assert f"{n} of {n} values confirmed, 0 refuted, 0 undetermined" in head
+    assert "26 of 26 recovered, 26 of 26 equal to the printed ones" in head
+    assert "cubic order confirmed" in head
+    assert head.count("(confirmed)") == 3 and "by derivation" in head
+    assert "(stored, not recomputed here" in head and STORED["command"] in head
+    assert all(f"stored: {v}" in head for v in STORED["verdict"].values())
+
+
+def test_summary_follows_refutations_checks_and_a_missing_stored_summary(exact):
+    from validation.studies.summary import SUMMARY_COMMAND
+
+    comps, nums = exact
+    bad = copy.deepcopy(comps)
+    bad[1.0]["coefficients"]["b4"]["verdict"] = "REFUTED"
+    checks = dict(CHECKS, omega_residual={"corrected": 0.4, "printed": 0.5})
+    head = _summary_part(report.errata_markdown(bad, SETTINGS, nums, _conv(2.4), None, checks))
+    assert "1 refuted (b4)" in head and "cubic order NOT confirmed" in head
+    assert "Omega: minus half the curl (x cross Omega = W x) (NOT confirmed)" in head
+    assert "no stored summary in this installation" in head and SUMMARY_COMMAND in head
+    assert "stored:" not in head
+
+
 def test_cited_tests_exist_and_check_what_is_claimed(exact):
     """Every ``tests/...::name`` the report cites is a test function in that file."""
     comps, nums = exact

@@ -34,8 +34,8 @@ from validation.bridge.reference import (
 from validation.engine.output import progress_bar, to_jsonable
 
 __all__ = ["HEADLINE_LAMS", "FLAG_REL_TOL", "CONVERGENCE_ORDER_MIN", "TRUNCATED_ORDER_RANGE",
-           "TABLE_AGREE_REL", "errata_markdown", "run_headline", "misprint_checks",
-           "printed_omega_sampler"]
+           "TABLE_AGREE_REL", "errata_summary", "errata_markdown", "run_headline",
+           "misprint_checks", "printed_omega_sampler"]
 
 #: viscosity contrasts of the headline extraction: 8 values, enough to fit every numerator
 #: (quartics need 6) with 3 degrees of freedom left as a check.
@@ -283,15 +283,112 @@ def _tables_section(tables_result, lams):
     return L
 
 
+def _misprint_verdicts(checks, flag_tol, residual_tol) -> list:
+    """``(where, correction, verdict)`` of each misprint, from the checks of this run."""
+    pv_ok = checks["pv_error"] < PV_CHECK_TOL
+    w1, om, d5 = (checks["worst_rel_diff_lam_ne1"], checks["omega_residual"],
+                  checks["d5_worst_rel_diff"])
+    ie = pv_ok and (w1 is None or w1 <= flag_tol)
+    omega = om["corrected"] <= residual_tol < om["printed"]
+    out = [("Eq. (ie)", "double-layer prefactor 2(1-lambda), not (1-lambda)",
+            "confirmed" if ie else "NOT confirmed"),
+           ("Omega", "minus half the curl (x cross Omega = W x)",
+            "confirmed" if omega else "NOT confirmed")]
+    if d5 is not None:
+        out.append(("Appendix 'd4'", "is the d5 of F4",
+                    "confirmed" if d5 <= flag_tol else "NOT confirmed"))
+    out.append(("Identities after eq. (ke)", "the second Y_{2,6,l}.x is Y_{3,6,l}.x = 6 Y_{6,l}",
+                "by derivation"))
+    return out
+
+
+def errata_summary(comparisons: dict, settings: dict, numerators: dict | None,
+                   convergence: list, tables_result: dict | None, checks: dict | None = None,
+                   stored_summary: dict | None = None) -> list:
+    """The one-screen summary that opens the errata report (Markdown lines): the coefficient
+    verdicts, the numerators, the ε-order, the misprints, the reduced model's Tables 1-2 and the
+    full equations' Tables 1-2 verdicts from the stored summary (labelled as stored, with the
+    command that remakes it; its absence is said)."""
+    from validation.bridge.extraction import FIT_RESIDUAL_TOL
+    from validation.studies.summary import SUMMARY_COMMAND
+
+    flag_tol = settings["flag_tol"]
+    rtol = settings.get("residual_tol", FIT_RESIDUAL_TOL)
+    allv = {(lam, n): v for lam, c in comparisons.items() for n, v in c["coefficients"].items()}
+    count = {k: sum(v["verdict"] == k for v in allv.values())
+             for k in ("confirmed", "REFUTED", "undetermined")}
+    refuted = sorted({n for (_, n), v in allv.items() if v["verdict"] == "REFUTED"})
+    lams = sorted(comparisons)
+    L = ["## Summary", "",
+         f"- **Coefficients** (full solver, p = {settings['degree']}, lambda = "
+         f"{', '.join(f'{x:g}' for x in lams)}): {count['confirmed']} of {len(allv)} values "
+         f"confirmed, {count['REFUTED']} refuted"
+         + (f" ({', '.join(refuted)})" if refuted else "")
+         + f", {count['undetermined']} undetermined (threshold {flag_tol:g}; largest relative "
+           f"difference {max(v['rel_diff'] for v in allv.values()):.1e})."]
+    if numerators is not None:
+        n = len(numerators)
+        rec = sum(v["recovered"] for v in numerators.values())
+        eq = sum(v["matches_printed"] for v in numerators.values())
+        L.append(f"- **Integer numerators**: {rec} of {n} recovered, {eq} of {n} equal to the "
+                 "printed ones.")
+    if convergence:
+        lo = min(c[k] for c in convergence for k in ("order_F2", "order_F4"))
+        L.append(f"- **eps-convergence** of the reduced model to the full equations: smallest "
+                 f"order {lo:.3f} ("
+                 + ("cubic order confirmed" if lo >= CONVERGENCE_ORDER_MIN else
+                    "cubic order NOT confirmed") + f", threshold {CONVERGENCE_ORDER_MIN}).")
+    if checks is not None:
+        L.append("- **Misprints**: " + "; ".join(f"{w}: {c} ({v})" for w, c, v in
+                                                  _misprint_verdicts(checks, flag_tol, rtol))
+                 + ".")
+    if tables_result is not None:
+        cells = []
+        for key, name in (("lambda_c0", "Table 1 (lambda_c0)"),
+                          ("lambda_cinf", "Table 2 (lambda_cinf)")):
+            e = tables_result[key]
+            g = e["present"].get("small_delta_asymptotic", e["present"])
+            fit = ("small-Delta asymptotic fit" if "small_delta_asymptotic" in e["present"] else
+                   "linear fit over Delta = {:g}-{:g}".format(*e["present"]["delta_range"]))
+            pp = e["paper"]["Present"]
+            ok = [abs(g[k] - pp[k]) <= TABLE_AGREE_REL * abs(pp[k]) for k in ("slope", "offset")]
+            cells.append(f"{name}, {fit}: slope {g['slope']:.4f} vs printed {pp['slope']}, offset "
+                         f"{g['offset']:.4f} vs {pp['offset']} ("
+                         + ("both agree" if all(ok) else "slope " + ("agrees" if ok[0] else
+                            "differs") + ", offset " + ("agrees" if ok[1] else "differs"))
+                         + ")")
+        L.append(f"- **Reduced model, this run** (agreement within {TABLE_AGREE_REL:g} "
+                 "relative): " + "; ".join(cells) + ".")
+    if stored_summary is None:
+        L.append("- **Full equations, Tables 1-2**: no stored summary in this installation "
+                 f"(validation/data/full_summary.json is absent; `{SUMMARY_COMMAND}` makes it "
+                 "from the stored studies in data/).")
+    else:
+        L.append(f"- **Full equations, Tables 1-2** (stored, not recomputed here: "
+                 f"validation/data/full_summary.json, remade by `{stored_summary['command']}` "
+                 "from the stored studies in data/):")
+        for key in ("lambda_c0", "lambda_cinf", "lambda_cinf_degree4"):
+            v = stored_summary.get("verdict", {}).get(key)
+            if v:
+                L.append(f"  - stored: {v}")
+    L += ["", "The detail follows: every value, fit and check behind these lines.", ""]
+    return L
+
+
 def errata_markdown(comparisons: dict, settings: dict, numerators: dict | None,
                     convergence: list, tables_result: dict | None, checks: dict | None = None,
-                    stored_cmp: dict | None = None) -> str:
-    """The errata report as Markdown; every stated result comes from the arguments."""
+                    stored_cmp: dict | None = None, stored_summary: dict | None = None) -> str:
+    """The errata report as Markdown: :func:`errata_summary` (one screen), then the detail;
+    every stated result comes from the arguments (``stored_summary``: the stored full-study
+    summary, :func:`validation.studies.summary.load_stored_summary`, quoted as stored)."""
     from validation.bridge.extraction import FIT_CONDITION_MAX, FIT_RESIDUAL_TOL
 
     flag_tol = settings["flag_tol"]
     rtol = settings.get("residual_tol", FIT_RESIDUAL_TOL)
     L = ["# Errata report: the paper's appendix judged by the full boundary-integral solver", ""]
+    L += errata_summary(comparisons, settings, numerators, convergence, tables_result, checks,
+                        stored_summary)
+    L += ["## Settings", ""]
     L += [f"Coefficients extracted at degree p = {settings['degree']} by Cauchy integrals on "
           f"|eps| = {settings['radius']} ({settings['n_points']} points), "
           f"{settings['n_states']} random states; verdicts: 'REFUTED' when the relative "
@@ -464,8 +561,10 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
             fh.write(short_study_markdown(full_short, load_stored_summary()))
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
                 "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
+    from validation.studies.summary import load_stored_summary
+
     md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,
-                         stored_cmp)
+                         stored_cmp, load_stored_summary())
     with open(os.path.join(out, "errata.md"), "w") as fh:
         fh.write(md)
     result = {"settings": settings, "comparisons": comparisons, "numerators": numerators,
