@@ -1,9 +1,11 @@
-"""The command-line contract of docs/interface.md: every subcommand runs and prints the documented keys.
+"""The command-line contract of docs/interface.md: every subcommand runs and prints the
+documented keys.
 
 Each subcommand is run once (quick settings, serial sweep, files under a temporary folder) and its
 JSON checked against docs/interface.md; options a subcommand does not use are rejected,
-``--quick`` does less work, invalid integers give clear errors, and only input errors become a
-one-line "error:" (a bug keeps its traceback).
+``--quick`` does less work, invalid integers give clear errors, and the library's documented
+errors become a one-line "error:" naming the options as given, with the documented exit code,
+in every subcommand (a bug keeps its traceback).
 """
 
 import argparse
@@ -220,3 +222,108 @@ def test_json_alone_on_stdout():
                        env=env, cwd=ROOT, timeout=120)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["kind"] in ("fold", "hopf")
+
+
+# ---------------------------------------------------------------- error paths
+
+
+def _planted_sweep_error(*a, **k):
+    from validation.engine.sweep import SweepError
+
+    raise SweepError("1 of 2 tasks of 'x' failed:\n  task(delta=0.1): RuntimeError: planted",
+                     failures=[("task(delta=0.1)", "RuntimeError: planted cause")],
+                     results=[None, 1.0])
+
+
+def _planted_extraction_error(*a, **k):
+    from validation.bridge.extraction import ExtractionError
+
+    raise ExtractionError("planted ill-conditioned fit")
+
+
+def _planted_no_steady_state(*a, **k):
+    import bim
+
+    raise bim.NoSteadyState("no TT state at Δ = 3, λ = 0.139878, κ = 0.1: the branch ends")
+
+
+def _planted_reduced_failure(*a, **k):
+    raise RuntimeError("no TT fixed point at lam=1.0, delta=0.3, kappa_bar=0.5")
+
+
+#: (argv, what to break: (module, attribute, replacement) or None, exit code, text the line says)
+ERROR_PATHS = [
+    (["tables", "--quick"], ("validation.tasks", "sweep_tables", _planted_sweep_error), 3,
+     "1 task failed (1 finished"),
+    (["lambda-c", "--delta", "0.3", "--ca", "1"],
+     ("reduced.tables", "lambda_c", _planted_reduced_failure), 4,
+     "no lambda_c at Delta = 0.3, Ca = 1"),
+    (["lambda-c", "--delta", "13", "--ca", "1"], None, 2, "4*pi"),
+    (["figures", "--delta", "13", "--quick"], None, 2, "--delta"),
+    (["run", "--quick"], ("validation.report", "run_headline", _planted_extraction_error), 2,
+     "planted ill-conditioned fit"),
+    (["coefficients", "--lam", "1", "--quick"],
+     ("validation.tasks", "sweep_coefficients", _planted_sweep_error), 3, "planted cause"),
+    (["convergence", "--lam", "1", "--quick"],
+     ("validation.tasks", "sweep_convergence", _planted_extraction_error), 2,
+     "planted ill-conditioned fit"),
+    (["bench", "--quick"], ("validation.bench", "run_bench", _planted_no_steady_state), 3,
+     "NoSteadyState: no TT state"),
+    (["full-lambda-c", "--delta", "3.5", "--ca", "1", "--degree", "4"], None, 2,
+     "MAX_EXCESS_AREA"),
+    (["full-tables", "--deltas", "0.01", "0.02"], None, 2, "three excess areas"),
+    (["full-tables", "--deltas", "0.01", "0.02", "3.5"], None, 2, "MAX_EXCESS_AREA"),
+    (["tt-angle", "--delta", "3", "--lam", "2", "--ca", "10"],
+     ("bim", "tank_treading", _planted_no_steady_state), 4,
+     "no steady TT state at Delta = 3, lambda = 2, Ca = 10, p = 8"),
+]
+
+
+@pytest.mark.parametrize("argv, broken, code, text", ERROR_PATHS,
+                         ids=[" ".join(a[0][:3]) for a in ERROR_PATHS])
+def test_each_subcommand_error_is_one_line_naming_the_inputs(argv, broken, code, text, capsys,
+                                                              monkeypatch, tmp_path):
+    import importlib
+
+    if broken is not None:
+        monkeypatch.setattr(importlib.import_module(broken[0]), broken[1], broken[2])
+    rc = main(argv + ["--out", str(tmp_path), "--quiet", *SWEEP_IF_SWEEP(argv[0])])
+    err = capsys.readouterr().err
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert rc == code, err
+    # the command never ends in a traceback; a task that fails inside a sweep is reported by the
+    # engine as it happens (docs/sweeps.md: inputs, cause and the task's own traceback)
+    assert "Traceback" not in err.replace(err[err.find("sweep: task FAILED"):], "") \
+        if "sweep: task FAILED" in err else "Traceback" not in err
+    assert len(errors) == 1 and err.rstrip().endswith(errors[0]), err  # one line, the last
+    assert errors[0].startswith(f"error: {' '.join(argv)}"), errors
+    assert text in errors[0], errors[0]
+
+
+def SWEEP_IF_SWEEP(command):  # noqa: N802 - reads as a constant in the call above
+    return ["--serial"] if command in cli.SWEEP_COMMANDS else []
+
+
+def test_every_subcommand_has_an_error_path_test():
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert {a[0][0] for a in ERROR_PATHS} == set(sub.choices)
+
+
+def test_exit_codes_are_distinct_and_documented():
+    codes = (cli.EXIT_USAGE, cli.EXIT_SWEEP, cli.EXIT_NO_SOLUTION, cli.EXIT_INTERRUPTED)
+    assert len(set(codes)) == len(codes) and 0 not in codes
+    for c in codes:
+        assert f"- {c} " in cli.__doc__ or f"- {c}:" in cli.__doc__
+
+
+@pytest.mark.slow
+def test_tt_angle_without_a_steady_state_says_so_in_the_users_terms():
+    """The issue's case (about a minute): no traceback, one line, the user's λ = 2."""
+    r = subprocess.run([sys.executable, "-m", "validation", "tt-angle", "--delta", "3", "--lam",
+                        "2", "--ca", "10", "--no-files"], capture_output=True, text=True,
+                       cwd=ROOT, timeout=600)
+    assert r.returncode == cli.EXIT_NO_SOLUTION, r.stderr[-2000:]
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert lines[0].startswith("error: tt-angle --delta 3 --lam 2 --ca 10: ")
+    assert "lambda = 2, Ca = 10" in lines[0]

@@ -1,5 +1,5 @@
 """``pip install .`` (not editable) gives a working command line from any folder: the data files
-(printed tables, stored coefficient reference, stored full-study summary) ship as package data.
+(printed tables, stored coefficient reference, stored full-study summary) ship as package data."""
 
 import json
 import os

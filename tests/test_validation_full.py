@@ -65,7 +65,8 @@ def test_eps_convergence_orders():
 
 
 def test_opposite_rotation_sign_is_refuted_by_full_solver():
-    """docs/conventions.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2 fit fails."""
+    """docs/conventions.md section 3: with Omega = +1/2 curl (the printed sign) the order-1 F2
+    fit fails."""
     lam = 0.5
     flipped = printed_omega_sampler(bim_sampler(lam, 8))
     res = extract(flipped, n_states=1, n_flows=2, max_order=1, seed=3)

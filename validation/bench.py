@@ -18,7 +18,6 @@ import numpy as np
 
 import bim
 from bim import SHEAR
-
 from validation.bridge.projection import volume_shift
 
 

@@ -3,6 +3,21 @@
 Every subcommand prints one JSON object on stdout when ``--json`` is given (a short human summary
 otherwise); progress bars and logs go to stderr. Plots (PNG) and human-readable tables are written
 under ``--out`` (default ``out/``) unless ``--no-files`` is given.
+
+Errors. The library's documented errors end the command with one line on stderr,
+``error: SUBCOMMAND OPTIONS: what happened``, naming the options as given, and an exit code
+(never a traceback; a bug keeps its traceback):
+
+- 2 (:data:`EXIT_USAGE`): bad input: an option out of range, an excess area beyond what the
+  model or the radial graph takes, a shape not resolved at the requested degree
+  (:class:`validation.studies.shape.UnresolvedShapeError`), an extraction that cannot decide
+  (:class:`validation.bridge.extraction.ExtractionError`);
+- 3 (:data:`EXIT_SWEEP`): tasks of a sweep failed, or the scheduler did not answer
+  (:class:`validation.engine.sweep.SweepError`; the finished results are in the store);
+- 4 (:data:`EXIT_NO_SOLUTION`): no answer at these inputs: no steady TT state
+  (:class:`bim.NoSteadyState`), an evolution that stopped (:class:`bim.EvolutionError`), no
+  λ_c of the reduced model;
+- 130: interrupted.
 """
 
 from __future__ import annotations
@@ -18,6 +33,10 @@ from validation.engine.output import to_jsonable
 from validation.engine.sweep import SweepError, add_sweep_arguments, sweeper_from_args
 
 DEFAULT_OUT = "out"
+#: exit codes (module docstring)
+EXIT_USAGE, EXIT_SWEEP, EXIT_NO_SOLUTION, EXIT_INTERRUPTED = 2, 3, 4, 130
+#: options left out of the invocation an error line names (they change no result)
+_QUIET_OPTIONS = ("--json", "--quiet", "--no-files")
 #: the subcommands that run many independent tasks through validation.engine.sweep
 SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench",
                   "full-lambda-c", "full-tables")
@@ -161,7 +180,11 @@ def cmd_lambda_c(args):
     from reduced import tables as rt
 
     _check_delta(args.delta)
-    result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args))
+    try:
+        result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args))
+    except RuntimeError as exc:  # reduced.stability: no TT branch, or no loss of stability
+        raise NoSolutionError(f"the reduced model gives no lambda_c at Delta = {args.delta:g}, "
+                              f"Ca = {args.ca:g}: {exc}") from exc
     summary = f"lambda_c = {result['lambda_c']:.6g} ({result['kind']})"
     out = _out_dir(args)
     if out:
@@ -434,10 +457,17 @@ def cmd_tt_angle(args):
     if not (0 < args.ca < math.inf):
         raise UsageError(f"--ca: the TT angle needs a finite capillary number > 0, got {args.ca}")
     t0 = time.perf_counter()
+    import bim
+
     try:
         full = full_tt_angle(args.delta, args.lam, args.ca, degree=args.degree)
     except ValueError as exc:
         raise _full_error(exc) from exc
+    except bim.NoSteadyState as exc:
+        raise NoSolutionError(
+            f"the full equations have no steady TT state at Delta = {args.delta:g}, lambda = "
+            f"{args.lam:g}, Ca = {args.ca:g}, p = {args.degree} (the solver, on its way there: "
+            f"{exc})") from exc
     red = reduced_tt_angle(args.delta, args.lam, args.ca)
     result = {"full": full["inclination"], "reduced": red["reduced"], "lot": red["lot"],
               "full_f2": full["f2_inclination"], "degree": args.degree,
@@ -473,6 +503,10 @@ def _nonneg_float(text):
 
 class UsageError(ValueError):
     """Invalid input found by a subcommand (reported as one line, exit code 2)."""
+
+
+class NoSolutionError(RuntimeError):
+    """No answer at the user's inputs, said in their terms (one line, exit code 4)."""
 
 
 def _int_at_least(lo, what, even=False):
@@ -651,23 +685,51 @@ def build_parser():
     return p
 
 
+def invocation(argv) -> str:
+    """The subcommand and options as the user gave them (less :data:`_QUIET_OPTIONS`)."""
+    return " ".join(a for a in argv if a not in _QUIET_OPTIONS)
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def _sweep_message(exc) -> str:
+    """A :class:`SweepError` in one line: how many tasks failed and the first cause."""
+    if not exc.failures:
+        return _one_line(exc)
+    n = len(exc.failures)
+    done = sum(r is not None for r in exc.results)
+    return _one_line(f"{n} task{'s' if n > 1 else ''} failed ({done} finished, kept in the "
+                     f"store if one is used); first cause: {exc.failures[0][1]}")
+
+
 def main(argv=None):
-    """Parse ``argv`` (default ``sys.argv[1:]``), run the subcommand, return its exit code."""
+    """Parse ``argv`` (default ``sys.argv[1:]``), run the subcommand, return its exit code
+    (0, or one of the codes of the module docstring after one line on stderr)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     _reject_unused(parser, args)
+    import bim
     from validation.bridge.extraction import ExtractionError
+    from validation.studies.shape import UnresolvedShapeError
 
+    where = invocation(argv)
     try:
         return args.func(args)
     except SweepError as exc:  # failed tasks (their inputs and causes) or no scheduler
-        _log(f"error: {exc}")
-        return 3
+        _log(f"error: {where}: {_sweep_message(exc)}")
+        return EXIT_SWEEP
     except KeyboardInterrupt:
         if getattr(args, "store", None) is not None or args.command in SWEEP_COMMANDS:
             _log("interrupted: every finished task is in the store; rerun the same command to "
                  "resume")
-        return 130
-    except (UsageError, ExtractionError) as exc:  # input errors: one line; bugs: a traceback
-        _log(f"error: {exc}")
-        return 2
+        return EXIT_INTERRUPTED
+    except (UsageError, ExtractionError, UnresolvedShapeError) as exc:  # bugs: a traceback
+        _log(f"error: {where}: {_one_line(exc)}")
+        return EXIT_USAGE
+    except (NoSolutionError, bim.NoSteadyState, bim.EvolutionError) as exc:
+        what = exc if isinstance(exc, NoSolutionError) else f"{type(exc).__name__}: {exc}"
+        _log(f"error: {where}: {_one_line(what)}")
+        return EXIT_NO_SOLUTION

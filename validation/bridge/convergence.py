@@ -13,7 +13,6 @@ import numpy as np
 
 from reduced.coefficients import CoefficientSet
 from reduced.flows import simple_shear
-
 from validation.bridge.extraction import random_flow
 from validation.bridge.projection import ShapeState, full_projections, reduced_projections
 

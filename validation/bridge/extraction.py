@@ -1,10 +1,11 @@
 """Every coefficient of the paper extracted from Taylor coefficients of F2_num, F4_num in ε.
 
-Linearity separates the parts (docs/conventions.md section 8): at a fixed shape the solver's ∂t f is linear in
-(κ, Z̄, G), so F_num = κ̄·F^κ(ε) + Z0·F^Z(ε) + F^G(ε) with three solves per shape ("kappa" part at
-κ̄ = 1, Z0 = 0, no flow; "z0" part at Z0 = 1; "flow" part at κ̄ = Z0 = 0 with the flow G). The Taylor
-coefficients of each part (a Cauchy integral, :mod:`validation.bridge.orders`) are then fitted, order by
-order, by least squares over random states and flows against the paper's ansatz:
+Linearity separates the parts (docs/conventions.md section 8): at a fixed shape the solver's ∂t f
+is linear in (κ, Z̄, G), so F_num = κ̄·F^κ(ε) + Z0·F^Z(ε) + F^G(ε) with three solves per shape
+("kappa" part at κ̄ = 1, Z0 = 0, no flow; "z0" part at Z0 = 1; "flow" part at κ̄ = Z0 = 0 with the
+flow G). The Taylor coefficients of each part (a Cauchy integral, :mod:`validation.bridge.orders`)
+are then fitted, order by order, by least squares over random states and flows against the paper's
+ansatz:
 
 =========  ==========================================  ===========================================
 order      F2                                          F4
@@ -33,7 +34,6 @@ import numpy as np
 from reduced.coefficients import AFFINE_NAMES, PLAIN_NAMES, CoefficientSet
 from reduced.flows import decompose
 from reduced.projections import project_terms
-
 from validation.bridge.orders import circle_points, taylor_coefficients
 from validation.bridge.projection import ShapeState, full_projections, reduced_projections
 

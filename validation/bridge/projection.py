@@ -1,9 +1,9 @@
 """F2 and F4 extracted from the full solver, next to the reduced model's, for the same input.
 
-Definitions (docs/conventions.md section 8). For a state ``(c2, c4)`` (coefficients in the orthonormal basis of
-:mod:`reduced.basis`), the shape is ``f = ε² f0 + ε f2 + ε² f4`` with ``f0`` fixed by the EXACT
-volume ``V = 4π/3`` (not its truncated expansion). The full solver runs at ``κ = κ̄/ε`` and
-prescribed mean tension ``Z̄ = Z0/ε`` and gives ``∂t f``; then
+Definitions (docs/conventions.md section 8). For a state ``(c2, c4)`` (coefficients in the
+orthonormal basis of :mod:`reduced.basis`), the shape is ``f = ε² f0 + ε f2 + ε² f4`` with ``f0``
+fixed by the EXACT volume ``V = 4π/3`` (not its truncated expansion). The full solver runs at
+``κ = κ̄/ε`` and prescribed mean tension ``Z̄ = Z0/ε`` and gives ``∂t f``; then
 
     F2_num = P_2[∂t f] + ε   P_2[(∇f2 × x)·ω],
     F4_num = P_4[∂t f] + ε²  P_4[(∇f4 × x)·ω],      ω = Ω + ε e_jkl (S A)_kl  (f2 = xᵀAx),
@@ -188,7 +188,8 @@ def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, s
 
 def reduced_projections(state: ShapeState, eps, coeffs: CoefficientSet, kappa_bar, z0, flow,
                         max_order=2):
-    """The reduced model's ``P_2[F2]`` and ``P_4[F4]`` at prescribed ``Z0`` (docs/conventions.md section 8).
+    """The reduced model's ``P_2[F2]`` and ``P_4[F4]`` at prescribed ``Z0``
+    (docs/conventions.md section 8).
 
     Parameters
     ----------
