@@ -7,5 +7,8 @@ classification). Helpers: :mod:`~validation.studies.shape` (resolution guard and
 diagnostics), :mod:`~validation.studies.fits` (κ̄ limits and small-Δ fits of λ_c). Studies:
 :mod:`~validation.studies.full` (the full equations beside the reduced model),
 :mod:`~validation.studies.fig1` (Fig. 1 at Δ = 0.43), :mod:`~validation.studies.termwise`
-(which part of the model moves a prediction). :mod:`validation.tasks` lists every task.
+(which part of the model moves a prediction), :mod:`~validation.studies.area_constraint` (the
+reduced model with the f4 part of the excess area in its constraint). The headline verdict:
+:mod:`~validation.studies.summary` (Tables 1–2 from the stored studies). :mod:`validation.tasks`
+lists every task.
 """
