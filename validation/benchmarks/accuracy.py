@@ -36,17 +36,18 @@ def tt_shape_accuracy(log=None) -> dict:
     """
     import bim
     from reduced.stability import tt_state
+    from reduced.units import eps_from_delta, kappa_bar_from_ca, kappa_from_ca
     from validation.bridge.projection import ShapeState, shape_function
 
-    eps = DELTA**0.5
-    fp = tt_state(DELTA, LAM, eps / CA)
+    eps = eps_from_delta(DELTA)
+    fp = tt_state(DELTA, LAM, kappa_bar_from_ca(CA, eps))
     state = ShapeState(fp.c[:5], fp.c[5:])
     f = shape_function(state, eps)
     sols = {}
     for p in (*DEGREES, REFERENCE_DEGREE):
         surf = bim.Surface.from_function(f, p)
         t = time.perf_counter()
-        sol = bim.solve(surf, lam=LAM, kappa=1.0 / CA, flow=bim.SHEAR)
+        sol = bim.solve(surf, lam=LAM, kappa=kappa_from_ca(CA), flow=bim.SHEAR)
         sols[p] = (surf.grid.analysis(sol.dfdt), time.perf_counter() - t)
     ref = sols[REFERENCE_DEGREE][0]
     rows = []

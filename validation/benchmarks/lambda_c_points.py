@@ -16,12 +16,15 @@ import time
 
 import numpy as np
 
+from reduced.units import ca_from_kappa, eps_from_delta, kappa_bar_from_kappa, kappa_from_kappa_bar
+
 __all__ = ["DELTA", "EPS", "POINTS", "BRANCH_LAMS", "lambda_c_points"]
 
 DELTA = 0.05
-EPS = float(np.sqrt(DELTA))
+EPS = eps_from_delta(DELTA)
 #: (κ, p) of the critical points
-POINTS = [(1.0, 6), (1.0, 10), (100.0 / EPS, 6), (0.004 / EPS, 6), (0.004 / EPS, 9)]
+POINTS = [(1.0, 6), (1.0, 10), (kappa_from_kappa_bar(100.0, EPS), 6),
+          (kappa_from_kappa_bar(0.004, EPS), 6), (kappa_from_kappa_bar(0.004, EPS), 9)]
 #: λ of the branch followed at κ̄ = 0.004, p = 6
 BRANCH_LAMS = np.arange(14.0, 26.01, 0.5)
 
@@ -50,8 +53,9 @@ def lambda_c_points(log=None) -> dict:
     for kappa, p in POINTS:
         t = time.perf_counter()
         cr = bim.critical_lambda(DELTA, kappa, p, classes=[0])
-        red = lambda_c_ca(DELTA, 1.0 / kappa)
-        row = dict(kappa=kappa, kappa_bar=EPS * kappa, ca=1.0 / kappa, degree=p,
+        red = lambda_c_ca(DELTA, ca_from_kappa(kappa))
+        row = dict(kappa=kappa, kappa_bar=kappa_bar_from_kappa(kappa, EPS),
+                   ca=ca_from_kappa(kappa), degree=p,
                    lambda_c=cr.lambda_c, kind=cr.kind, error_estimate=cr.error_estimate,
                    eigenvalue=[cr.eigenvalue.real, cr.eigenvalue.imag],
                    seconds=time.perf_counter() - t, reduced=red.lambda_c,

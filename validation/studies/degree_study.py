@@ -59,11 +59,12 @@ def resolution_row(case, delta, degrees, log=None) -> dict:
         ``resolved_degree`` (None when no degree resolved the shape).
     """
     import bim
+    from reduced.units import eps_from_delta, kappa_bar_from_ca, kappa_from_kappa_bar
     from validation.studies.reduced_points import lambda_c_point
     from validation.studies.shape import TAIL_TOL, shape_tail
 
-    eps = math.sqrt(delta)
-    kb = CASES[case] if CASES[case] is not None else eps / 10.0
+    eps = eps_from_delta(delta)
+    kb = CASES[case] if CASES[case] is not None else kappa_bar_from_ca(10.0, eps)
     ca = 0.0 if case == "ca0" else (math.inf if case == "cainf" else 10.0)
     lc_red, _kind = lambda_c_point(delta, ca)
     lam = RESOLUTION_LAMBDA_SHARE * lc_red
@@ -75,7 +76,7 @@ def resolution_row(case, delta, degrees, log=None) -> dict:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                tt = bim.tank_treading(delta, lam, kb / eps, p, guess=prev)
+                tt = bim.tank_treading(delta, lam, kappa_from_kappa_bar(kb, eps), p, guess=prev)
             prev = tt.surface
             tail = shape_tail(tt.surface)
             item = {"degree": p, "tail": tail, "residual": float(tt.residual),
