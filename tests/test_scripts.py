@@ -12,10 +12,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted((ROOT / "scripts").glob("*.py"))
 
-#: the summary scripts and their data files, whose commands the summary's own work states
-_SUMMARY_SCRIPTS = {"full_summary.py", "reduced_area_constraint.py"}
-_OTHERS = {"full_summary.json", "reduced_area_constraint.json"}
-
 #: run in one child process: every script with ``--help``, the outcome of each as JSON
 _HELP_ALL = r"""
 import contextlib, io, json, runpy, sys
@@ -57,16 +53,12 @@ def test_there_are_scripts():
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
 def test_script_answers_help(script, help_outcomes):
     if not _parses_arguments(script):
-        if script.name in _SUMMARY_SCRIPTS:  # being rewritten apart (the summary's owner)
-            pytest.xfail(f"{script.name} does not parse its arguments yet")
         pytest.fail(f"{script.name} does not parse its arguments: --help would run it")
     assert help_outcomes[str(script)] == "ok"
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
 def test_script_does_not_edit_sys_path(script):
-    if script.name in _SUMMARY_SCRIPTS and "sys.path" in script.read_text():
-        pytest.xfail(f"{script.name} is being rewritten apart (the summary's owner)")
     assert "sys.path" not in script.read_text()
 
 
@@ -79,8 +71,7 @@ def test_script_has_a_docstring(script):
     assert _docstrings()[script.name].strip()
 
 
-@pytest.mark.parametrize("data", sorted(p.name for p in (ROOT / "data").glob("*.json")
-                                        if p.name not in _OTHERS))
+@pytest.mark.parametrize("data", sorted(p.name for p in (ROOT / "data").glob("*.json")))
 def test_every_data_file_is_named_by_the_script_that_remakes_it(data):
     named = [s for s, doc in _docstrings().items() if f"data/{data}" in doc]
     assert named, f"no script docstring names data/{data}"
