@@ -55,9 +55,8 @@ html_static_path = []
 def _write_reference():
     import importlib
     import pkgutil
-    from pathlib import Path
-
     import shutil
+    from pathlib import Path
 
     out = Path(__file__).parent / "reference"
     shutil.rmtree(out, ignore_errors=True)  # pages of names no longer exported go too

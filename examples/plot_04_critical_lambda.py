@@ -9,9 +9,8 @@ equations at a low degree beside the paper's reduced model.
 
 import time
 
-import reduced.stability
-
 import bim
+import reduced.stability
 
 delta, ca, degree = 0.05, 1.0, 6
 t0 = time.perf_counter()

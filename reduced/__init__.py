@@ -3,8 +3,9 @@
 Farutin, Biben & Misbah: ε Df2/Dt = P2[F2], ε² Df4/Dt = P4[F4] with the appendix's coefficients
 (or any :class:`CoefficientSet`), the excess-area constraint fixing Z0, TT fixed points and their
 stability (λ_c, fold / Hopf), time integration and TT/VB/TB classification, the leading-order
-theory, and the paper's Tables 1, 2 and figures. Conventions: docs/conventions.md sections 1-3, 8, 9 and the
-module docstrings (basis: ``reduced.basis``; signs of the flow: ``reduced.flows``).
+theory, and the paper's Tables 1, 2 and figures. Conventions: docs/conventions.md sections 1-3,
+8, 9 and 12 and the module docstrings (basis: ``reduced.basis``; signs of the flow:
+``reduced.flows``).
 """
 
 from .basis import (

@@ -3,7 +3,8 @@
 Conventions (fixed once here and tested in ``tests/test_reduced_basis.py``)
 ---------------------------------------------------------------------------
 * Every basis function is a *harmonic homogeneous polynomial* of the Cartesian vector
-  ``x = (x, y, z)`` (so "formal" derivatives, docs/conventions.md section 3, are plain polynomial derivatives),
+  ``x = (x, y, z)`` (so "formal" derivatives, docs/conventions.md section 3, are plain polynomial
+  derivatives),
   normalised on the unit sphere: ``∫ Y_a Y_b d²x = δ_ab`` (total solid angle 4π).
 * Degree 2 (5 functions, index ``m = 0..4``): the standard real spherical harmonics in the order
   ``xy, yz, 3z²−r², xz, x²−y²`` (i.e. real m = −2, −1, 0, 1, 2)::

@@ -2,8 +2,8 @@
 
 The a_i and c_i are affine in the mean tension ``Z0`` and the scaled bending rigidity
 ``kappa_bar`` (κ̄ = ε/Ca): ``a_i = a_i_z Z0 + a_i_k κ̄``; the b_i and d_i depend on λ only.
-The appendix prints the last coefficient of F4 as "d4"; it is the ``d5`` of F4 (docs/conventions.md §9.3) and
-is called ``d5`` here.
+The appendix prints the last coefficient of F4 as "d4"; it is the ``d5`` of F4
+(docs/conventions.md §9.3) and is called ``d5`` here.
 
 A :class:`CoefficientSet` holds all of them as plain numbers at one λ, so the reduced model can be
 run with the appendix's values (:meth:`CoefficientSet.paper`) or with a set extracted elsewhere.

@@ -1,7 +1,7 @@
 """Imposed linear flows u∞(X) = G X and their strain / rotation parts.
 
-Sign convention (docs/conventions.md §3): ``S = (G + Gᵀ)/2``, ``W = (G − Gᵀ)/2`` and the rotation vector
-``Ω`` is defined by ``x × Ω = W x`` for every x, i.e. ``W_ij = e_ijk Ω_k`` and
+Sign convention (docs/conventions.md §3): ``S = (G + Gᵀ)/2``, ``W = (G − Gᵀ)/2`` and the
+rotation vector ``Ω`` is defined by ``x × Ω = W x`` for every x, i.e. ``W_ij = e_ijk Ω_k`` and
 ``Ω = −½ curl u∞``. (The paper prints ``Ω_i = e_ijk ∂_j U_k / 2`` = +½ curl: a sign typo. With the
 sign used here a shape in a purely rotational flow rotates with the fluid; tested.)
 For simple shear ``u∞ = (y, 0, 0)``: ``Ω = (0, 0, +½)`` and ``E2(x) = ½ xᵀSx = xy/2``.

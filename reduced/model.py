@@ -3,8 +3,8 @@
 * State: ``c = [c2 (5), c4 (9)]`` in the orthonormal basis of ``reduced.basis``; the shape is
   ``f = ε² f0 + ε f2 + ε² f4`` (docs/conventions.md §2).
 * ``Df_k/Dt = ∂t f_k + P_k[(∇f_k × x)·ω]`` with ``ω = Ω + (ε/2) e_jkl ∂_ik E2 ∂_il f2``
-  (docs/conventions.md §8); ``omega_in_f4=False`` uses the plain Ω in the f4 equation (the ω correction is
-  formally O(ε³) there but changes λ_c∞ at O(1), see the report).
+  (docs/conventions.md §8); ``omega_in_f4=False`` uses the plain Ω in the f4 equation (the ω
+  correction is formally O(ε³) there but changes λ_c∞ at O(1), see the report).
 * ``Z0`` is fixed at every instant by d/dt of the excess-area normalisation
   ``N = 2∫f2² − (2ε/3)∫f2³`` being zero (F2 is affine in Z0). ``f0`` follows from the volume.
   ``area_f4=True`` adds the next order's f4 part of the excess area, ``ε²(9∫f4² − 2∫f2² f4)``,

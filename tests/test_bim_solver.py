@@ -1,4 +1,5 @@
-"""bim.solve against exact results that do not come from the paper's appendix (docs/conventions.md §10)."""
+"""bim.solve against exact results that do not come from the paper's appendix
+(docs/conventions.md §10)."""
 
 import numpy as np
 import pytest
@@ -89,7 +90,8 @@ def test_sphere_in_shear(lam, tension_mean):
 
 
 def test_relaxation_rate_closed_form_classical():
-    """l = 2: a1 = −24(Z̄+6κ)/(23λ+32); l = 4: c1/ε = −40(Z̄+20κ)/(19λ+20) (docs/conventions.md §1)."""
+    """l = 2: a1 = −24(Z̄+6κ)/(23λ+32); l = 4: c1/ε = −40(Z̄+20κ)/(19λ+20)
+    (docs/conventions.md §1)."""
     lam, kappa, zbar = 0.7, 1.3, 0.4
     a1 = -24 * (zbar + 6 * kappa) / (23 * lam + 32)
     c1 = -40 * (zbar + 20 * kappa) / (19 * lam + 20)

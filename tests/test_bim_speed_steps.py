@@ -1,7 +1,7 @@
 """The dynamics fast paths give the reference path's answers: the linearised complex-step
-solves (bim.complex_step.solve_complex_steps, bim.linearisation.complex_step_block) against one complex
-solve per step, the dense matrices from cached unit-vector tables (bim.dense) against the
-batched maps of the identity, and the grouped-latitude assembly against one latitude at a
+solves (bim.complex_step.solve_complex_steps, bim.linearisation.complex_step_block) against
+one complex solve per step, the dense matrices from cached unit-vector tables (bim.dense) against
+the batched maps of the identity, and the grouped-latitude assembly against one latitude at a
 time. Every degree up to the one named, even and odd shapes, real and complex shapes."""
 
 import warnings

@@ -109,9 +109,11 @@ def misprint_checks(comparisons: dict, degree: int, omega_check_lam=0.5) -> dict
 
     Returns
     -------
-    dict with ``pv_error`` (|PV∫K·N + ½I| at :data:`PV_CHECK_DEGREES`), ``worst_rel_diff_lam_ne1``
-    (largest coefficient difference from the appendix at λ ≠ 1), ``omega_residual``
-    ({"corrected", "printed"}: order-1 flow-F2 fit residuals), ``d5_worst_rel_diff``.
+    dict
+        ``pv_error`` (``|PV∫K·N + ½I|`` at :data:`PV_CHECK_DEGREES`),
+        ``worst_rel_diff_lam_ne1`` (largest coefficient difference from the appendix at
+        λ ≠ 1), ``omega_residual`` ({"corrected", "printed"}: order-1 flow-F2 fit residuals),
+        ``d5_worst_rel_diff``.
     """
     non1 = [v["rel_diff"] for lam, c in comparisons.items() if lam != 1.0
             for v in c["coefficients"].values()]

@@ -217,7 +217,7 @@ def extract(sampler, n_states=4, n_flows=2, radius=0.1, n_points=16, max_order=2
     n_states, n_flows : int
         Random states (seeded) and random flows per state used in the least-squares fits.
     radius, n_points : float, int
-        Cauchy circle |ε| = radius with n_points points.
+        Cauchy circle ``|ε| = radius`` with n_points points.
     max_order : {0, 1, 2}
         Highest order fitted (orders 0 and 1 only: ``max_order=1``).
     progress : callable, optional

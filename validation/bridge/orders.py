@@ -22,7 +22,7 @@ __all__ = ["circle_points", "taylor_coefficients", "TaylorResult"]
 
 
 def circle_points(radius: float, n_points: int) -> np.ndarray:
-    """The ``n_points`` equispaced points of the circle |ε| = radius (n_points even, >= 4)."""
+    """The ``n_points`` equispaced points of the circle ``|ε| = radius`` (n_points even, >= 4)."""
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"radius must be positive and finite, got {radius}")
     if n_points < 4 or n_points % 2:
@@ -38,10 +38,10 @@ class TaylorResult:
     coeffs : (n_orders, ...) ndarray
         Real parts of the Cauchy estimates of c_0 .. c_{n_orders-1}.
     alias_error : (n_orders,) ndarray
-        max |c_n(M) − c_n(M/2)| over the trailing axes: an upper estimate of the aliasing error of
-        the M/2-point rule, hence (geometrically) a pessimistic one for M points.
+        ``max |c_n(M) − c_n(M/2)|`` over the trailing axes: an upper estimate of the aliasing
+        error of the M/2-point rule, hence (geometrically) a pessimistic one for M points.
     imag_error : (n_orders,) ndarray
-        max |Im c_n|: the rounding/solver noise (the exact coefficients are real).
+        ``max |Im c_n|``: the rounding/solver noise (the exact coefficients are real).
     """
 
     def __init__(self, coeffs, alias_error, imag_error, alias_error_half=None, rounding_error=None):

@@ -140,7 +140,7 @@ def full_projections(state: ShapeState, eps, lam, kappa_bar, z0, flow, degree, s
     ----------
     state : ShapeState
     eps : float or complex
-        Expansion parameter (|eps| > 0).
+        Expansion parameter (``|eps| > 0``).
     lam : float
         Viscosity contrast.
     kappa_bar, z0 : float

@@ -447,7 +447,7 @@ def plot_lambda_c_full(path, lc):
 
 
 def plot_angles(path, an):
-    """|full − reduced| angle against Δ (log-log), and the curves against Λ."""
+    """``|full − reduced|`` angle against Δ (log-log), and the curves against Λ."""
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     ax = axes[0]

@@ -94,7 +94,7 @@ def classify_motion(times, psi, t_skip=0.0, steady_tol=ANGLE_STEADY_TOL) -> dict
     dict
         ``kind``, ``passes`` (times of the passes through ±π/2), ``angle_range`` [min, max]
         over the window, ``extrema`` (times and values of the turning points), ``half_swings``
-        (|Δpsi| between successive turning points: their trend shows a growing or a decaying
+        (``|Δpsi|`` between successive turning points: their trend shows a growing or a decaying
         oscillation), ``window`` [t0, t1], ``n_samples``.
 
     Raises
