@@ -327,3 +327,13 @@ def test_tt_angle_without_a_steady_state_says_so_in_the_users_terms():
     assert len(lines) == 1 and "Traceback" not in r.stderr
     assert lines[0].startswith("error: tt-angle --delta 3 --lam 2 --ca 10: ")
     assert "lambda = 2, Ca = 10" in lines[0]
+
+
+def test_task_errors_name_the_documented_exception_classes():
+    # the sweeps' one-line errors are matched by qualified name: a moved class must fail here
+    import importlib
+
+    for name in cli.TASK_ERRORS:
+        module, _, qualname = name.rpartition(".")
+        cls = getattr(importlib.import_module(module), qualname)
+        assert issubclass(cls, Exception) and f"{cls.__module__}.{cls.__qualname__}" == name

@@ -328,3 +328,17 @@ def test_slurm_job_script():
     assert len(start) == 1 and start[0].startswith(sys.executable)
     assert "--nworkers 8" in start[0] and "--nthreads 1" in start[0]
     assert cluster.scheduler_address.split(":")[-1] in start[0]
+
+
+def test_documented_task_errors_are_one_line_bugs_keep_their_traceback(tmp_path, capfd):
+    # probe_task(fail=True) raises ValueError: declared expected, its traceback is not logged;
+    # undeclared (a bug), it is
+    for expected, shows_traceback in ((("builtins.ValueError",), False), ((), True)):
+        sw = Sweeper(store=tmp_path / f"s{len(expected)}", serial=True, progress=False,
+                     expected_errors=expected)
+        with pytest.raises(SweepError):
+            sw.map(probe_task, [{"x": 1.0, "fail": True}])
+        err = capfd.readouterr().err
+        assert "task FAILED: probe_task(x=1.0, fail=True)" in err
+        assert "cause: ValueError" in err
+        assert ("Traceback" in err) is shows_traceback

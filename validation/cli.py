@@ -149,7 +149,7 @@ def cmd_tables(args):
 
     t0 = time.perf_counter()
     kw = QUICK_TABLES if args.quick else {}
-    with sweeper_from_args(args) as sw:
+    with _sweeper(args) as sw:
         result = sweep_tables(sw, omega_in_f4=_omega_in_f4(args), corrected=not args.no_corrected,
                               **kw)
     result["seconds"] = time.perf_counter() - t0
@@ -208,7 +208,7 @@ def cmd_figures(args):
     t0 = time.perf_counter()
     grid = QUICK_GRID if args.quick else args.grid
     paths["phase_diagram"] = os.path.join(out, "fig1_phase_diagram.png")
-    with sweeper_from_args(args) as sw:
+    with _sweeper(args) as sw:
         data = sweep_phase_diagram(sw, delta=args.delta, n_ca=grid, n_lam=grid)
     pd = rf.plot_phase_diagram(paths["phase_diagram"], data=data)
     paths["tt_angle"] = os.path.join(out, "fig3_tt_angle.png")
@@ -232,7 +232,7 @@ def cmd_run(args):
     os.makedirs(out, exist_ok=True)
     _log(f"== full solver vs paper: coefficients at lambda = {args.lams}, p = {args.degree} ==")
     grid = QUICK_GRID if args.quick else args.grid
-    sw = sweeper_from_args(args)
+    sw = _sweeper(args)
     with sw:
         full = args.full or ("quick" if args.with_full else ("none" if args.quick
                                                                else "short"))
@@ -297,7 +297,7 @@ def cmd_bench(args):
     from validation.tasks import bench_task
 
     degrees = args.degrees or (QUICK_BENCH_DEGREES if args.quick else DEFAULT_BENCH_DEGREES)
-    with sweeper_from_args(args) as sw:  # one task: concurrent timings are not benchmarks
+    with _sweeper(args) as sw:  # one task: concurrent timings are not benchmarks
         result = sw.map(bench_task, [{"degrees": list(degrees)}], desc="bench")[0]
     result["sweep"] = _sweep_info(sw)
     out = _out_dir(args)
@@ -333,7 +333,7 @@ def cmd_coefficients(args):
 
     t0 = time.perf_counter()
     st = coefficient_settings(args)
-    with sweeper_from_args(args) as sw:  # one task per lambda
+    with _sweeper(args) as sw:  # one task per lambda
         found = sweep_coefficients(sw, args.lam, degree=args.degree, radius=args.radius,
                                    seed=args.seed, flag_tol=args.flag_tol,
                                    **{k: st[k] for k in ("n_states", "n_flows", "n_points",
@@ -359,7 +359,7 @@ def cmd_convergence(args):
     t0 = time.perf_counter()
     degree = args.degree or (12 if args.quick else 16)
     states = args.states or (1 if args.quick else 2)
-    with sweeper_from_args(args) as sw:  # one task per lambda
+    with _sweeper(args) as sw:  # one task per lambda
         found = sweep_convergence(sw, args.lam, degree=degree, n_states=states,
                                   seed=args.seed)
     seconds = time.perf_counter() - t0
@@ -392,7 +392,7 @@ def cmd_full_lambda_c(args):
         preflight(args.delta, args.ca, args.degree)
     except ValueError as exc:
         raise _full_error(exc) from exc
-    with sweeper_from_args(args) as sw:
+    with _sweeper(args) as sw:
         result = full_lambda_c(args.delta, args.ca, degree=args.degree, sweeper=sw)
     result["seconds"] = time.perf_counter() - t0
     result["sweep"] = _sweep_info(sw)
@@ -435,7 +435,7 @@ def cmd_full_tables(args):
             _check_delta(d)
     except ValueError as exc:
         raise _full_error(exc) from exc
-    with sweeper_from_args(args) as sw:
+    with _sweeper(args) as sw:
         lc = lambda_c_study(sw, deltas=deltas, degrees=degrees, classes=st["lc_classes"])
     result = {"lambda_c0": lc["lambda_c0"], "lambda_cinf": lc["lambda_cinf"],
               "settings": lc["settings"], "failures": lc["failures"],
@@ -499,6 +499,17 @@ def _nonneg_float(text):
     if not math.isfinite(v) or v < 0:
         raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return v
+
+
+#: the errors a sweep task raises by design, logged by their one-line cause (a bug keeps its
+#: traceback): the exit codes of the module docstring name the same ones.
+TASK_ERRORS = ("bim.errors.NoSteadyState", "bim.errors.EvolutionError",
+               "validation.studies.shape.UnresolvedShapeError",
+               "validation.bridge.extraction.ExtractionError")
+
+
+def _sweeper(args):
+    return sweeper_from_args(args, expected_errors=TASK_ERRORS)
 
 
 class UsageError(ValueError):

@@ -207,8 +207,10 @@ def execute(fn, inputs, pin_threads=True):
     Returns
     -------
     dict
-        ``ok``, ``value`` or ``error`` / ``traceback``, ``seconds``, ``host``, ``pid``,
-        ``started`` (Unix time).
+        ``ok``, ``value`` or ``error`` / ``error_types`` / ``traceback``, ``seconds``,
+        ``host``, ``pid``, ``started`` (Unix time). ``error_types`` names the exception's
+        classes (``module.QualName``, its own first, then its bases), so that a caller can tell
+        a documented error from a bug without importing the task's packages.
     """
     ctx = _pin_threads() if pin_threads else None
     started = time.time()
@@ -220,6 +222,7 @@ def execute(fn, inputs, pin_threads=True):
     except Exception as exc:  # noqa: BLE001 - reported with the task's inputs
         rec["ok"] = False
         rec["error"] = f"{type(exc).__name__}: {exc}"
+        rec["error_types"] = [f"{c.__module__}.{c.__qualname__}" for c in type(exc).__mro__]
         rec["traceback"] = traceback.format_exc()
     finally:
         rec["seconds"] = time.perf_counter() - t0
@@ -254,6 +257,10 @@ class Sweeper:
         Seconds to wait for the scheduler (and for ``workers`` workers) before giving up.
     client : distributed.Client, optional
         Use this client (tests); it is not closed by :meth:`close`.
+    expected_errors : iterable of str
+        Qualified names (``module.QualName``) of exceptions the tasks raise by design (no
+        steady state, an unresolved shape...): a task failing with one of them (or a subclass)
+        is logged by its one-line cause only; any other failure, a bug, with its traceback.
 
     Attributes
     ----------
@@ -263,7 +270,7 @@ class Sweeper:
     """
 
     def __init__(self, store=None, fresh=False, serial=False, scheduler=None, workers=None,
-                 progress=True, connect_timeout=10.0, client=None):
+                 progress=True, connect_timeout=10.0, client=None, expected_errors=()):
         self.store = (store if isinstance(store, ResultStore) or store is None
                       else ResultStore(store))
         self.fresh = bool(fresh)
@@ -274,6 +281,7 @@ class Sweeper:
             raise ValueError(f"--workers must be >= 1, got {workers}")
         self.progress = bool(progress)
         self.connect_timeout = float(connect_timeout)
+        self.expected_errors = frozenset(expected_errors)
         self._client = client
         self._own_client = client is None
         self._cluster = None
@@ -425,6 +433,8 @@ class Sweeper:
             self.stats["failed"] += 1
             failures[k] = (t.label(), rec["error"])
             tb = rec.get("traceback", "").rstrip().replace("\n", "\n    ")
+            if self.expected_errors.intersection(rec.get("error_types", ())):
+                tb = ""  # a documented error of the task: its one-line cause says it all
             _log(f"sweep: task FAILED: {t.label()}\n  cause: {rec['error']}"
                  + (f"\n    {tb}" if tb else ""))
 
@@ -478,14 +488,19 @@ def add_sweep_arguments(parser):
     return parser
 
 
-def sweeper_from_args(args) -> Sweeper:
-    """The :class:`Sweeper` of a parsed command line (see :func:`add_sweep_arguments`)."""
+def sweeper_from_args(args, expected_errors=()) -> Sweeper:
+    """The :class:`Sweeper` of a parsed command line (see :func:`add_sweep_arguments`).
+
+    ``expected_errors``: qualified names (``module.QualName``) of the exceptions a task may
+    raise by design; a task failing with one of them is logged by its one-line cause, any
+    other failure with its traceback as well.
+    """
     store = args.store if args.store is not None else os.path.join(args.out, "store")
     if args.serial and args.scheduler:
         raise ValueError("--serial and --scheduler exclude each other")
     return Sweeper(store=store, fresh=args.fresh, serial=args.serial, scheduler=args.scheduler,
                    workers=args.workers, progress=not getattr(args, "quiet", False),
-                   connect_timeout=args.connect_timeout)
+                   connect_timeout=args.connect_timeout, expected_errors=expected_errors)
 
 
 # ---------------------------------------------------------------------- clusters
