@@ -25,7 +25,7 @@ import warnings
 import numpy as np
 
 __all__ = ["CASES", "RESOLUTION_LAMBDA_SHARE", "LAMBDA_C0_RTOL", "resolution_row",
-           "resolution_study", "resolution_record", "fixed_slope_fit", "lambda_c0_study",
+           "resolution_study", "resolution_record", "lambda_c0_study",
            "lambda_c0_record", "lambda_c0_markdown"]
 
 #: κ̄ of each case of the resolution ladder (None: κ̄ = ε/10, i.e. Ca = 10)
@@ -154,27 +154,6 @@ def resolution_record(rows, seconds, command, machine, old=None, done=()) -> dic
             "script": "scripts/full_resolution.py", "machine": machine}
 
 
-def fixed_slope_fit(deltas, values, slope):
-    """Least squares of ``λ − s/ε = o + c·ε`` (ε = √Δ) with s fixed.
-
-    Returns
-    -------
-    o, c : float
-    error : float or None
-        The standard error of o from the residual; None without degrees of freedom.
-    """
-    e = np.sqrt(np.asarray(deltas, float))
-    y = np.asarray(values, float) - slope / e
-    A = np.stack([np.ones_like(e), e], axis=1)
-    coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
-    dof = len(y) - 2
-    err = None
-    if dof > 0:
-        sigma2 = float(np.sum((y - A @ coef) ** 2)) / dof
-        err = float(np.sqrt(sigma2 * np.linalg.inv(A.T @ A)[0, 0]))
-    return float(coef[0]), float(coef[1]), err
-
-
 def lambda_c0_study(sweeper, deltas, degrees, coarse_degree=None, log=None):
     """λ_c0 of the full equations at each (Δ, p), through ``sweeper``.
 
@@ -257,10 +236,15 @@ def lambda_c0_record(rows, red, wall_seconds, command, machine, old=None) -> dic
         from the next lower degree); ``fits`` (``best``: over every Δ, and ``small_delta``:
         Δ ≤ 0.05 when there are at least three such and more Δ in all), each with the slope
         free (:func:`validation.studies.fits.fit_inverse_eps`) and fixed
-        (:func:`fixed_slope_fit`); the reduced model's fixed-slope fit over the same Δ.
+        (:func:`validation.studies.fits.fit_fixed_slope_residual`); the reduced model's fixed-slope fit over the same Δ.
     """
     from validation.engine.output import command_history, merge_rows
-    from validation.studies.fits import KAPPA_BAR_CA0, closed_form_slopes, fit_inverse_eps
+    from validation.studies.fits import (
+        KAPPA_BAR_CA0,
+        closed_form_slopes,
+        fit_fixed_slope_residual,
+        fit_inverse_eps,
+    )
 
     red = dict(red)
     slope = closed_form_slopes()["lambda_c0"]
@@ -285,7 +269,7 @@ def lambda_c0_record(rows, red, wall_seconds, command, machine, old=None) -> dic
     vals = [b["lambda_c0"] for b in best]
     fits = {}
     free = fit_inverse_eps(all_deltas, vals, errs)
-    o, c, oerr = fixed_slope_fit(all_deltas, vals, slope)
+    o, c, oerr = fit_fixed_slope_residual(all_deltas, vals, slope)
     e = np.sqrt(np.asarray(all_deltas))
     A = np.stack([np.ones_like(e), e], axis=1) / np.asarray(errs)[:, None]
     oerr_points = float(np.sqrt(np.linalg.inv(A.T @ A)[0, 0]))
@@ -297,14 +281,14 @@ def lambda_c0_record(rows, red, wall_seconds, command, machine, old=None) -> dic
     if len(small) >= 3 and len(small) < len(all_deltas):
         fs = fit_inverse_eps([all_deltas[i] for i in small], [vals[i] for i in small],
                              [errs[i] for i in small])
-        os_, cs, oerrs = fixed_slope_fit([all_deltas[i] for i in small],
+        os_, cs, oerrs = fit_fixed_slope_residual([all_deltas[i] for i in small],
                                          [vals[i] for i in small], slope)
         fits["small_delta"] = dict(free=fs, fixed_slope=dict(slope=slope, offset=os_,
                                                              eps_coeff=cs,
                                                              offset_error_residual=oerrs),
                                    deltas=[all_deltas[i] for i in small])
     red.update({r["delta"]: r["reduced"] for r in rows if r["delta"] not in red})  # stored rows
-    red_fit = fixed_slope_fit(all_deltas, [red[d] for d in all_deltas], slope)
+    red_fit = fit_fixed_slope_residual(all_deltas, [red[d] for d in all_deltas], slope)
     return dict(deltas=all_deltas, degrees=sorted({r["degree"] for r in rows}),
                 kappa_bars=list(KAPPA_BAR_CA0), rows=rows, best=best, fits=fits,
                 reduced_fixed_slope=dict(offset=red_fit[0], eps_coeff=red_fit[1]),

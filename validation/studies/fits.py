@@ -19,7 +19,7 @@ import numpy as np
 from reduced.units import eps_from_delta
 
 __all__ = ["KAPPA_BAR_CA0", "limit_kappa_bars", "extrapolate_limit", "closed_form_slopes",
-           "fit_inverse_eps", "fit_fixed_slope", "scan_crossing", "lambda_cinf_from_scans",
+           "fit_inverse_eps", "fit_fixed_slope", "fit_fixed_slope_residual", "scan_crossing", "lambda_cinf_from_scans",
            "combine_errors"]
 
 
@@ -132,6 +132,35 @@ def fit_inverse_eps(deltas, values, errors=None) -> dict:
     return out
 
 
+def _fixed_slope_design(deltas, values, slope):
+    """ε, the data ``λ_c − s/ε`` and the design matrix ``[1, ε]`` of the fixed-slope fit."""
+    e = eps_from_delta(np.asarray(deltas, float))
+    y = np.asarray(values, float) - slope / e
+    if e.size < 2:
+        raise ValueError("the fit o + c*eps needs at least two excess areas")
+    return e, y, np.stack([np.ones_like(e), e], axis=1)
+
+
+def fit_fixed_slope_residual(deltas, values, slope):
+    """The fit of :func:`fit_fixed_slope` by least squares, its error from the scatter.
+
+    Returns
+    -------
+    o, c : float
+    error : float or None
+        The standard error of o estimated from the residual; None without degrees of freedom
+        (two points).
+    """
+    _, y, A = _fixed_slope_design(deltas, values, slope)
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    dof = len(y) - 2
+    err = None
+    if dof > 0:
+        sigma2 = float(np.sum((y - A @ coef) ** 2)) / dof
+        err = float(np.sqrt(sigma2 * np.linalg.inv(A.T @ A)[0, 0]))
+    return float(coef[0]), float(coef[1]), err
+
+
 def fit_fixed_slope(deltas, values, slope, errors=None):
     """Least-squares fit ``λ_c − s/ε = o + c·ε`` (ε = √Δ) with the slope s fixed (the closed
     form), unweighted.
@@ -141,11 +170,8 @@ def fit_fixed_slope(deltas, values, slope, errors=None):
     error, the change of o when a c2·ε² term is added (the truncation of the fit itself;
     needs three points, else 0).
     """
-    e = eps_from_delta(np.asarray(deltas, float))
-    y = np.asarray(values, float) - slope / e
-    if e.size < 2:
-        raise ValueError("the fit o + c*eps needs at least two excess areas")
-    P = np.linalg.pinv(np.stack([np.ones_like(e), e], axis=1))
+    e, y, A = _fixed_slope_design(deltas, values, slope)
+    P = np.linalg.pinv(A)
     o, c = P @ y
     err = np.zeros_like(e) if errors is None else np.asarray(errors, float)
     point = float(np.sqrt(np.sum((P[0] * err) ** 2)))
