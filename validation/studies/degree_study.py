@@ -236,7 +236,8 @@ def lambda_c0_record(rows, red, wall_seconds, command, machine, old=None) -> dic
         from the next lower degree); ``fits`` (``best``: over every Δ, and ``small_delta``:
         Δ ≤ 0.05 when there are at least three such and more Δ in all), each with the slope
         free (:func:`validation.studies.fits.fit_inverse_eps`) and fixed
-        (:func:`validation.studies.fits.fit_fixed_slope_residual`); the reduced model's fixed-slope fit over the same Δ.
+        (:func:`validation.studies.fits.fit_fixed_slope_residual`); the reduced model's
+        fixed-slope fit over the same Δ.
     """
     from validation.engine.output import command_history, merge_rows
     from validation.studies.fits import (

@@ -19,8 +19,8 @@ import numpy as np
 from reduced.units import eps_from_delta
 
 __all__ = ["KAPPA_BAR_CA0", "limit_kappa_bars", "extrapolate_limit", "closed_form_slopes",
-           "fit_inverse_eps", "fit_fixed_slope", "fit_fixed_slope_residual", "scan_crossing", "lambda_cinf_from_scans",
-           "combine_errors"]
+           "fit_inverse_eps", "fit_fixed_slope", "fit_fixed_slope_residual", "scan_crossing",
+           "lambda_cinf_from_scans", "combine_errors"]
 
 
 #: κ̄ of the full equations' limit Ca → 0 (λ_c − λ_c0 ∝ 1/κ̄²). Not bim's (1e2, 1e3, 1e4):
