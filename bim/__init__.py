@@ -11,6 +11,7 @@ from .errors import EvolutionError, NoSteadyState
 from .evolve import Trajectory, evolve
 from .flows import SHEAR
 from .force import bending_force, helfrich_force, tension_force
+from .linearisation import Spectrum, spectrum
 from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .rates import dfdt_coeffs, sphere_rates
 from .sh import SHGrid, resample
@@ -24,7 +25,7 @@ from .solver import (
     prepare,
     solve,
 )
-from .stability import Critical, Spectrum, critical_lambda, spectrum
+from .stability import Critical, critical_lambda
 from .steady import TankTreading, tank_treading
 from .surface import Surface
 

@@ -18,13 +18,7 @@ import numpy as np
 
 from ._checks import check_choice
 from .errors import NoSteadyState
-from .linearisation import (  # noqa: F401 - BLOCK_NAMES, Spectrum, ...: their old home
-    BLOCK_NAMES,
-    Spectrum,
-    block_jacobians,
-    spectrum,
-    translation_modes,
-)
+from .linearisation import spectrum
 from .steady import BRANCH_JUMP, direct_lambda, tank_treading
 
 __all__ = ["Critical", "critical_lambda", "critical_lambda_limit", "KAPPA_BAR_CA0",

@@ -76,7 +76,8 @@ def full_lambda_c_kappa(delta, kappa_bar, degree=8, lam_start=1.0, classes=None,
     delta, kappa_bar : excess area and reduced bending rigidity (κ = κ̄/ε = 1/Ca)
     degree : SH degree p of the location (the bracket runs at min(p, coarse_degree))
     lam_start : λ where the branch is entered (must be stable there)
-    classes : symmetry classes monitored (None: all four, :func:`bim.steady.symmetry_classes`)
+    classes : symmetry classes monitored (None: all four,
+        :func:`bim.linearisation.symmetry_classes`)
     rtol : relative accuracy of the location in λ
     check : raise :class:`UnresolvedShapeError` when the state nearest below λ_c is not
         resolved (:func:`check_resolved`)

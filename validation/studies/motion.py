@@ -7,7 +7,7 @@ its attractor (the state at the end of the transient), or, where the reduced mod
 own initial state, so that the full equations are run from the same shape the reduced model
 diverges from. :func:`full_evolution_point` maps that state into the full shape's SH
 coefficients (:func:`reduced_to_full`: ``f = ε²f0 + εf2 + ε²f4`` sampled and then put on the
-manifold V = 4π/3, A = 4π + Δ by :func:`bim.steady.to_manifold`), runs :func:`bim.evolve` and
+manifold V = 4π/3, A = 4π + Δ by :func:`bim.linearisation.to_manifold`), runs :func:`bim.evolve` and
 classifies the motion by the paper's criteria (:func:`classify_motion`, the same rule as
 :func:`reduced.dynamics.classify`): TB when the in-plane direction of the maximum of f passes
 through the gradient direction y (a jump of more than π/2 between samples of the direction, kept
@@ -163,11 +163,11 @@ def reduced_to_full(delta, c, degree):
 
     ``f = ε²f0 + εf2 + ε²f4`` (:meth:`reduced.model.ReducedModel.shape`; f0 from the volume)
     is sampled and truncated at ``degree``, then brought onto V = 4π/3, A = 4π + Δ
-    (:func:`bim.steady.to_manifold`: the reduced shape's area differs from 4π + Δ at O(ε⁴)).
+    (:func:`bim.linearisation.to_manifold`: the reduced shape's area differs from 4π + Δ at O(ε⁴)).
     Returns the coefficients ((degree + 1)²,).
     """
     import bim
-    from bim.steady import to_manifold
+    from bim.linearisation import to_manifold
     from reduced.model import ReducedModel
 
     c = np.asarray(c, dtype=float)

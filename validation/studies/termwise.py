@@ -120,7 +120,7 @@ def full_geometry(c, eps):
     area : float, the exact area
     grad_area : (14,) dA/dc at constant volume (f0 following)
     """
-    from bim.steady import manifold_gradients
+    from bim.linearisation import manifold_gradients
     from bim.surface import Surface
 
     c = np.asarray(c, dtype=float)
