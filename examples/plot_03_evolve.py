@@ -20,13 +20,14 @@ def f(x):
 
 
 surf = bim.Surface.from_function(f, degree)
-traj = bim.evolve(surf, lam=1.0, kappa=1.0, flow=bim.SHEAR, t_end=4.0, n_out=4, rtol=1e-4)
+traj = bim.evolve(surf, lam=1.0, kappa=1.0, flow=bim.SHEAR, t_end=2.0, t_out=[0.1, 0.3, 0.6, 1.0],
+                  rtol=1e-4)
 print("times:", traj.times)
 print(f"area drift {np.ptp(traj.area):.1e}, volume drift {np.ptp(traj.volume):.1e}")
 
 # %%
-# Cross-sections in the shear plane (z = 0): the shape rotates towards its tank-treading
-# inclination.
+# Cross-sections in the shear plane (z = 0): within about one strain unit the shape turns to
+# its tank-treading inclination and stays there (t = 1 and t = 2 coincide).
 phi = np.linspace(0, 2 * np.pi, 361)
 ring = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
 fig, ax = plt.subplots(figsize=(5, 5))
