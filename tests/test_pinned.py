@@ -597,9 +597,9 @@ def test_meta_full_rerun_check_rejects_a_moved_answer():
 
 def test_meta_path_check_flags_machine_paths():
     """The path check sees absolute and home paths, and not the formulas of the stored files."""
-    hits = _stored.absolute_paths({"settings": {"store": "/work/study/out/store",
-                                                "note": "exported to /tmp/w/new",
+    hits = _stored.absolute_paths({"settings": {"store": "/srv/lab/out/store",
+                                                "note": "exported to /scratch/w/new",
                                                 "home": "~/runs/a"},
                                    "fit": "slope/eps + offset", "label": "Re σ/κ̄, 1/Ca",
                                    "data": "data/full_cainf.json"})
-    assert sorted(p for _, p in hits) == ["/tmp/w/new", "/work/study/out/store", "~/runs/a"]
+    assert sorted(p for _, p in hits) == ["/scratch/w/new", "/srv/lab/out/store", "~/runs/a"]
