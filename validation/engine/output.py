@@ -8,7 +8,8 @@ import sys
 
 import numpy as np
 
-__all__ = ["to_jsonable", "progress_bar", "merge_rows", "command_history", "history"]
+__all__ = ["to_jsonable", "settings_record", "progress_bar", "merge_rows", "command_history",
+           "history"]
 
 
 def to_jsonable(obj):
@@ -24,6 +25,12 @@ def to_jsonable(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
     return obj
+
+
+def settings_record(settings) -> dict:
+    """A study's settings as its result records them: tuple values as lists, the rest as
+    given (a shallow copy)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
 
 
 def merge_rows(old_rows, new_rows, key):

@@ -20,6 +20,7 @@ import os
 import pickle
 import time
 
+from validation.engine.output import settings_record
 from validation.engine.store import ResultStore, StoreError
 
 __all__ = ["StoredOnly", "FromData", "assemble_angles", "complete_angles", "write_angles",
@@ -180,7 +181,7 @@ def assemble_angles(store, settings=None) -> dict:
     sw = StoredOnly(store)
     an = _angle_study(sw, st)
     full_s = sum(r.get("seconds", 0.0) for r in sw.found.values() if isinstance(r, dict))
-    return {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+    return {"settings": settings_record(st),
             "angles": an, "lambda_c": None,
             "wall_seconds": full_s,
             "command": "python scripts/full_study.py --part angles",

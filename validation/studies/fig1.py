@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from reduced.units import ca_from_kappa_bar, eps_from_delta, kappa_bar_from_ca, kappa_from_ca
+from validation.engine.output import settings_record
 from validation.studies.full import pyplot
 from validation.studies.full_points import full_lambda_c_kappa
 from validation.studies.motion import check_point, full_evolution_point, reduced_start
@@ -230,7 +231,7 @@ def run_fig1(sweeper=None, settings=None, out=None, progress_log=None,
     border = border_study(sweeper, st, lambda_c_results)
     say(f"full equations: evolution at {len(st['points'])} points, p = {st['evolve_degree']}")
     evo = evolution_study(sweeper, st)
-    result = {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+    result = {"settings": settings_record(st),
               "border": border, "evolution": evo, "seconds": time.perf_counter() - t0}
     if out:
         os.makedirs(out, exist_ok=True)

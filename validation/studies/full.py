@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 from reduced.units import eps_from_delta, kappa_bar_from_ca
+from validation.engine.output import settings_record
 from validation.studies.fits import (
     closed_form_slopes,
     combine_errors,
@@ -541,7 +542,7 @@ def short_study(sweeper=None, settings=None) -> dict:
         p["gap_area_f4"] = (None if f["lambda_c"] is None
                             else f["lambda_c"] - p["reduced_area_f4"])
     return {"angles": an, "lambda_c": pts,
-            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+            "settings": settings_record(st),
             "seconds": time.perf_counter() - t0}
 
 
@@ -633,7 +634,7 @@ def run_study(out, sweeper=None, settings=None, progress_log=None) -> dict:
             f"p = {list(st['degrees'])}")
         lc = lambda_c_study(sweeper, deltas=st["lc_deltas"], degrees=st["degrees"],
                             classes=st["lc_classes"])
-    result = {"settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
+    result = {"settings": settings_record(st),
               "angles": an, "lambda_c": lc, "seconds": time.perf_counter() - t0}
     if out:
         os.makedirs(out, exist_ok=True)
