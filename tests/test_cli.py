@@ -329,11 +329,15 @@ def test_tt_angle_without_a_steady_state_says_so_in_the_users_terms():
     assert "lambda = 2, Ca = 10" in lines[0]
 
 
-def test_task_errors_name_the_documented_exception_classes():
-    # the sweeps' one-line errors are matched by qualified name: a moved class must fail here
-    import importlib
+def test_sweeps_log_the_documented_errors_by_their_cause(tmp_path):
+    # the names the engine matches (module.QualName) are built from the classes the CLI catches
+    import bim
+    from validation.studies.shape import UnresolvedShapeError
 
-    for name in cli.TASK_ERRORS:
-        module, _, qualname = name.rpartition(".")
-        cls = getattr(importlib.import_module(module), qualname)
-        assert issubclass(cls, Exception) and f"{cls.__module__}.{cls.__qualname__}" == name
+    args = cli.build_parser().parse_args(["tables", "--serial", "--store", str(tmp_path)])
+    with cli._sweeper(args) as sw:
+        assert {"bim.errors.NoSteadyState", "bim.errors.EvolutionError",
+                "validation.studies.shape.UnresolvedShapeError",
+                "validation.bridge.extraction.ExtractionError"} == set(sw.expected_errors)
+    usage, no_answer = cli.documented_errors()
+    assert UnresolvedShapeError in usage and bim.NoSteadyState in no_answer

@@ -501,15 +501,21 @@ def _nonneg_float(text):
     return v
 
 
-#: the errors a sweep task raises by design, logged by their one-line cause (a bug keeps its
-#: traceback): the exit codes of the module docstring name the same ones.
-TASK_ERRORS = ("bim.errors.NoSteadyState", "bim.errors.EvolutionError",
-               "validation.studies.shape.UnresolvedShapeError",
-               "validation.bridge.extraction.ExtractionError")
+def documented_errors():
+    """The library's documented errors, as ``(bad input, no answer)`` tuples of classes: the
+    command line ends on them with one line and exit code 2 or 4, and a sweep logs a task
+    failing with one of them by its one-line cause (a bug keeps its traceback)."""
+    import bim
+    from validation.bridge.extraction import ExtractionError
+    from validation.studies.shape import UnresolvedShapeError
+
+    return (ExtractionError, UnresolvedShapeError), (bim.NoSteadyState, bim.EvolutionError)
 
 
 def _sweeper(args):
-    return sweeper_from_args(args, expected_errors=TASK_ERRORS)
+    usage, no_answer = documented_errors()
+    names = [f"{c.__module__}.{c.__qualname__}" for c in usage + no_answer]
+    return sweeper_from_args(args, expected_errors=names)
 
 
 class UsageError(ValueError):
@@ -722,10 +728,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     _reject_unused(parser, args)
-    import bim
-    from validation.bridge.extraction import ExtractionError
-    from validation.studies.shape import UnresolvedShapeError
-
+    usage_errors, no_answer_errors = documented_errors()
     where = invocation(argv)
     try:
         return args.func(args)
@@ -737,10 +740,10 @@ def main(argv=None):
             _log("interrupted: every finished task is in the store; rerun the same command to "
                  "resume")
         return EXIT_INTERRUPTED
-    except (UsageError, ExtractionError, UnresolvedShapeError) as exc:  # bugs: a traceback
+    except (UsageError, *usage_errors) as exc:  # bugs: a traceback
         _log(f"error: {where}: {_one_line(exc)}")
         return EXIT_USAGE
-    except (NoSolutionError, bim.NoSteadyState, bim.EvolutionError) as exc:
+    except (NoSolutionError, *no_answer_errors) as exc:
         what = exc if isinstance(exc, NoSolutionError) else f"{type(exc).__name__}: {exc}"
         _log(f"error: {where}: {_one_line(what)}")
         return EXIT_NO_SOLUTION
