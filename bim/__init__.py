@@ -9,9 +9,10 @@ from ._threads import blas_threads, set_blas_threads
 from .dense import system_matrix
 from .errors import EvolutionError, NoSteadyState
 from .evolve import Trajectory, evolve
-from .flows import SHEAR
+from .flows import SHEAR, planar_flow
 from .force import bending_force, helfrich_force, tension_force
 from .linearisation import Spectrum, spectrum
+from .motion import Motion, motion
 from .operators import LayerOperators, assemble_layers, sphere_blocks
 from .rates import dfdt_coeffs, sphere_rates
 from .sh import SHGrid, resample
@@ -43,6 +44,9 @@ __all__ = [
     "evolve",
     "Trajectory",
     "SHEAR",
+    "planar_flow",
+    "motion",
+    "Motion",
     "blas_threads",
     "set_blas_threads",
     "Surface",
