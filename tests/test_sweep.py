@@ -18,6 +18,7 @@ from reduced import figures as rf
 from reduced import tables as rt
 from validation.engine.store import ResultStore, StoreError, clear_code_version_cache
 from validation.engine.sweep import (
+    START_ATTEMPTS,
     WORKER_ENV,
     SchedulerUnreachableError,
     Sweeper,
@@ -86,8 +87,9 @@ def test_local_cluster_equals_serial_bitwise(client, tmp_path):
         assert sw.stats == {**sw.stats, "computed": 0, "cached": 4}
 
 
-def test_worker_killed_mid_sweep(tmp_path):
-    """SIGKILL of a busy worker: the sweep completes, each result once and equal to serial."""
+def test_worker_killed_mid_sweep(tmp_path, capfd):
+    """SIGKILL of a busy worker: the sweep completes, each result once and equal to serial,
+    and says on stderr that it lost the worker."""
     distributed = pytest.importorskip("distributed")
     import logging
 
@@ -107,7 +109,7 @@ def test_worker_killed_mid_sweep(tmp_path):
         pids = c.run(os.getpid)
         busy = [a for a, keys in c.processing().items() if keys and a in pids]
         addr = busy[0] if busy else next(iter(pids))
-        killed["pid"] = pids[addr]
+        killed["pid"], killed["addr"] = pids[addr], addr
         os.kill(pids[addr], signal.SIGKILL)
 
     th = threading.Thread(target=killer)
@@ -122,6 +124,8 @@ def test_worker_killed_mid_sweep(tmp_path):
         c.close()
         cluster.close()
     assert "pid" in killed
+    err = capfd.readouterr().err
+    assert err.count("lost mid-sweep") == 1 and killed["addr"] in err, err
     with pytest.raises(ProcessLookupError):
         os.kill(killed["pid"], 0)  # the worker really died
     serial = Sweeper(store=None, serial=True, progress=False).map(probe_task, inputs)
@@ -132,6 +136,93 @@ def test_worker_killed_mid_sweep(tmp_path):
     assert set(store.keys()) == keys  # every result stored exactly once, nothing else
     # the killed worker was in the middle of a task, which ran again elsewhere
     assert len(_markers(marks)) > n
+
+
+def _worker_children(pid):
+    """The dask worker processes (multiprocessing spawn children) below process ``pid``."""
+    import psutil
+
+    found = []
+    try:
+        children = psutil.Process(pid).children(recursive=True)
+    except psutil.Error:
+        return found
+    for c in children:
+        try:
+            if "spawn_main" in " ".join(c.cmdline()):
+                found.append((c.create_time(), c.pid, c))
+        except psutil.Error:
+            continue
+    return [c for *_, c in sorted(found, key=lambda t: t[:2])]
+
+
+def _run_killing_at_start_up(tmp_path, workers, plan):
+    """Run the probe command, SIGKILLing its worker processes as they appear, per ``plan``.
+
+    ``plan[i]`` is ``"k"`` (kill) or ``"s"`` (spare) for the i-th worker process that appears;
+    those after the plan are spared. Returns (completed process, killed pids, store, marks).
+    """
+    pytest.importorskip("psutil")
+    store, marks = tmp_path / "s", tmp_path / "marks"
+    cmd = [sys.executable, "-m", "validation.engine.sweep", "probe", "--n", "8", "--seconds",
+           "0.1", "--marker-dir", str(marks), "--store", str(store), "--workers", str(workers),
+           "--quiet"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT),
+               DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD="spawn")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, cwd=tmp_path)
+    seen, killed = [], []
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and len(seen) < len(plan) and time.monotonic() < deadline:
+        for c in _worker_children(proc.pid):
+            if c.pid in {s.pid for s in seen}:
+                continue
+            seen.append(c)
+            if plan[len(seen) - 1] == "k":
+                os.kill(c.pid, signal.SIGKILL)  # a real kill, while the cluster starts
+                killed.append(c)
+        time.sleep(0.005)
+    out, err = proc.communicate(timeout=90)
+    for c in killed:  # each really died (its pid gone, or reused by another process)
+        assert not c.is_running(), c
+    assert len(killed) == plan.count("k"), (killed, err)
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err), killed, store, marks
+
+
+@pytest.mark.parametrize(("plan", "running"), [("k", 2), ("ks" + "k" * (START_ATTEMPTS - 1), 1)],
+                         ids=["restarted", "fewer"])
+def test_worker_killed_at_start_up(tmp_path, plan, running):
+    """SIGKILL of a worker process while the local cluster starts: the sweep goes on.
+
+    One kill: the worker is started again, 2 of 2 run. The same slot killed in every start-up
+    round: the sweep goes on with 1 of 2. Either way every task is computed once, equal to the
+    serial result, and stderr says what was lost and how many workers run.
+    """
+    out, killed, store, marks = _run_killing_at_start_up(tmp_path, 2, plan)
+    assert out.returncode == 0, out.stderr
+    assert f"{len(killed)} worker process" in out.stderr and "lost at start-up" in out.stderr
+    assert f"{running} of 2 workers run" in out.stderr, out.stderr
+    assert ("going on with fewer" in out.stderr) is (running < 2)
+    res = json.loads(out.stdout)
+    inputs = _probe_inputs(8, 0.1)
+    serial = Sweeper(store=None, serial=True, progress=False).map(probe_task, inputs)
+    assert res["results"] == serial
+    assert res["stats"]["computed"] == 8 and res["stats"]["failed"] == 0
+    assert _markers(marks) == [kw["x"] for kw in inputs]  # each task ran exactly once
+    assert len(ResultStore(store).keys()) == 8
+    pids = {int(p.name.split(".")[2]) for p in marks.iterdir()}
+    assert len(pids) == running  # the tasks ran on the workers said to run
+    assert not pids & {c.pid for c in killed}
+
+
+def test_no_worker_starts_is_a_sweep_error(tmp_path):
+    """Every start-up attempt killed: a SweepError naming the cause (exit 3), not a raw trace."""
+    out, killed, store, _ = _run_killing_at_start_up(tmp_path, 1, "k" * START_ATTEMPTS)
+    assert out.returncode == 3, out.stderr
+    assert "no local dask worker could be started" in out.stderr
+    assert f"{START_ATTEMPTS} worker processes failed to start" in out.stderr
+    assert "Traceback" not in out.stderr and out.stdout == ""
+    assert not Path(store).exists() or not ResultStore(store).keys()
 
 
 def _probe_cmd(store, marks, *extra):

@@ -14,7 +14,9 @@ them:
    by default, an existing cluster with ``scheduler=ADDRESS``, or the calling process itself with
    ``serial=True`` (no dask at all, for debugging);
 3. each result is written to the store by the driver as soon as it arrives, so an interrupted
-   sweep loses nothing that finished; a worker that dies has its tasks rescheduled by dask;
+   sweep loses nothing that finished; a worker that dies has its tasks rescheduled by dask
+   (said on stderr), and a local worker that dies while the cluster starts is started again or
+   left out (:func:`_start_local_cluster`, said on stderr too);
 4. a task that raises does not stop the others: the sweep reports the failing inputs and the cause
    on stderr as they happen and raises :class:`SweepError` at the end, once every other result is
    stored.
@@ -27,6 +29,7 @@ starts workers on a SLURM cluster with dask-jobqueue (docs/sweeps.md).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import socket
@@ -41,7 +44,7 @@ from validation.engine.store import ResultStore, code_version, task_code_version
 
 __all__ = ["Task", "Sweeper", "SweepError", "SchedulerUnreachableError", "probe_task",
            "DEFAULT_DEPS", "WORKER_ENV", "add_sweep_arguments", "sweeper_from_args",
-           "slurm_cluster", "THREAD_VARIABLES"]
+           "slurm_cluster", "THREAD_VARIABLES", "START_ATTEMPTS"]
 
 #: DEPRECATED, no longer a default: what the code version of a task without ``fn.sweep_deps``
 #: covered before the dependencies were derived (:mod:`validation.engine.deps`). Kept only until
@@ -51,6 +54,8 @@ DEFAULT_DEPS = ("bim", "reduced", "validation")
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                     "NUMBA_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 WORKER_ENV = {v: "1" for v in THREAD_VARIABLES}
+#: Rounds in which a local cluster (re)starts the workers that failed to start.
+START_ATTEMPTS = 3
 
 
 class SweepError(RuntimeError):
@@ -235,6 +240,75 @@ def _log(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
+def _root_cause(exc) -> str:
+    """``Type: message`` of the first exception in the chain ``exc`` was raised from."""
+    for _ in range(8):
+        if exc.__cause__ is None:
+            break
+        exc = exc.__cause__
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _start_local_cluster(n, attempts=None):
+    """A dask ``LocalCluster`` of ``n`` single-threaded worker processes, robust to start-up losses.
+
+    ``LocalCluster(n_workers=n)`` fails as a whole (``RuntimeError: Nanny failed to start``) when
+    one worker process dies while it starts. Here the scheduler starts alone, then the workers
+    are added and started together; those that failed are dropped and started again, for at most
+    ``attempts`` rounds (default :data:`START_ATTEMPTS`). With fewer than ``n`` workers running
+    at the end, the cluster goes on with them; either way one line on stderr says how many
+    workers were lost, why, and how many run.
+
+    Raises
+    ------
+    SweepError
+        When not one worker could be started (the cluster is closed first).
+    """
+    from distributed import LocalCluster
+    from distributed.core import Status
+
+    attempts = START_ATTEMPTS if attempts is None else int(attempts)
+    # memory: the share LocalCluster(n_workers=n) gives each worker (a fraction of the machine's)
+    cluster = LocalCluster(n_workers=0, threads_per_worker=1, processes=True,
+                           env=dict(WORKER_ENV), dashboard_address=":0",
+                           silence_logs=logging.ERROR, memory_limit=1.0 / n)
+    lost, causes, rounds = 0, [], 0
+    try:
+        while rounds < attempts:
+            running = [w for w in cluster.workers.values() if w.status == Status.running]
+            if len(running) >= n:
+                break
+            rounds += 1
+            for _ in range(n - len(running)):
+                cluster.worker_spec.update(cluster.new_worker_spec())
+            try:
+                # what LocalCluster's own constructor runs: start every worker of the spec
+                cluster.sync(cluster._correct_state)
+            except Exception as exc:  # noqa: BLE001 - a worker that failed to start
+                if _root_cause(exc) not in causes:
+                    causes.append(_root_cause(exc))
+            for name, w in list(cluster.workers.items()):
+                if w.status != Status.running:  # failed (and closed itself) while starting
+                    lost += 1
+                    cluster.worker_spec.pop(name, None)
+                    cluster.workers.pop(name, None)
+        running = sum(w.status == Status.running for w in cluster.workers.values())
+    except BaseException:
+        cluster.close()
+        raise
+    if not running:
+        cluster.close()
+        raise SweepError(f"no local dask worker could be started ({lost} worker processes "
+                         f"failed to start in {rounds} attempts: {'; '.join(causes)})")
+    if lost:
+        then = ("started again" if running == n else
+                f"going on with fewer after {rounds} attempts")
+        why = "; ".join(causes) or "exited while starting"
+        _log(f"sweep: {lost} worker process{'es' * (lost > 1)} lost at start-up ({why}); "
+             f"{then}: {running} of {n} workers run")
+    return cluster
+
+
 class Sweeper:
     """Runs sweeps of independent tasks (see the module docstring).
 
@@ -302,14 +376,20 @@ class Sweeper:
     def client(self):
         """The dask client, started on first use (a LocalCluster unless ``scheduler`` is set).
 
+        A local worker that fails to start (its process killed or crashed while the cluster
+        starts) is started again, up to :data:`START_ATTEMPTS` rounds; the sweep then goes on
+        with the workers that run, and says so in one line on stderr (:func:`_start_local_cluster`).
+
         Raises
         ------
         SchedulerUnreachableError
             When the scheduler does not answer within ``connect_timeout`` seconds.
+        SweepError
+            When no local worker at all could be started.
         """
         if self._client is not None:
             return self._client
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         if self.scheduler:
             kw = ({"scheduler_file": self.scheduler} if os.path.isfile(self.scheduler)
@@ -332,10 +412,7 @@ class Sweeper:
                         f"--workers {self.workers}, after {self.connect_timeout:g} s "
                         f"({type(exc).__name__})") from None
         else:
-            n = self.workers or os.cpu_count() or 1
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         env=dict(WORKER_ENV), dashboard_address=":0",
-                                         silence_logs=logging.ERROR)
+            self._cluster = _start_local_cluster(self.workers or os.cpu_count() or 1)
             self._client = Client(self._cluster)
         return self._client
 
@@ -446,6 +523,18 @@ class Sweeper:
         from distributed import as_completed
 
         client = self.client()
+        watch = {"on": True}
+
+        def lost(event):  # a scheduler event, in the client's thread
+            msg = event[1] if isinstance(event, (tuple, list)) and len(event) == 2 else {}
+            if (watch["on"] and isinstance(msg, dict) and msg.get("action") == "remove-worker"
+                    and not msg.get("expected")):
+                n = len(msg.get("processing-tasks") or ())
+                _log(f"sweep: worker {msg.get('worker')} lost mid-sweep; the {n} "
+                     f"task{'s' * (n != 1)} assigned to it run again on the others"
+                     + (" (its nanny starts it again)" if self._cluster is not None else ""))
+
+        client.subscribe_topic("all", lost)
         futures = {}
         for k, t in todo:
             fut = client.submit(execute, t.fn, t.inputs, key=f"{t.fn.__name__}-{k[:24]}",
@@ -462,6 +551,9 @@ class Sweeper:
                 yield k, t, rec
                 fut.release()
         finally:
+            watch["on"] = False
+            with contextlib.suppress(Exception):  # a closed client: nothing left to watch
+                client.unsubscribe_topic("all")
             for fut in futures:
                 fut.release()
 
