@@ -144,6 +144,21 @@ def test_report_opens_with_a_one_screen_summary_of_its_verdicts(exact):
     assert all(f"stored: {v}" in head for v in STORED["verdict"].values())
 
 
+def test_summary_with_the_stored_summary_fits_one_screen_and_states_the_convergence_claim(exact):
+    """With the installation's stored summary the opening still fits one screen, and it states
+    the stored verdict on the convergence claim, labelled as stored."""
+    from validation.studies.summary import load_stored_summary
+
+    comps, nums = exact
+    stored = load_stored_summary()
+    head = _summary_part(report.errata_markdown(comps, SETTINGS, nums, _conv(3.0), None, CHECKS,
+                                                stored_summary=stored))
+    assert len(head.splitlines()) <= SUMMARY_MAX_LINES
+    line = next(x for x in head.splitlines() if "**The convergence claim**" in x)
+    assert "(stored, not recomputed here" in line
+    assert line.endswith(stored["convergence_claim"]["verdict"])
+
+
 def test_summary_follows_refutations_checks_and_a_missing_stored_summary(exact):
     from validation.studies.summary import SUMMARY_COMMAND
 

@@ -304,6 +304,27 @@ def _misprint_verdicts(checks, flag_tol, residual_tol) -> list:
     return out
 
 
+def _convergence_claim_lines(stored_summary: dict | None) -> list:
+    """The summary's lines on the paper's convergence claim: the stored verdict
+    (:mod:`validation.studies.convergence_claim`, in the stored summary), labelled as stored
+    with the commands that remake it, or what is missing and how to make it."""
+    from validation.studies.summary import SUMMARY_COMMAND
+
+    head = ("- **The convergence claim** (\"the shift in the borders ... would vanish in the "
+            "small excess area limit\"; the O(eps^4) excess area \"beyond the precision\")")
+    cc = None if stored_summary is None else stored_summary.get("convergence_claim")
+    if cc is None:
+        where = ("no stored summary in this installation" if stored_summary is None else
+                 "the stored summary has no verdict on it")
+        return [f"{head}: {where} (`{SUMMARY_COMMAND}` makes it from "
+                "data/reduced_area_constraint.json and the full studies in data/)."]
+    source = cc.get("source") or "python scripts/reduced_area_constraint.py"
+    return [f"{head} (stored, not recomputed here: validation/data/full_summary.json, remade by "
+            f"`{stored_summary['command']}` from data/reduced_area_constraint.json, made by "
+            f"`{source}`, and the full studies in data/): {cc['verdict']}"] + \
+        [f"  - stored: {s.removeprefix('- ')}" for s in cc["sentences"]]
+
+
 def errata_summary(comparisons: dict, settings: dict, numerators: dict | None,
                    convergence: list, tables_result: dict | None, checks: dict | None = None,
                    stored_summary: dict | None = None) -> list:
@@ -373,6 +394,7 @@ def errata_summary(comparisons: dict, settings: dict, numerators: dict | None,
             v = stored_summary.get("verdict", {}).get(key)
             if v:
                 L.append(f"  - stored: {v}")
+    L += _convergence_claim_lines(stored_summary)
     L += ["", "The detail follows: every value, fit and check behind these lines.", ""]
     return L
 

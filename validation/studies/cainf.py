@@ -141,16 +141,33 @@ def add_reduced_scans(result) -> dict:
     return result
 
 
+def _reduced_area_f4(result, deltas):
+    """``{str(Δ): the reduced λ_c∞ with the f4 area}``: the recorded ones, the rest computed
+    (:func:`reduced.figures.limit_points`)."""
+    from reduced.figures import limit_points
+
+    out = dict(result.get("reduced_area_f4") or {})
+    need = [d for d in deltas if str(d) not in out]
+    if need:
+        for p in limit_points(need, area_f4=True, limits=("lambda_cinf",))["lambda_cinf"]:
+            out[str(p["delta"])] = p["lambda_c"]
+    return out
+
+
 def plot_cainf(path, result):
     """Re σ/κ̄ against λ per Δ: each full scan, the reduced model's (when recorded) and the
-    reduced λ_c∞."""
+    reduced λ_c∞ with the paper's constraint and with the f4 area (``result["reduced_area_f4"]``
+    when recorded, else :func:`reduced.figures.limit_points`: a few seconds per Δ)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from reduced.figures import CONSTRAINT_LABELS
+
     scans = result["scans"]
     deltas = sorted({s["delta"] for s in scans})
+    red4 = _reduced_area_f4(result, deltas)
     fig, axes = plt.subplots(1, len(deltas), figsize=(4.2 * len(deltas), 3.6), squeeze=False)
     for ax, d in zip(axes[0], deltas, strict=True):
         for s in (s for s in scans if s["delta"] == d):
@@ -159,9 +176,13 @@ def plot_cainf(path, result):
             ax.plot(lam, y, marker=".", label=f"full κ̄={s['kappa_bar']:g}, p={s['degree']}")
         for s in (s for s in result.get("reduced_scans", []) if s["delta"] == d):
             ax.plot([r["lam"] for r in s["rows"]], [r["re_over_kappa_bar"] for r in s["rows"]],
-                    "k--", lw=0.8, label=f"reduced κ̄={s['kappa_bar']:g}")
+                    "k--", lw=0.8,
+                    label=f"reduced κ̄={s['kappa_bar']:g}, {CONSTRAINT_LABELS[False]}")
         red = result["reduced"][str(d)]
-        ax.axvline(red, color="k", ls="--", lw=0.8, label=f"reduced λ_c∞ = {red:.2f}")
+        ax.axvline(red, color="k", ls="--", lw=0.8,
+                   label=f"reduced λ_c∞ = {red:.2f}, {CONSTRAINT_LABELS[False]}")
+        ax.axvline(red4[str(d)], color="C2", ls=":", lw=1.0,
+                   label=f"reduced λ_c∞ = {red4[str(d)]:.2f}, {CONSTRAINT_LABELS[True]}")
         ax.axhline(0.0, color="gray", lw=0.5)
         ax.set_xlabel("λ")
         ax.set_ylabel("leading Re σ / κ̄")

@@ -13,7 +13,9 @@ and a degree error (the same point at a second degree). The border monitors the 
 (symmetry class 0, the in-plane inversion-even modes) like ``QUICK_STUDY``; :func:`block_check`
 computes the spectrum of all four classes at a state just below λ_c, so that a class that goes
 unstable first would be seen. The reduced border is
-:func:`validation.studies.reduced_points.phase_border` (``reduced.stability``).
+:func:`validation.studies.reduced_points.phase_border` (``reduced.stability``), and beside it
+the border of the reduced model with the f4 part of the excess area in its constraint
+(:func:`reduced.figures.tt_border` with ``area_f4``; a few seconds, not a task).
 
 Motion above the border: the tasks of :mod:`validation.studies.motion` at the points of
 :data:`FIG1_STUDY` (:func:`evolution_study`).
@@ -141,10 +143,12 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
     -------
     dict with ``rows`` (per Ca: ``full`` (at ``degree``), ``check`` (at ``check_degree``),
     ``reduced``, ``degree_error``, ``full_minus_reduced``), ``reduced_curve``,
+    ``reduced_curve_area_f4`` (the same Ca, the f4 area in the constraint),
     ``block_checks``, ``seconds``. ``lambda_c_results``: the full λ_c tasks' results, given
     (in the order of :func:`border_inputs`) instead of computed (e.g. read from a store
     written by an earlier code version).
     """
+    from reduced.figures import tt_border
     from validation.studies.reduced_points import phase_border
 
     st = dict(FIG1_STUDY if settings is None else settings)
@@ -190,7 +194,8 @@ def border_study(sweeper=None, settings=None, lambda_c_results=None) -> dict:
                          "degree": int(st["block_check_degree"])})
         checks = _map(sweeper, block_check, want, "block check")
     return {"delta": delta, "degrees": degrees, "tail_tol": TAIL_TOL, "rows": rows,
-            "reduced_curve": red, "block_checks": checks, "seconds": time.perf_counter() - t0}
+            "reduced_curve": red, "reduced_curve_area_f4": tt_border(delta, rcas, area_f4=True),
+            "block_checks": checks, "seconds": time.perf_counter() - t0}
 
 
 def evolution_study(sweeper=None, settings=None) -> dict:
@@ -330,17 +335,24 @@ _MARK = {"TB": "^", "VB": "s", "TT": "o", "undecided": "x"}
 
 
 def plot_fig1(path, result):
-    """Left: full and reduced borders in the (Ca, λ) plane (log Ca), the evolution points
-    marked by the full classification (filled) and the reduced one (open, offset). Right: ψ(t)
-    of each full run (solid) and the reduced model from the same start (dashed)."""
+    """Left: full and reduced borders in the (Ca, λ) plane (log Ca), the reduced one with the
+    paper's constraint and with the f4 area (computed at the reduced curve's Ca when the result
+    does not carry it: a few seconds), the evolution points marked by the full classification
+    (filled) and the reduced one (open, offset). Right: ψ(t) of each full run (solid) and the
+    reduced model from the same start (dashed)."""
+    from reduced.figures import CONSTRAINT_LABELS, tt_border
+
     plt = pyplot()
     b, e = result["border"], result["evolution"]
     fig, axes = plt.subplots(1, 2, figsize=(12, 5.8))
     ax = axes[0]
-    rc = sorted((r for r in b["reduced_curve"] if r["lambda_c"] is not None),
-                key=lambda r: r["ca"])
-    ax.plot([r["ca"] for r in rc], [r["lambda_c"] for r in rc], "k-", lw=1.2,
-            label="reduced model: TT border")
+    f4 = b.get("reduced_curve_area_f4")
+    if f4 is None:
+        f4 = tt_border(b["delta"], sorted({r["ca"] for r in b["reduced_curve"]}), area_f4=True)
+    for curve, area_f4, style in ((b["reduced_curve"], False, "k-"), (f4, True, "k--")):
+        rc = sorted((r for r in curve if r["lambda_c"] is not None), key=lambda r: r["ca"])
+        ax.plot([r["ca"] for r in rc], [r["lambda_c"] for r in rc], style, lw=1.2,
+                label=f"reduced model: TT border, {CONSTRAINT_LABELS[area_f4]}")
     ok = [r for r in b["rows"] if r["full"].get("lambda_c") is not None]
     err = [max(r["degree_error"] or 0.0, r["full"]["error_estimate"]) for r in ok]
     ax.errorbar([r["ca"] for r in ok], [r["full"]["lambda_c"] for r in ok], yerr=err,

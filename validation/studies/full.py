@@ -417,7 +417,11 @@ def pyplot():
 
 
 def plot_lambda_c_full(path, lc):
-    """λ_c against Δ^(−1/2): full points with error bars and fit, reduced, printed lines."""
+    """λ_c against Δ^(−1/2): full points with error bars and fit, the reduced model's with the
+    paper's constraint and with the f4 area (:func:`reduced.figures.limit_points` at the same
+    Δ, a few seconds each, unless the gaps carry ``reduced_area_f4``), printed lines."""
+    from reduced.figures import CONSTRAINT_LABELS, limit_points
+
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
     for ax, key, title in ((axes[0], "lambda_c0", "Ca → 0"), (axes[1], "lambda_cinf", "Ca → ∞")):
@@ -433,7 +437,14 @@ def plot_lambda_c_full(path, lc):
             xf = np.linspace(0.9 * x.min(), 1.05 * x.max(), 50) if x.size else xs[1:]
             ax.plot(xf, f["slope"] * xf + f["offset"] + f["eps_coeff"] / xf, "C0-",
                     lw=0.8, label=f"full fit {f['slope']:.3f}/ε + {f['offset']:.2f} + c ε")
-        ax.plot(x, [g["reduced"] for g in e["gaps"]], "s", mfc="none", label="reduced model")
+        ax.plot(x, [g["reduced"] for g in e["gaps"]], "s", mfc="none",
+                label=f"reduced model, {CONSTRAINT_LABELS[False]}")
+        need = [g["delta"] for g in e["gaps"] if g.get("reduced_area_f4") is None]
+        got = ({p["delta"]: p["lambda_c"]
+                for p in limit_points(need, area_f4=True, limits=(key,))[key]} if need else {})
+        r4 = [g["reduced_area_f4"] if g.get("reduced_area_f4") is not None else got[g["delta"]]
+              for g in e["gaps"]]
+        ax.plot(x, r4, "^", mfc="none", label=f"reduced model, {CONSTRAINT_LABELS[True]}")
         pp = e["paper"]["Present"]
         ax.plot(xs, pp["slope"] * xs + pp["offset"], "k--", lw=0.8,
                 label=f"printed {pp['slope']}/ε + {pp['offset']}")

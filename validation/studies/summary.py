@@ -11,6 +11,8 @@ and its small-Δ asymptotic fit (:func:`reduced.tables.fit_small_delta` on
 :data:`reduced.tables.SMALL_DELTAS`, a few minutes), fits ``s/ε + o + c·ε`` to the full λ_c0
 and λ_c∞ (free, and with the slope fixed at the closed form), and states each offset's verdict:
 supported when within :data:`OFFSET_SUPPORT_SIGMA` standard errors of the full equations'.
+With the two-constraint study it also judges the paper's convergence claim
+(:func:`validation.studies.convergence_claim.convergence_claim`, key ``convergence_claim``).
 
 :func:`write_summary` writes the result to ``full_summary.json`` in the data folder and, byte
 for byte, to the package data :data:`STORED_SUMMARY` (which the errata report quotes after
@@ -368,6 +370,21 @@ def _cost(out, c0, ci, cic, angles, res, fig1, terms, rac):
     return lines
 
 
+def _convergence_claim(out, rac):
+    """The paper's convergence claim from the two-constraint study and the full fits
+    (:mod:`validation.studies.convergence_claim`); nothing without the study."""
+    if rac is None:
+        return []
+    from validation.studies.convergence_claim import convergence_claim
+
+    out["convergence_claim"] = convergence_claim(out, rac, support_sigma=OFFSET_SUPPORT_SIGMA)
+    return (["", "The convergence claim (\"the shift would vanish in the small excess area "
+             "limit\"; the O(ε⁴) excess area \"beyond the precision\"), from "
+             "data/reduced_area_constraint.json and the fits above:", ""]
+            + out["convergence_claim"]["sentences"]
+            + [f"- Verdict: {out['convergence_claim']['verdict']}"])
+
+
 def build_summary(data_dir) -> tuple:
     """The summary of the stored studies in ``data_dir`` (see the module docstring).
 
@@ -376,7 +393,8 @@ def build_summary(data_dir) -> tuple:
     tuple
         ``(summary, markdown, plot_data)``: the dict written as ``full_summary.json``, its
         tables and verdicts as Markdown, and the arguments of :func:`plot_summary` after the
-        path (``parts, fits, red_asym, paper``).
+        path (``parts, fits, red_asym, paper, rac``; ``rac``: the two-constraint study or
+        None).
 
     Raises
     ------
@@ -403,7 +421,8 @@ def build_summary(data_dir) -> tuple:
     lines += _terms(out, terms)
     lines += _resolution_and_angles(out, res, angles)
     lines += _cost(out, c0, ci, cic, angles, res, fig1, terms, rac)
-    return out, "\n".join(lines), (parts, fits, red_asym, paper)
+    lines += _convergence_claim(out, rac)
+    return out, "\n".join(lines), (parts, fits, red_asym, paper, rac)
 
 
 def write_summary(data_dir, plot_path=None, package_copy=STORED_SUMMARY) -> tuple:
@@ -421,14 +440,27 @@ def write_summary(data_dir, plot_path=None, package_copy=STORED_SUMMARY) -> tupl
     return out, md
 
 
-def plot_summary(path, parts, fits, red_asym, paper):
+def _area_f4_rows(rac, key):
+    """The two-constraint study's rows of one limit with both constraints: ``(Δ, λ_c with the
+    f4 area)`` sorted by Δ, and its small-Δ offset (None without the study)."""
+    lim = {"lambda_c0": "ca0", "lambda_cinf": "cainf"}[key]
+    if rac is None:
+        return [], None
+    rows = sorted((r["delta"], r["reduced+f4"]) for r in rac["rows"][lim]
+                  if r.get("reduced+f4") is not None)
+    return rows, rac["offsets"][lim]["reduced+f4"]["small_delta"]
+
+
+def plot_summary(path, parts, fits, red_asym, paper, rac=None):
     """Tables 1-2 against Δ^(−1/2) (top) and the offsets λ_c − s/ε against ε (bottom): full,
-    reduced, printed, and the fits."""
+    reduced (the paper's constraint, and with the f4 area from the stored two-constraint study
+    ``rac`` when given), printed, and the fits."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from reduced.figures import CONSTRAINT_LABELS
     from validation.studies.fits import closed_form_slopes
 
     slopes = closed_form_slopes()
@@ -443,7 +475,14 @@ def plot_summary(path, parts, fits, red_asym, paper):
             ax.errorbar(e, [p["lambda_c"] - s0 / x for p, x in zip(pts, e, strict=True)],
                         yerr=[p["error"] or 0 for p in pts], fmt="o", label="full equations")
             ax.plot(e, [p["reduced"] - s0 / x for p, x in zip(pts, e, strict=True)], "s",
-                    mfc="none", label="reduced model")
+                    mfc="none", label=f"reduced model, {CONSTRAINT_LABELS[False]}")
+        f4, o4 = _area_f4_rows(rac, key)
+        if f4:
+            e4 = eps_from_delta([d for d, _ in f4])
+            ax.plot(e4, [v - s0 / x for (_, v), x in zip(f4, e4, strict=True)], "C2^-",
+                    mfc="none", lw=0.8, label=f"reduced model, {CONSTRAINT_LABELS[True]}")
+            ax.axhline(o4, color="C2", ls=":", lw=0.8,
+                       label=f"reduced small-Δ offset {o4:.2f}, {CONSTRAINT_LABELS[True]}")
         f = fits.get(key)
         if f is not None:
             fx = f["fixed_slope"]
@@ -452,7 +491,8 @@ def plot_summary(path, parts, fits, red_asym, paper):
         ax.axhline(paper[key]["Present"]["offset"], color="k", ls="--", lw=0.8,
                    label=f"printed offset {paper[key]['Present']['offset']}")
         ax.axhline(red_asym[key]["offset"], color="C1", ls=":", lw=0.8,
-                   label=f"reduced small-Δ offset {red_asym[key]['offset']:.2f}")
+                   label=f"reduced small-Δ offset {red_asym[key]['offset']:.2f}, "
+                         f"{CONSTRAINT_LABELS[False]}")
         ax.set_xlabel("ε = √Δ")
         ax.set_ylabel(f"λ_c − {s0:.4f}/ε")
         ax.set_title(title)
@@ -465,17 +505,24 @@ def plot_summary(path, parts, fits, red_asym, paper):
             x = np.array([p["delta"] for p in pts]) ** -0.5
             ax.errorbar(x, [p["lambda_c"] for p in pts], yerr=[p["error"] or 0 for p in pts],
                         fmt="o", label="full equations")
-            ax.plot(x, [p["reduced"] for p in pts], "s", mfc="none", label="reduced model")
+            ax.plot(x, [p["reduced"] for p in pts], "s", mfc="none",
+                    label=f"reduced model, {CONSTRAINT_LABELS[False]}")
             xmax = 1.1 * x.max()
         else:
             xmax = 12.0
+        f4, _ = _area_f4_rows(rac, key)
+        f4 = [(d, v) for d, v in f4 if d ** -0.5 <= xmax]
+        if f4:
+            ax.plot([d ** -0.5 for d, _ in f4], [v for _, v in f4], "C2^-", mfc="none", lw=0.8,
+                    label=f"reduced model, {CONSTRAINT_LABELS[True]}")
         xs = np.linspace(1.0, xmax, 100)
         pp = paper[key]["Present"]
         ax.plot(xs, pp["slope"] * xs + pp["offset"], "k--", lw=0.8,
                 label=f"printed {pp['slope']}/ε + {pp['offset']}")
         ra = red_asym[key]
         ax.plot(xs, ra["slope"] * xs + ra["offset"], "C1:", lw=0.8,
-                label=f"reduced small-Δ fit {ra['slope']:.3f}/ε {ra['offset']:+.2f}")
+                label=f"reduced small-Δ fit {ra['slope']:.3f}/ε {ra['offset']:+.2f}, "
+                      f"{CONSTRAINT_LABELS[False]}")
         f = fits.get(key)
         if f is not None:
             fx = f["fixed_slope"]
