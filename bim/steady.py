@@ -28,8 +28,15 @@ Branch. Several steady states coexist (docs/conventions.md §11); Newton starts 
 leading-order shape only in its range (λ ≤ :func:`direct_lambda`, κ ≤ :data:`KAPPA_DIRECT`)
 and otherwise follows the TT branch from there by continuation (in κ, then in λ); where
 Newton from the leading-order shape is not trusted (Δ above :data:`DELTA_ENTRY`), the branch
-is entered by continuation in Δ from DELTA_ENTRY. :class:`NoSteadyState` says where the
-branch ended.
+is entered by continuation in Δ from DELTA_ENTRY. Each continuation step is guarded
+(:mod:`bim._branch`, the guards of :func:`bim.stability.critical_lambda`'s march): the
+corrector must land near the linear predictor, and the inclination may neither jump by more
+than :data:`MAX_ANGLE_STEP` nor change sign where the predictor did not foresee it, else the
+step is halved; beyond the inclination collapse at large Ca a long step lands on another,
+unstable steady state (measured at Δ = 0.43, κ = 0.01, p = 10, λ = 10: inclination −0.0073
+and a pair +0.0129 ± 0.313i, where the branch has −0.00034 and −6.2e-5 ± 0.293i).
+:class:`NoSteadyState` says where the branch ended. Every state says how it was reached
+(``path``, ``steps``) and whether it is linearly stable (``stable``, from its spectrum).
 """
 
 import time
@@ -38,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._branch import BRANCH_JUMP, MAX_ANGLE_STEP, Leg, follow
 from ._checks import check_choice, check_flow, check_integer, check_nonnegative, check_positive
 from .diagnostics import inclination
 from .errors import NoSteadyState
@@ -57,7 +65,7 @@ from .surface import Surface
 
 __all__ = ["TankTreading", "tank_treading", "leading_order_shape", "direct_lambda",
            "NEWTON_TOL", "COARSE_DEGREE", "KAPPA_DIRECT", "DELTA_ENTRY", "BRANCH_JUMP",
-           "MAX_EXCESS_AREA"]
+           "MAX_ANGLE_STEP", "MAX_EXCESS_AREA"]
 
 #: relative residual of the projected equations at which Newton stops (with the
 #: constraints met to the same relative accuracy)
@@ -80,9 +88,6 @@ LAM_STEP_MAX = 0.25
 MIN_LAM_STEP = 1e-3
 #: a λ step shorter than this fraction of the last secant's span starts from the last state
 SHORT_STEP = 0.25
-#: continuation: largest distance of the corrected state from the linear predictor,
-#: relative to the step between states, accepted (else the step is halved)
-BRANCH_JUMP = 0.8
 #: continuation in Δ, the entry of the branch above DELTA_ENTRY: Newton from the
 #: leading-order shape fails there (measured at Δ = 0.1, λ = 7, κ = 30 and at Δ = 0.43 for
 #: λ ≤ 2.7, κ = 3 and 30, p = 6) or lands on another steady state (Δ = 0.43, λ = 1, κ = 10);
@@ -90,6 +95,9 @@ BRANCH_JUMP = 0.8
 DELTA_ENTRY = 0.05
 DELTA_STEP = 1.6
 MIN_DELTA_STEP = 1.01
+#: continuation: a step's Broyden starts from the last state's Jacobian (no fresh complex
+#: solves) when that state took at most this many iterations, else from a fresh one
+JAC_REUSE_ITERATIONS = 10
 #: excess area above which the radial graph is not attempted (a 2:1 spheroid has Δ ≈ 0.9)
 MAX_EXCESS_AREA = 3.0
 
@@ -136,6 +144,16 @@ class TankTreading:
         complex solves
     eigenvalues : the spectrum of the linearisation on the manifold (computed on first
         access, :func:`bim.linearisation.spectrum`)
+    stable : whether the state is linearly stable: every eigenvalue of the spectrum
+        (translations excluded) has a negative real part. Computed on first access from the
+        spectrum (all four symmetry blocks: (p+1)² complex solves, e.g. about 1 s at
+        p = 10), then cached with it
+    path : how the state was reached: "direct" (Newton from the leading-order shape),
+        "guess" (from the caller's guess) or "continuation: ..." (the legs followed, in Δ,
+        κ and λ, with their numbers of steps and refused tries, and the final degree lift)
+    steps : the continuation's accepted states in order, as dicts (param, value,
+        inclination, jump: the jump ratio, None where no predictor tested it); [] unless
+        the path is a continuation
     """
 
     surface: Surface
@@ -152,7 +170,12 @@ class TankTreading:
     degree: int
     flow: np.ndarray
     timings: dict = field(default_factory=dict)
+    path: str = "direct"
+    steps: list = field(default_factory=list)
     _spectrum: object = None
+    #: the last exact class-0 block Jacobian of a single-level solve (near the state; the
+    #: next continuation step's Broyden starts from it), else None
+    _jacobian: object = field(default=None, repr=False, compare=False)
 
     @property
     def coeffs(self):
@@ -162,6 +185,12 @@ class TankTreading:
     def eigenvalues(self):
         """Spectrum on the manifold, translations excluded, largest real part first."""
         return self.spectrum().eigenvalues
+
+    @property
+    def stable(self):
+        """Linearly stable: the leading eigenvalue's real part is negative (computes the
+        spectrum on first access, see the class docstring)."""
+        return bool(self.spectrum().leading.real < 0)
 
     def spectrum(self):
         """:class:`bim.linearisation.Spectrum` of the state (cached)."""
@@ -313,114 +342,100 @@ def direct_lambda(excess_area):
     return max(0.0, (room - 32.0) / 23.0)
 
 
-def _entry(excess_area, lam0, kappa0, pc, flow, solve, history, kw):
+def _inclination_of(c):
+    """Inclination of the shape with coefficients c (the sign guard's predictor)."""
+    try:
+        return inclination(Surface(c, int(round(np.sqrt(c.size))) - 1))
+    except ValueError:  # not a radial graph: no foresight claimed
+        return 0.0
+
+
+def _entry(excess_area, lam0, kappa0, pc, flow, solve, legs, kw):
     """TT state at (Δ, λ0, κ0), degree pc: Newton from the leading-order shape up to
     :data:`DELTA_ENTRY`; above it, continuation in Δ from DELTA_ENTRY at the same (λ0, κ0)
-    (λ0 ≤ direct_lambda(Δ) is in the direct range at every smaller Δ). The predictor is
-    linear in ε = √Δ (the deformation is O(ε)); the step ratio is square-rooted when the
-    corrector fails or lands far from the predictor."""
+    (λ0 ≤ direct_lambda(Δ) is in the direct range at every smaller Δ), guarded by
+    :func:`bim._branch.follow`. The predictor is linear in ε = √Δ (the deformation is
+    O(ε)); the first step scales the entry state by the ratio of ε; geometric steps of
+    DELTA_STEP at most, down to MIN_DELTA_STEP."""
     if excess_area <= DELTA_ENTRY:
-        return solve(lam0, kappa0, pc, leading_order_shape(excess_area, lam0, pc, flow))
-    d = DELTA_ENTRY
-    state = tank_treading(d, lam0, kappa0, pc, flow=flow, **kw)
-    pts = [(np.sqrt(d), state.surface.coeffs)]
-    step = DELTA_STEP
-    while d != excess_area:
-        d_new = min(excess_area, d * step)
-        e_new = np.sqrt(d_new)
-        if len(pts) >= 2:
-            (e1, c1), (e2, c2) = pts[-2], pts[-1]
-            guess = c2 + (e_new - e2) / (e2 - e1) * (c2 - c1)
-        else:
-            guess = pts[-1][1] * (e_new / pts[-1][0])
-        try:
-            st = tank_treading(d_new, lam0, kappa0, pc, flow=flow, guess=guess, **kw)
-            history.extend(st.history)
-            jump = (np.linalg.norm(st.surface.coeffs - guess)
-                    / max(np.linalg.norm(st.surface.coeffs - pts[-1][1]), 1e-300))
-            if len(pts) >= 2 and jump > BRANCH_JUMP:
-                raise NoSteadyState(f"corrector {jump:.2f} steps from the predictor")
-        except NoSteadyState as err:
-            if step < MIN_DELTA_STEP:
-                raise NoSteadyState(
-                    f"no TT state at Δ = {excess_area:g}, λ = {lam0:g}, κ = {kappa0:g}: the "
-                    f"branch followed in Δ from {DELTA_ENTRY:g} ends near Δ = {d:.6g} ({err})",
-                    residual=err.residual, history=history) from None
-            step = np.sqrt(step)
-            continue
-        pts.append((e_new, st.surface.coeffs))
-        state, d = st, d_new
-        step = min(step * step, DELTA_STEP)
-    return state
+        return solve(excess_area, lam0, kappa0, pc,
+                     leading_order_shape(excess_area, lam0, pc, flow))
+    state = tank_treading(DELTA_ENTRY, lam0, kappa0, pc, flow=flow, **kw)
+    leg = Leg("Δ", DELTA_ENTRY, excess_area)
+    legs.append(leg)
+    return follow(leg, state, lambda d, g, last: solve(d, lam0, kappa0, pc, g, last),
+                  advance=lambda d, s: float(np.exp(np.log(d) + s)),
+                  step=np.log(DELTA_STEP), step_min=lambda d: np.log(MIN_DELTA_STEP),
+                  step_max=lambda d: np.log(DELTA_STEP), grow=2.0, var=np.sqrt,
+                  first_guess=lambda d_new, d, c: c * np.sqrt(d_new / d),
+                  incl=_inclination_of)
 
 
 def _branch(excess_area, lam, kappa, p, flow, lam0, kappa0, **kw):
-    """TT state at (λ, κ) following the branch from (λ0, κ0): geometric continuation in κ
-    at λ0, then in λ at κ (linear predictor, step halved when the corrector fails or lands
-    far from the predictor), at a degree of at most ``coarse_degree``; the final state at
-    p from the last one."""
+    """TT state at (λ, κ) following the branch from (λ0, κ0): continuation in κ at λ0
+    (geometric steps, predictor linear in 1/κ: the shape saturates), then in λ at κ (linear
+    predictor; a step refined below SHORT_STEP of the last secant's span starts from the
+    last state), each step guarded by :func:`bim._branch.follow` (corrector near the
+    predictor, inclination neither jumping nor changing sign unforeseen, else the step is
+    halved), at a degree of at most ``coarse_degree``; the final state at p from the last
+    one. The returned state's ``path`` and ``steps`` say how it was reached."""
     t0 = time.perf_counter()
     pc = min(p, kw.get("coarse_degree", COARSE_DEGREE))
-    history = []
+    history, legs = [], []
     solves = dict(real_solves=0, complex_solves=0, solve=0.0, jacobian=0.0)
 
-    def solve(lm, kp, q, guess):
-        st = tank_treading(excess_area, lm, kp, q, flow=flow, guess=guess, **kw)
+    def solve(d, lm, kp, q, guess, last=None):
+        # Broyden from the last accepted state's Jacobian, not a fresh one (single level),
+        # while that state converged in at most JAC_REUSE_ITERATIONS
+        jac = None
+        if last is not None and q <= kw.get("coarse_degree", COARSE_DEGREE) and \
+                last.iterations <= JAC_REUSE_ITERATIONS:
+            jac = getattr(last, "_jacobian", None)
+        st = tank_treading(d, lm, kp, q, flow=flow, guess=guess, jac0=jac, **kw)
         history.extend(st.history)
         for key in solves:
             solves[key] += st.timings[key]
         return st
 
-    state = _entry(excess_area, lam0, kappa0, pc, flow, solve, history, kw)
-    for name, start, target in (("kappa", kappa0, kappa), ("lam", lam0, lam)):
-        if start == target:
-            continue
-        pts = [(start, state.surface.coeffs)]
-        x, step = start, np.log(KAPPA_STEP) if name == "kappa" else LAM_STEP
-        while x != target:
-            if name == "kappa":
-                x_new = min(target, float(np.exp(np.log(x) + step)))
-            else:
-                x_new = min(target, x + step)
-            guess = pts[-1][1]
-            # linear predictor (in 1/κ for κ: the shape saturates), except for λ steps
-            # refined below SHORT_STEP of the last secant's span, which start from the last
-            # state: a secant over a long curved span misses the local tangent by a fixed
-            # fraction however short the step, so its corrector test fails at every step
-            # (measured: Δ = 0.2, κ = 224, p = 6, secant from λ = 4.54 to 6.54, jump 1.23)
-            linear = len(pts) >= 2 and (name == "kappa" or x_new - x >= SHORT_STEP
-                                        * (pts[-1][0] - pts[-2][0]))
-            if linear:
-                (x1, c1), (x2, c2) = pts[-2], pts[-1]
-                u1, u2, u = ((1 / x1, 1 / x2, 1 / x_new) if name == "kappa"
-                             else (x1, x2, x_new))
-                guess = c2 + (u - u2) / (u2 - u1) * (c2 - c1)
-            try:
-                args = (lam0, x_new) if name == "kappa" else (x_new, kappa)
-                st = solve(*args, pc, guess)
-                jump = (np.linalg.norm(st.surface.coeffs - guess)
-                        / max(np.linalg.norm(st.surface.coeffs - pts[-1][1]), 1e-300))
-                if linear and jump > BRANCH_JUMP:
-                    raise NoSteadyState(f"corrector {jump:.2f} steps from the predictor")
-            except NoSteadyState as err:
-                if (name == "kappa" and step < np.log(1.05)) or \
-                        (name == "lam" and step < MIN_LAM_STEP * max(1.0, x)):
-                    raise NoSteadyState(
-                        f"the TT branch followed from λ = {lam0:g}, κ = {kappa0:g} ends "
-                        f"near {name} = {x:.6g} (a fold, or no convergence: {err}) before "
-                        f"{name} = {target:g}", residual=err.residual,
-                        history=history) from None
-                step *= 0.5
-                continue
-            pts.append((x_new, st.surface.coeffs))
-            state, x = st, x_new
-            if name == "lam":
-                step = min(step * 1.5, LAM_STEP_MAX * max(1.0, x))
+    try:
+        state = _entry(excess_area, lam0, kappa0, pc, flow, solve, legs, kw)
+        if kappa != kappa0:
+            leg = Leg("kappa", kappa0, kappa)
+            legs.append(leg)
+            state = follow(leg, state, lambda k, g, last: solve(excess_area, lam0, k, pc, g, last),
+                           advance=lambda k, s: float(np.exp(np.log(k) + s)),
+                           step=np.log(KAPPA_STEP), step_min=lambda k: np.log(1.05),
+                           step_max=lambda k: np.log(KAPPA_STEP), grow=2.0,
+                           var=lambda k: 1.0 / k, incl=_inclination_of)
+        if lam != lam0:
+            leg = Leg("lam", lam0, lam)
+            legs.append(leg)
+            # refined λ steps start from the last state: a secant over a long curved span
+            # misses the local tangent by a fixed fraction however short the step, so its
+            # corrector test fails at every step (measured: Δ = 0.2, κ = 224, p = 6, secant
+            # from λ = 4.54 to 6.54, jump 1.23)
+            state = follow(leg, state, lambda x, g, last: solve(excess_area, x, kappa, pc, g, last),
+                           advance=lambda x, s: x + s, step=LAM_STEP,
+                           step_min=lambda x: MIN_LAM_STEP * max(1.0, x),
+                           step_max=lambda x: LAM_STEP_MAX * max(1.0, x), grow=1.5,
+                           short_step=SHORT_STEP, incl=_inclination_of)
+    except NoSteadyState as err:
+        done = "; ".join(leg.summary() for leg in legs)
+        raise NoSteadyState(
+            f"the TT branch followed from λ = {lam0:g}, κ = {kappa0:g} (Δ = {excess_area:g}) "
+            f"ends near {err} (a fold, or no convergence) before λ = {lam:g}, κ = {kappa:g}"
+            f"{'; followed: ' + done if done else ''}", residual=err.residual,
+            history=history) from None
     if pc != p:
-        state = solve(lam, kappa, p, state.surface)
+        state = solve(excess_area, lam, kappa, p, state.surface)
     state.history = history
+    state.path = ("continuation: " + "; ".join(leg.summary() for leg in legs)
+                  + (f"; degree {pc} -> {p}" if pc != p else ""))
+    state.steps = [dict(param=leg.name, value=v, inclination=psi, jump=j)
+                   for leg in legs for v, psi, j in leg.steps]
     state.timings = dict(solves, total=time.perf_counter() - t0,
-                         branch=dict(lam0=lam0, kappa0=kappa0))
+                         branch=dict(lam0=lam0, kappa0=kappa0,
+                                     refused=sum(len(leg.refused) for leg in legs)))
     return state
 
 
@@ -458,13 +473,16 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
     Returns
     -------
     TankTreading
+        with ``path`` ("direct", "guess" or the continuation followed) and ``stable``
+        (computed from the spectrum on first access: (p+1)² complex solves).
 
     Raises
     ------
     ValueError
         Invalid input.
     NoSteadyState
-        Newton did not converge (beyond the fold, or a poor guess), saying how close it came.
+        Newton did not converge (beyond the fold, or a poor guess), saying how close it came;
+        without a guess, where the branch followed ended.
     """
     excess_area, lam, kappa, p, G = _check(excess_area, lam, kappa, degree, flow)
     check_choice("method", method, ("broyden", "newton"))
@@ -562,4 +580,5 @@ def tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, tol=NE
                         tangent_residual=float(np.linalg.norm(ev["res"][:-2])),
                         history=history, levels=levels, iterations=its,
                         excess_area=excess_area, lam=lam, kappa=kappa, degree=p, flow=G,
-                        timings=stats)
+                        timings=stats, path="direct" if guess is None else "guess",
+                        _jacobian=J_coarse if levels == [p] else None)

@@ -191,9 +191,114 @@ def test_branch_refined_steps_start_from_the_last_state(monkeypatch):
 
     def fake_tank_treading(excess_area, lam, kappa, degree, flow=None, guess=None, **kw):
         return SimpleNamespace(surface=SimpleNamespace(coeffs=state(lam)), history=[],
+                               inclination=0.5, iterations=1,
                                timings=dict(real_solves=0, complex_solves=0, solve=0.0,
                                             jacobian=0.0))
 
     monkeypatch.setattr(steady, "tank_treading", fake_tank_treading)
     st = steady._branch(d, target, kappa, p, None, lam0, kappa)
     np.testing.assert_array_equal(st.surface.coeffs, state(target))
+
+
+def test_path_and_stability_fields(tt6):
+    """Each state says how it was reached and whether it is linearly stable (from its
+    spectrum: the leading eigenvalue's real part)."""
+    assert tt6.path == "direct" and tt6.steps == []
+    assert tt6.stable == (tt6.spectrum().leading.real < 0)
+    assert tt6.stable  # λ = 3, Ca = 1: the stable TT state
+    again = bim.tank_treading(DELTA, LAM, KAPPA, P, guess=tt6.surface)
+    assert again.path == "guess"
+
+
+def test_refusal_guards():
+    """The continuation's guards (bim._branch.refusal): the corrector far from the predictor,
+    the inclination jumping by more than MAX_ANGLE_STEP, or changing sign where the predictor
+    did not foresee it (to SIGN_TRUST of the inclination); a foreseen sign change, and no
+    predictor to test, pass."""
+    from bim._branch import BRANCH_JUMP, MAX_ANGLE_STEP, refusal
+
+    small = 0.25 * MAX_ANGLE_STEP
+    assert refusal(0.2, 0.2 + small, 0.2, 0.5 * BRANCH_JUMP) is None
+    assert refusal(0.2, 0.2 + small, 0.2, None) is None
+    assert refusal(0.2, 0.2 + small, 0.2, 1.5 * BRANCH_JUMP)[0] == "jump"
+    assert refusal(0.2, 0.2 + 1.5 * MAX_ANGLE_STEP, 0.2, 0.1)[0] == "angle"
+    # the measured landing (Δ = 0.43, κ = 0.01, p = 6): from +0.076 with a predictor +0.03
+    # onto the mirror state −0.011
+    assert refusal(-0.011, 0.076, 0.03, 0.5)[0] == "sign"
+    assert refusal(-1e-5, 2e-5, -1.2e-5, 0.2) is None  # the branch's own, foreseen crossing
+    # an overshooting predictor "foresees" the landing on the mirror state (synthetic, below)
+    assert refusal(-0.01, 0.0144, -0.022, 0.49)[0] == "sign"
+
+
+def test_follow_steps_across_a_collapse_without_landing_on_the_mirror(monkeypatch):
+    """A synthetic branch whose inclination collapses near x = 7 to ≈ +1e-3, with a mirror
+    state (inclination −0.01) that Newton reaches beyond the collapse from any guess whose
+    angle is more than 0.02 off the branch's (as at Δ = 0.43, κ = 0.01, where a step from
+    λ = 5.82 to 7.27 landed on it): the guarded leg ends on the branch, having refused the
+    landings; with the jump test alone it accepts the mirror state on the way."""
+    from types import SimpleNamespace
+
+    import bim._branch as branch
+    from bim._branch import Leg, follow
+
+    def psi_branch(x):
+        return 0.19 * np.sqrt(0.05 * np.logaddexp(0.0, (7.1 - x) / 0.05)) + 1e-3 / x
+
+    def make(x, psi):
+        c = np.array([np.cos(2 * psi), np.sin(2 * psi), 0.01 * x])  # an f2 of angle ψ
+        return SimpleNamespace(surface=SimpleNamespace(coeffs=c), inclination=psi, x=x)
+
+    def solve(x, guess, last):
+        angle = 0.5 * np.arctan2(guess[1], guess[0])
+        if x > 7.0 and abs(angle - psi_branch(x)) > 0.02:
+            return make(x, -0.01)
+        return make(x, psi_branch(x))
+
+    def run():
+        leg = Leg("lam", 2.0, 10.0)
+        st = follow(leg, make(2.0, psi_branch(2.0)), solve, advance=lambda x, s: x + s,
+                    step=2.0, step_min=lambda x: 1e-3 * x, step_max=lambda x: 0.25 * x,
+                    grow=1.5, short_step=0.25)
+        return st, leg
+
+    st, leg = run()
+    assert st.x == 10.0 and st.inclination == psi_branch(10.0)
+    assert all(psi > 0 for _, psi, _ in leg.steps)
+    assert any("inclination" in why for _, why in leg.refused)
+    monkeypatch.setattr(branch, "MAX_ANGLE_STEP", np.inf)
+    monkeypatch.setattr(branch, "refusal", lambda psi, last, pred, jump: (
+        ("jump", "") if jump is not None and jump > branch.BRANCH_JUMP else None))
+    _, leg = run()
+    assert any(psi == -0.01 for _, psi, _ in leg.steps)
+
+
+# Δ = 0.43, κ = 0.01 (Ca = 100), p = 6: the two steady states at λ = 8 differ by 0.19 in the
+# largest coefficient (inclination −0.0106, unstable, against the branch's −0.0001); Newton's
+# tolerance gives the same state to 1e-10 (measured 5.5e-12)
+SAME_STATE_TOL = 1e-10
+
+
+@pytest.mark.slow
+def test_branch_across_the_inclination_collapse_agrees_with_stepwise_continuation():
+    """Δ = 0.43, large Ca (κ = 0.01), λ = 8, p = 6: beyond the inclination collapse (near
+    λ = 7.1) tank_treading without a guess returns the state of the branch followed from
+    λ = 7 in steps of 0.25 (each state, linearly extrapolated, the guess of the next), a
+    stable one, and says it was reached by continuation in Δ and λ. (Before the guards a
+    step from λ = 5.82 to 7.27 landed on another steady state, inclination −0.0106 and an
+    unstable pair +0.0177 ± 0.268i at λ = 8.)"""
+    d, kappa, p = 0.43, 0.01, 6
+    tt = bim.tank_treading(d, 8.0, kappa, p)
+    ref = bim.tank_treading(d, 7.0, kappa, p)
+    prev = None
+    for lam in (7.25, 7.5, 7.75, 8.0):
+        c = ref.surface.coeffs
+        guess = c if prev is None else c + (lam - ref.lam) / (ref.lam - prev[0]) * (c - prev[1])
+        prev = (ref.lam, c)
+        ref = bim.tank_treading(d, lam, kappa, p, guess=guess)
+    assert np.abs(tt.surface.coeffs - ref.surface.coeffs).max() < SAME_STATE_TOL
+    assert ref.stable and tt.stable
+    assert tt.path.startswith("continuation") and "Δ from" in tt.path and "lam from" in tt.path
+    lam_steps = [s for s in tt.steps if s["param"] == "lam"]
+    assert lam_steps[-1]["value"] == 8.0
+    assert all(abs(b["inclination"] - a["inclination"]) <= bim.steady.MAX_ANGLE_STEP
+               for a, b in zip(lam_steps, lam_steps[1:], strict=False))
