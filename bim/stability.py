@@ -1,41 +1,55 @@
-"""The critical viscosity contrast λ_c: where a tank-treading state loses stability.
+"""Where a tank-treading state loses stability: the critical viscosity contrast λ_c and the
+critical rotation ratio ω0/s0 of a planar linear flow.
 
 Stability is judged from the spectrum of the linearised full dynamics on the manifold
 (:func:`bim.linearisation.spectrum`: four symmetry blocks, translations excluded).
 
-λ_c. The TT branch is followed by continuation in λ at fixed (Δ, κ) on a coarse degree
-(bracketing: geometric steps until the leading eigenvalue changes sign or no state is found,
-the step halved down to :data:`MIN_LOG_STEP` before either is accepted),
-then at the requested degree the crossing is located by a safeguarded secant method on
-``g(λ) = Re σ`` for a complex leading pair (Hopf) or ``g = σ|σ|`` for a real one (near a fold
-σ ∝ −√(λ_f − λ), so σ|σ| is linear in λ). A λ with no TT state counts as beyond the fold.
+One algorithm serves both, written once for a continuation parameter x > 0 that sets the
+problem (:class:`_Path`): x = λ at fixed (Δ, κ, flow) for :func:`critical_lambda`, and
+x = ω0/s0 of the planar flow ``u = ((1 + x) y, (1 − x) x, 0)`` (s0 = 1) at fixed (Δ, κ, λ)
+for :func:`critical_rotation`. The TT branch is followed by continuation in x on a coarse
+degree (bracketing: geometric steps until the leading eigenvalue changes sign or no state
+is found, the step halved down to :data:`MIN_LOG_STEP` before either is accepted), then at
+the requested degree the crossing is located by a safeguarded secant method on
+``g(x) = Re σ`` for a complex leading pair (Hopf) or ``g = σ|σ|`` for a real one (near a fold
+σ ∝ −√(x_f − x), so σ|σ| is linear in x). An x with no TT state counts as beyond the fold.
 """
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import check_choice
+from ._checks import check_choice, check_integer, check_nonnegative, check_positive
 from .errors import NoSteadyState
+from .flows import planar_flow
 from .linearisation import spectrum
 from .steady import BRANCH_JUMP, direct_lambda, tank_treading
 
-__all__ = ["Critical", "critical_lambda", "critical_lambda_limit", "KAPPA_BAR_CA0",
-           "KAPPA_BAR_CAINF", "HOPF_IMAG_TOL", "LAMBDA_RTOL", "MIN_LOG_STEP", "FINE_BRACKET"]
+__all__ = ["Critical", "critical_lambda", "CriticalRotation", "critical_rotation",
+           "lot_omega_ratio", "critical_lambda_limit", "KAPPA_BAR_CA0", "KAPPA_BAR_CAINF",
+           "HOPF_IMAG_TOL", "LAMBDA_RTOL", "OMEGA_RTOL", "OMEGA_START", "MIN_LOG_STEP",
+           "FINE_BRACKET"]
 
 #: |Im σ| relative to |σ| above which the critical eigenvalue counts as a complex pair
 HOPF_IMAG_TOL = 1e-6
 #: relative accuracy to which :func:`critical_lambda` locates λ_c
 LAMBDA_RTOL = 1e-4
-#: smallest continuation step in log λ; a corrector that lands off the predictor is refused
+#: relative accuracy to which :func:`critical_rotation` locates the critical ω0/s0
+OMEGA_RTOL = 1e-4
+#: default start of :func:`critical_rotation`'s march, as a fraction of the leading-order
+#: border :func:`lot_omega_ratio` (where Λ̃ = 1/4: the TT state is near the extensional axis,
+#: ψ = π/4 − 0.13, from which Newton starts)
+OMEGA_START = 0.25
+#: smallest continuation step in log x; a corrector that lands off the predictor is refused
 #: down to this step. At small κ̄ the TT inclination collapses to ≈ 0 within 0.4 % of λ
 #: (Δ = 0.01, κ̄ = 5e-4: ψ from 0.018 to 1e-4 between λ = 35.07 and 35.22, p = 6); with a
 #: floor of 0.01 the march accepted a jump there and reported a spurious λ_c (Δ = 0.02:
 #: 25.46 at three κ̄, where the branch followed in steps down to 1e-3 has Re σ < 0 until 36.5)
 MIN_LOG_STEP = 1e-3
-#: relative half-width of the bracket placed around the coarse degree's λ_c at the final
-#: degree
+#: relative half-width of the bracket placed around the coarse degree's crossing at the
+#: final degree
 FINE_BRACKET = 0.01
 
 
@@ -72,6 +86,54 @@ def _g(sig):
     return float(sig.real * abs(sig.real)), "fold"
 
 
+
+
+@dataclass
+class CriticalRotation:
+    """Result of :func:`critical_rotation`.
+
+    Attributes
+    ----------
+    omega_ratio : the ω0/s0 at which the TT branch loses stability or ceases to exist
+    kind : "fold" (a real eigenvalue crosses 0, the branch turns) or "hopf" (a complex pair)
+    eigenvalue : the critical eigenvalue at the last stable ratio evaluated; block : its class
+    bracket : (x_lo, x_hi) last stable ratio and first unstable (or state-less) one
+    error_estimate : half the final bracket (or the last secant step) in ω0/s0
+    history : list of (ω0/s0, g, degree) evaluated; state : the TT state nearest below
+    timings : seconds per phase
+    excess_area, kappa, lam : the problem (s0 = 1, κ = 1/Ca with Ca built on s0)
+    lambda_tilde : the paper's Λ̃ = 4ω0/(√(30π) s0)·(1 + 23λ/32)·√Δ at ``omega_ratio``
+        (1 at the leading-order border, :func:`lot_omega_ratio`)
+    """
+
+    omega_ratio: float
+    kind: str
+    eigenvalue: complex
+    block: int
+    bracket: tuple
+    error_estimate: float
+    history: list
+    state: object = None
+    timings: dict = field(default_factory=dict)
+    excess_area: float = math.nan
+    kappa: float = math.nan
+    lam: float = math.nan
+
+    @property
+    def lambda_tilde(self):
+        return self.omega_ratio / lot_omega_ratio(self.excess_area, self.lam)
+
+
+def lot_omega_ratio(excess_area, lam):
+    """The leading-order border of TT in a planar flow: the ω0/s0 at which
+    ``Λ̃ = 4ω0/(√(30π) s0)·(1 + 23λ/32)·√Δ = 1``, i.e. ``√(30π) / (4 (1 + 23λ/32) √Δ)``
+    (docs/conventions.md §15; in simple shear, ω0/s0 = 1, Λ̃ is Λ)."""
+    excess_area = check_positive("excess_area", excess_area)
+    lam = check_nonnegative("lam", lam)
+    return math.sqrt(30.0 * math.pi) / (4.0 * (1.0 + 23.0 * lam / 32.0)
+                                        * math.sqrt(excess_area))
+
+
 def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, jac0=None):
     """(g, kind, σ, block, state, TT-block Jacobian) at λ, or None when no TT state is
     found. With ``jac0`` (a Jacobian at a nearby state of degree p) the Newton solve is a
@@ -89,6 +151,28 @@ def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, j
     return g, kind, sig, sp.leading_block, tt, J
 
 
+@dataclass
+class _Path:
+    """A one-parameter family of TT problems: the continuation parameter x > 0 gives
+    (λ, flow) by ``problem(x)``; (Δ, κ, the classes monitored, the coarse degree) are fixed.
+    ``name`` (the parameter's symbol) and ``start`` (the argument that sets the start) go
+    into the messages."""
+
+    name: str
+    start: str
+    excess_area: float
+    kappa: float
+    problem: object
+    classes: object
+    coarse_degree: int
+
+    def at(self, x, p, guess=None, jac0=None):
+        """:func:`_evaluate` at x (looked up when called, so that tests can replace it)."""
+        lam, flow = self.problem(x)
+        return _evaluate(self.excess_area, lam, self.kappa, p, flow, guess, self.classes,
+                         self.coarse_degree, jac0)
+
+
 def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growth=1.4,
                     lam_max=1e3, coarse_degree=6, rtol=LAMBDA_RTOL, classes=None,
                     maxiter=30, progress=None):
@@ -99,7 +183,7 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
     excess_area : float, Δ
     kappa : float, bending rigidity 1/Ca
     degree : int, SH degree p of the final location
-    flow : optional flow (default simple shear)
+    flow : optional flow (default simple shear); any planar linear flow (z-free)
     lam_start : λ where the march starts (must be stable); default
         :func:`bim.steady.direct_lambda` (the largest λ entered from the leading-order
         shape), or 1 if that is below 1
@@ -114,31 +198,119 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
     -------
     Critical
     """
+    path = _Path("lam", "lam_start", excess_area, kappa, lambda x: (x, flow), classes,
+                 coarse_degree)
+    x0 = float(max(1.0, direct_lambda(excess_area)) if lam_start is None else lam_start)
+    r = _critical(path, degree, x0, growth, lam_max, rtol, maxiter, progress)
+    return Critical(lambda_c=r["x_c"], kind=r["kind"], eigenvalue=r["eigenvalue"],
+                    block=r["block"], bracket=r["bracket"], error_estimate=r["error"],
+                    history=r["history"], state=r["state"], timings=r["timings"])
+
+
+def critical_rotation(excess_area, kappa, degree, lam=1.0, omega_start=None, growth=1.4,
+                      omega_max=1e3, coarse_degree=6, rtol=OMEGA_RTOL, classes=None,
+                      maxiter=30, progress=None):
+    """The rotation ratio ω0/s0 of the planar flow ``u = ((s0 + ω0) y, (s0 − ω0) x, 0)``
+    (:func:`bim.flows.planar_flow`, s0 = 1) at which the TT state at (Δ, κ, λ) loses
+    stability or ceases to exist (docs/conventions.md §15).
+
+    In pure strain (ω0 = 0) the TT state lies along the extensional axis and is stable; the
+    rotation turns it towards the flow direction until, at the leading order, Λ̃ = 1
+    (:func:`lot_omega_ratio`), it is lost: at a fold (TT → tumbling) or a Hopf bifurcation
+    (→ vacillating-breathing). κ = 1/Ca with Ca built on s0. The branch is followed in
+    ω0/s0 from ``omega_start`` as :func:`critical_lambda` follows it in λ (one algorithm).
+    At ω0/s0 = 1 the flow is simple shear of rate 2: the state at (Δ, λ, κ) is the shear
+    state at (Δ, λ, κ/2) (time rescaled by 2), so ``critical_rotation(Δ, κ, p, lam=λ1)`` is 1
+    where ``critical_lambda(Δ, κ/2, p)`` is λ1.
+
+    Parameters
+    ----------
+    excess_area : float, Δ > 0
+    kappa : float, bending rigidity 1/Ca >= 0
+    degree : int, SH degree p >= 2 of the final location
+    lam : float, viscosity contrast >= 0 (default 1)
+    omega_start : ω0/s0 > 0 where the march starts (must be stable); default
+        :data:`OMEGA_START` times :func:`lot_omega_ratio`
+    growth : ratio (> 1) of the geometric continuation steps of the bracketing march
+    omega_max : give up above this ratio (ValueError)
+    coarse_degree : degree of the bracketing march (min(p, coarse_degree))
+    rtol : relative accuracy in ω0/s0 (default :data:`OMEGA_RTOL`)
+    classes : symmetry classes monitored (default all four)
+    progress : callable(message) or None
+
+    Returns
+    -------
+    CriticalRotation
+
+    Raises
+    ------
+    ValueError
+        Invalid input, the TT state at ``omega_start`` not stable, or no loss of stability
+        below ``omega_max``.
+    """
+    excess_area = check_positive("excess_area", excess_area)
+    kappa = check_nonnegative("kappa", kappa)
+    degree = check_integer("degree", degree, 2)
+    lam = check_nonnegative("lam", lam)
+    x0 = (OMEGA_START * lot_omega_ratio(excess_area, lam) if omega_start is None
+          else check_positive("omega_start", omega_start))
+    growth = check_positive("growth", growth)
+    if not growth > 1.0:
+        raise ValueError(f"growth must be > 1, got {growth}")
+    omega_max = check_positive("omega_max", omega_max)
+    rtol = check_positive("rtol", rtol)
+    coarse_degree = check_integer("coarse_degree", coarse_degree, 2)
+    path = _Path("omega_ratio", "omega_start", excess_area, kappa,
+                 lambda x: (lam, planar_flow(1.0, x)), classes, coarse_degree)
+    r = _critical(path, degree, x0, growth, omega_max, rtol, maxiter, progress)
+    return CriticalRotation(omega_ratio=r["x_c"], kind=r["kind"], eigenvalue=r["eigenvalue"],
+                            block=r["block"], bracket=r["bracket"], error_estimate=r["error"],
+                            history=r["history"], state=r["state"], timings=r["timings"],
+                            excess_area=excess_area, kappa=kappa, lam=lam)
+
+
+def _critical(path, degree, x0, growth, x_max, rtol, maxiter, progress):
+    """The crossing along ``path`` from a stable x0: bracket on the coarse degree, locate at
+    each level (coarse, then p from the coarse estimate). A dict of the result's fields."""
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
-    pc = min(degree, coarse_degree)
+    pc = min(degree, path.coarse_degree)
     hist = []
-    # 1. bracket on the coarse degree by continuation
-    lam = float(max(1.0, direct_lambda(excess_area)) if lam_start is None else lam_start)
-    r = _evaluate(excess_area, lam, kappa, pc, flow, None, classes, coarse_degree)
+    lo, hi, states = _march(path, pc, x0, growth, x_max, hist, say)
+    t_bracket = time.perf_counter() - t0
+    levels = [pc] if degree == pc else [pc, degree]
+    result = None
+    for q in levels:
+        result = _locate(path, q, lo, hi, states, rtol, maxiter, hist, say)
+        lo, hi, states = result["lo"], result["hi"], result["states"]
+    return dict(x_c=result["x_c"], kind=result["kind"], eigenvalue=lo[1][2], block=lo[1][3],
+                bracket=(lo[0], hi[0]), error=result["error"], history=hist, state=lo[1][4],
+                timings=dict(bracket=t_bracket, total=time.perf_counter() - t0))
+
+
+def _march(path, pc, x, growth, x_max, hist, say):
+    """Bracket the crossing on degree pc by continuation from x: (lo, hi, states), lo the
+    last stable point and hi the first unstable or state-less one, each (x, evaluation)."""
+    r = path.at(x, pc)
     if r is None or r[0] >= 0:
-        raise ValueError(f"the TT state at lam_start = {lam} is not stable at degree {pc} "
+        raise ValueError(f"the TT state at {path.start} = {x} is not stable at degree {pc} "
                          f"(leading eigenvalue {None if r is None else r[2]}): lower "
-                         f"lam_start")
-    lo, hi = (lam, r), None
-    states = [(lam, r[4].surface.coeffs)]
-    hist.append((lam, r[0], pc))
+                         f"{path.start}")
+    lo, hi = (x, r), None
+    states = [(x, r[4].surface.coeffs)]
+    hist.append((x, r[0], pc))
     step = np.log(growth)
     while hi is None:
-        lam_new = lo[0] * np.exp(step)
-        if lam_new > lam_max:
-            raise ValueError(f"no loss of stability below lam_max = {lam_max}")
-        guess = _extrapolate(states, lam_new)
-        r = _evaluate(excess_area, lam_new, kappa, pc, flow, guess, classes, coarse_degree,
-                      lo[1][5])
-        say(f"bracket p={pc}: lam={lam_new:.4g} g={'none' if r is None else f'{r[0]:.3e}'}")
+        x_new = lo[0] * np.exp(step)
+        if x_new > x_max:
+            raise ValueError(f"no loss of stability below {path.name} = {x_max}")
+        guess = _extrapolate(states, x_new)
+        r = path.at(x_new, pc, guess, lo[1][5])
+        say(f"bracket p={pc}: {path.name}={x_new:.4g} "
+            f"g={'none' if r is None else f'{r[0]:.3e}'}")
         # step control: the corrector must stay close to the predictor, else the step may
-        # have jumped to another branch (docs/conventions.md §11: several steady states near λ_c)
+        # have jumped to another branch (docs/conventions.md §11: several steady states near
+        # the crossing)
         if r is not None and len(states) >= 2:
             c = r[4].surface.coeffs
             jump = np.linalg.norm(c - guess) / max(np.linalg.norm(c - states[-1][1]), 1e-300)
@@ -157,25 +329,13 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
             step *= 0.5
             say(f"  {'no state' if r is None else 'unstable'}: halving the step")
             continue
-        hist.append((lam_new, None if r is None else r[0], pc))
+        hist.append((x_new, None if r is None else r[0], pc))
         if r is None or r[0] >= 0:
-            hi = (lam_new, r)
+            hi = (x_new, r)
         else:
-            lo = (lam_new, r)
-            states.append((lam_new, r[4].surface.coeffs))
-    t_bracket = time.perf_counter() - t0
-    # 2. locate at each level: coarse first, then p from the coarse estimate
-    levels = [pc] if degree == pc else [pc, degree]
-    result = None
-    for q in levels:
-        result = _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
-                         rtol, maxiter, hist, say)
-        lo, hi, states = result["lo"], result["hi"], result["states"]
-    sig = lo[1][2]
-    return Critical(lambda_c=result["lambda_c"], kind=result["kind"], eigenvalue=sig,
-                    block=lo[1][3], bracket=(lo[0], hi[0]),
-                    error_estimate=result["error"], history=hist, state=lo[1][4],
-                    timings=dict(bracket=t_bracket, total=time.perf_counter() - t0))
+            lo = (x_new, r)
+            states.append((x_new, r[4].surface.coeffs))
+    return lo, hi, states
 
 
 def _interpolate(states, lam):
@@ -183,7 +343,7 @@ def _interpolate(states, lam):
     order), or extrapolated from the two nearest beyond either end. Near a fold the last
     states crowd at its λ and the states change like √(λ_f − λ): extrapolating those two
     to a λ 1% below (the final degree's bracket) gave no state at any λ down to the start
-    (Δ = 0.2, κ̄ = 25, p = 10)."""
+    (Δ = 0.2, κ̄ = 25, p = 10). (λ stands for the continuation parameter.)"""
     pts = sorted(states, key=lambda s: s[0])
     if len(pts) == 1:
         return pts[0][1]
@@ -202,40 +362,40 @@ def _extrapolate(states, lam):
     return c2[:n] + (lam - l2) / (l2 - l1) * (c2[:n] - c1[:n])
 
 
-def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree, rtol,
-            maxiter, hist, say):
+def _locate(path, q, lo, hi, states, rtol, maxiter, hist, say):
     """Safeguarded regula falsi (Illinois) on g at degree q inside the bracket [lo, hi];
     beyond a fold (no state at hi) the secant through the two largest stable points."""
-    def at(lam, guess=None):
+    def at(x, guess=None):
         jac = lo[1][5] if lo[1][4].degree == q else None
-        guess = _extrapolate(states, lam) if guess is None else guess
-        r = _evaluate(excess_area, lam, kappa, q, flow, guess, classes, coarse_degree, jac)
-        hist.append((lam, None if r is None else r[0], q))
-        say(f"locate p={q}: lam={lam:.6g} g={'none' if r is None else f'{r[0]:.3e}'}")
+        guess = _extrapolate(states, x) if guess is None else guess
+        r = path.at(x, q, guess, jac)
+        hist.append((x, None if r is None else r[0], q))
+        say(f"locate p={q}: {path.name}={x:.6g} g={'none' if r is None else f'{r[0]:.3e}'}")
         return r
 
     if lo[1][4].degree != q:  # from the coarse degree: a new bracket around its estimate
         est0 = _estimate(lo, hi, [(lo[0], lo[1][0])])
         coarse = list(states)
-        lam_a = est0 * (1.0 - FINE_BRACKET)
-        r = at(lam_a, _interpolate(coarse, lam_a))
+        x_a = est0 * (1.0 - FINE_BRACKET)
+        r = at(x_a, _interpolate(coarse, x_a))
         while r is None or r[0] >= 0:
-            lam_a *= 1.0 - FINE_BRACKET
-            if lam_a < coarse[0][0]:
-                raise ValueError(f"no stable TT state below the coarse λ_c ≈ {est0:.6g} at "
-                                 f"degree {q}: lower lam_start or raise coarse_degree")
-            r = at(lam_a, _interpolate(coarse, lam_a))
-        lo = (lam_a, r)
-        states = [(lam_a, r[4].surface.coeffs)]
-        lam_b = est0 * (1.0 + FINE_BRACKET)
-        rb = at(lam_b, _interpolate(coarse, lam_b))
+            x_a *= 1.0 - FINE_BRACKET
+            if x_a < coarse[0][0]:
+                raise ValueError(f"no stable TT state below the coarse crossing {path.name} "
+                                 f"≈ {est0:.6g} at degree {q}: lower {path.start} or raise "
+                                 f"coarse_degree")
+            r = at(x_a, _interpolate(coarse, x_a))
+        lo = (x_a, r)
+        states = [(x_a, r[4].surface.coeffs)]
+        x_b = est0 * (1.0 + FINE_BRACKET)
+        rb = at(x_b, _interpolate(coarse, x_b))
         while rb is not None and rb[0] < 0:
-            lo = (lam_b, rb)
-            states.append((lam_b, rb[4].surface.coeffs))
-            lam_b *= 1.0 + FINE_BRACKET
-            rb = at(lam_b, _extrapolate(states, lam_b))
-        hi = (lam_b, rb)
-    pts = [(lo[0], lo[1][0])]  # stable points (λ, g) at this degree
+            lo = (x_b, rb)
+            states.append((x_b, rb[4].surface.coeffs))
+            x_b *= 1.0 + FINE_BRACKET
+            rb = at(x_b, _extrapolate(states, x_b))
+        hi = (x_b, rb)
+    pts = [(lo[0], lo[1][0])]  # stable points (x, g) at this degree
     g_lo, g_hi = lo[1][0], (None if hi[1] is None else hi[1][0])
     side, est, prev = 0, _estimate(lo, hi, pts), None
     for _ in range(maxiter):
@@ -273,12 +433,12 @@ def _locate(excess_area, kappa, q, flow, lo, hi, states, classes, coarse_degree,
     err = 0.5 * (hi[0] - lo[0])
     if hi[1] is not None and prev is not None:
         err = min(err, abs(est - prev))
-    return dict(lambda_c=est, kind=lo[1][1], error=float(err), lo=lo, hi=hi, states=states)
+    return dict(x_c=est, kind=lo[1][1], error=float(err), lo=lo, hi=hi, states=states)
 
 
 def _estimate(lo, hi, pts):
-    """λ_c estimate: the linear root of g between the bracket ends, or (beyond a fold) the
-    secant root through the two largest stable points, kept inside the bracket."""
+    """Crossing estimate: the linear root of g between the bracket ends, or (beyond a fold)
+    the secant root through the two largest stable points, kept inside the bracket."""
     if hi[1] is not None:
         l0, g0, l1, g1 = lo[0], lo[1][0], hi[0], hi[1][0]
         return l0 - g0 * (l1 - l0) / (g1 - g0)
