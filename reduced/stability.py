@@ -28,13 +28,14 @@ from scipy.linalg import null_space
 from ._checks import check_delta
 from .basis import N2, N4
 from .dynamics import integrate, tt_angle
+from .flows import planar_flow
 from .lot import big_lambda, lot_lambda_c
 from .model import ReducedModel
 from .units import eps_from_delta, kappa_bar_from_ca
 
 __all__ = ["FixedPoint", "LambdaC", "tt_fixed_point", "tt_spectrum", "tt_state", "lot_guess",
-           "tt_angle", "z_odd_fraction", "lambda_c_at_kappa", "lambda_c_ca", "KAPPA_BAR_CA0",
-           "KAPPA_BAR_CAINF"]
+           "tt_angle", "z_odd_fraction", "lambda_c_at_kappa", "lambda_c_ca", "RotationC",
+           "critical_rotation", "KAPPA_BAR_CA0", "KAPPA_BAR_CAINF", "OMEGA_TOL"]
 
 NEWTON_TOL = 1e-11  # residual of dc/dt (per unit of the largest rate)
 
@@ -52,7 +53,13 @@ class FixedPoint:
 
 def lot_guess(lam, delta) -> np.ndarray:
     """Leading-order TT state (f2 in the shear plane, f4 = 0), normalised to ``∫f2² = ½``."""
-    L = min(big_lambda(lam, delta), 1.0)
+    return _lot_state(big_lambda(lam, delta))
+
+
+def _lot_state(big_lam) -> np.ndarray:
+    """The leading-order TT state at Λ (Λ̃ in a planar flow, Λ̃ = (ω0/s0) Λ): inclination
+    ψ = ½ arccos Λ (capped at Λ = 1), f4 = 0, ``∫f2² = ½``."""
+    L = min(big_lam, 1.0)
     chi = math.acos(L)
     r = math.sqrt(0.5)
     c = np.zeros(N2 + N4)
@@ -148,6 +155,8 @@ KAPPA_BAR_CA0 = (1.0e3, 1.0e4)
 KAPPA_BAR_CAINF = (2.0e-3, 1.0e-3, 5.0e-4)
 #: bisection / root tolerance on λ_c.
 LAMBDA_TOL = 1.0e-6
+#: bisection / root tolerance on the critical ω0/s0 of :func:`critical_rotation`.
+OMEGA_TOL = 1.0e-6
 #: a critical eigenvalue with |Im| above this (in units of the shear rate) is a complex pair.
 HOPF_IMAG_TOL = 1.0e-4
 #: largest change of the state (max norm) accepted in one continuation step.
@@ -240,13 +249,12 @@ def _options(omega_in_f4, leading_order) -> dict:
     return {"omega_in_f4": bool(omega_in_f4), "leading_order": bool(leading_order)}
 
 
-def _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4, guess, vectors=False):
-    """(fixed point, spectrum) continued from ``guess``; stable means max Re < 0."""
-    m = _model(delta, lam, kappa_bar, coeffs, omega_in_f4)
-    fp = tt_fixed_point(m, guess)
+def _stable_at(model, guess, vectors=False):
+    """(fixed point, spectrum) of ``model`` continued from ``guess``; stable means max Re < 0."""
+    fp = tt_fixed_point(model, guess)
     if not fp.converged:
         return fp, None
-    ev, vec = tt_spectrum(m, fp.c)
+    ev, vec = tt_spectrum(model, fp.c)
     return fp, ((ev, vec) if vectors else ev)
 
 
@@ -259,10 +267,9 @@ def lambda_c_at_kappa(delta, kappa_bar, coeffs=None, omega_in_f4=True, lam_start
     fails or jumps (a step is accepted
     only if the state moves by less than :data:`MAX_JUMP`), until the fixed point becomes unstable
     (``hopf``/``pitchfork``: refined by Brent's method on max Re(eigenvalue)) or disappears
-    (``fold``: refined by bisection on the existence of the stable branch), to ``tol`` in λ.
+    (``fold``: refined by bisection on the existence of the stable branch), to ``tol`` in λ
+    (:func:`_crossing`, which :func:`critical_rotation` shares).
     """
-    from scipy.optimize import brentq
-
     coeffs = _coeff_factory(coeffs)
     omega_in_f4 = _options(omega_in_f4, leading_order)
     lot = max(lot_lambda_c(delta), 1.0)
@@ -272,57 +279,75 @@ def lambda_c_at_kappa(delta, kappa_bar, coeffs=None, omega_in_f4=True, lam_start
     if not fp.converged:
         raise RuntimeError(f"no TT fixed point at lam={lam_start}, delta={delta}, "
                            f"kappa_bar={kappa_bar}")
-    ev = tt_spectrum(_model(delta, lam_start, kappa_bar, coeffs, omega_in_f4), fp.c)[0]
+
+    def model_at(lam):
+        return _model(delta, lam, kappa_bar, coeffs, omega_in_f4)
+
+    x, kind, z0, freq, history, mode, tilt = _crossing(model_at, lam_start, fp, dlam,
+                                                       lam_max, tol, "lam")
+    return LambdaC(x, kind, delta, kappa_bar, z0, freq, history, mode, tilt)
+
+
+def _crossing(model_at, x0, fp0, dx, x_max, tol, name):
+    """First loss of stability of the TT branch along a parameter x (``model_at(x)`` the
+    ReducedModel at x) from the stable fixed point ``fp0`` at ``x0``: adaptive continuation with a
+    secant predictor and steps of at most ``dx``, then Brent's method (Hopf/pitchfork) or
+    bisection on the existence of the stable branch (fold), to ``tol`` in x.
+
+    Returns
+    -------
+    (x_c, kind, z0, frequency, history, mode_z_odd, tilt)
+    """
+    from scipy.optimize import brentq
+
+    ev = tt_spectrum(model_at(x0), fp0.c)[0]
     if ev[0].real >= 0:
-        raise RuntimeError(f"TT unstable already at lam={lam_start} (max Re = {ev[0].real:.3e})")
-    lo, c_lo, z_lo = lam_start, fp.c, fp.z0
+        raise RuntimeError(f"TT unstable already at {name}={x0} (max Re = {ev[0].real:.3e})")
+    lo, c_lo, z_lo = x0, fp0.c, fp0.z0
     slope = np.zeros_like(c_lo)
     history = [(lo, float(ev[0].real))]
-    step = dlam
+    step = dx
     unstable_at = None
     while True:
-        if lo >= lam_max:
-            raise RuntimeError(f"TT stable up to lam_max={lam_max}")
-        lam = lo + step
-        f, e = _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4, c_lo + slope * step)
+        if lo >= x_max:
+            raise RuntimeError(f"TT stable up to {name}_max={x_max}")
+        x = lo + step
+        f, e = _stable_at(model_at(x), c_lo + slope * step)
         ok = f.converged and float(np.abs(f.c - c_lo).max()) < MAX_JUMP
         if ok and e[0].real < 0:
             slope = (f.c - c_lo) / step
-            lo, c_lo, z_lo = lam, f.c, f.z0
+            lo, c_lo, z_lo = x, f.c, f.z0
             history.append((lo, float(e[0].real)))
-            step = min(dlam, 1.5 * step)
+            step = min(dx, 1.5 * step)
             continue
-        if ok:  # continuous, converged, unstable: crossing inside (lo, lam)
-            unstable_at = lam
+        if ok:  # continuous, converged, unstable: crossing inside (lo, x)
+            unstable_at = x
             break
         if step <= MIN_STEP:  # the branch ends: fold inside (lo, lo + step)
             break
         step *= 0.5
     hi = lo + step
     if unstable_at is not None:
-        def g(lam):
-            f, e = _stable_at(delta, lam, kappa_bar, coeffs, omega_in_f4,
-                              c_lo + slope * (lam - lo))
+        def g(x):
+            f, e = _stable_at(model_at(x), c_lo + slope * (x - lo))
             if not f.converged:
-                raise _BranchLostError(lam)
+                raise _BranchLostError(x)
             return float(e[0].real)
 
         try:
-            lc = brentq(g, lo, hi, xtol=tol, rtol=1e-14)
+            xc = brentq(g, lo, hi, xtol=tol, rtol=1e-14)
         except _BranchLostError:  # the branch ends inside the bracket: treat as a fold below
-            lc = None
-    if unstable_at is not None and lc is not None:
-        f_c, (e_c, v_c) = _stable_at(delta, lc, kappa_bar, coeffs, omega_in_f4,
-                                     c_lo + slope * (lc - lo), vectors=True)
+            xc = None
+    if unstable_at is not None and xc is not None:
+        f_c, (e_c, v_c) = _stable_at(model_at(xc), c_lo + slope * (xc - lo), vectors=True)
         crit = e_c[0]
         kind = "hopf" if abs(crit.imag) > HOPF_IMAG_TOL else "pitchfork"
-        return LambdaC(lc, kind, delta, kappa_bar, f_c.z0, abs(crit.imag), history,
-                       z_odd_fraction(v_c[:, 0]), z_odd_fraction(f_c.c[:N2 + N4]))
-    m_lo = _model(delta, lo, kappa_bar, coeffs, omega_in_f4)
-    e_c, v_c = tt_spectrum(m_lo, c_lo)
+        return (xc, kind, f_c.z0, abs(crit.imag), history, z_odd_fraction(v_c[:, 0]),
+                z_odd_fraction(f_c.c[:N2 + N4]))
+    e_c, v_c = tt_spectrum(model_at(lo), c_lo)
     while hi - lo > tol:  # fold: bisection on the existence of the stable branch
         mid = 0.5 * (lo + hi)
-        f, ev = _stable_at(delta, mid, kappa_bar, coeffs, omega_in_f4, c_lo, vectors=True)
+        f, ev = _stable_at(model_at(mid), c_lo, vectors=True)
         if (f.converged and ev[0][0].real < 0
                 and float(np.abs(f.c - c_lo).max()) < MAX_JUMP):
             lo, c_lo, z_lo = mid, f.c, f.z0
@@ -331,8 +356,8 @@ def lambda_c_at_kappa(delta, kappa_bar, coeffs=None, omega_in_f4=True, lam_start
             hi = mid
     crit = e_c[0]
     kind = "fold" if abs(crit.imag) <= HOPF_IMAG_TOL else "hopf"
-    return LambdaC(0.5 * (lo + hi), kind, delta, kappa_bar, z_lo, abs(crit.imag), history,
-                   z_odd_fraction(v_c[:, 0]), z_odd_fraction(c_lo))
+    return (0.5 * (lo + hi), kind, z_lo, abs(crit.imag), history, z_odd_fraction(v_c[:, 0]),
+            z_odd_fraction(c_lo))
 
 
 class _BranchLostError(Exception):
@@ -371,3 +396,91 @@ def lambda_c_ca(delta, ca, coeffs=None, omega_in_f4=True, leading_order=False) -
                        [(float(k), float(v)) for k, v in zip(kb, lc, strict=True)], last.mode_z_odd,
                        last.tilt)
     return lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), **kw)
+
+
+@dataclass
+class RotationC:
+    """Result of :func:`critical_rotation`: the ω0/s0 at which TT is lost, with the fields
+    of :class:`LambdaC` (``kind``, ``frequency``, ``mode_z_odd``, ``tilt``, ``history`` of
+    (ω0/s0, max Re σ)) and ``lambda_tilde``, the paper's Λ̃ = (ω0/s0)·Λ there (1 at the
+    leading-order border)."""
+
+    omega_ratio: float
+    kind: str
+    delta: float
+    kappa_bar: float
+    lam: float
+    z0: float = math.nan
+    frequency: float = math.nan
+    history: list = field(default_factory=list)
+    mode_z_odd: float = math.nan
+    tilt: float = math.nan
+
+    @property
+    def lambda_tilde(self) -> float:
+        return self.omega_ratio * big_lambda(self.lam, self.delta)
+
+
+def critical_rotation(delta, ca, lam=1.0, coeffs=None, omega_in_f4=True, leading_order=False,
+                      area_f4=False, omega_start=0.0, domega=None, omega_max=None,
+                      tol=OMEGA_TOL) -> RotationC:
+    """The rotation ratio ω0/s0 of the planar flow ``u = ((s0 + ω0) y, (s0 − ω0) x, 0)``
+    (:func:`reduced.flows.planar_flow`, s0 = 1) at which the TT fixed point at (Δ, Ca, λ)
+    loses stability, Ca built on s0 (κ̄ = ε/Ca).
+
+    The branch is continued in ω0/s0 from ``omega_start`` (default 0, pure strain: the state
+    along the extensional axis) with steps of at most ``domega`` (default 1/40 of the
+    leading-order border 1/Λ, where Λ̃ = (ω0/s0) Λ = 1) as :func:`lambda_c_at_kappa` follows
+    it in λ (:func:`_crossing`), to ``tol`` in ω0/s0; ``omega_max`` (default ten times the
+    border) ends the search. At ω0/s0 = 1 the flow is simple shear of rate 2: the state at
+    κ̄ is the shear state at κ̄/2.
+
+    Parameters
+    ----------
+    delta : excess area Δ; ca : capillary number on s0 (> 0, ``inf`` allowed: κ̄ = 0)
+    lam : viscosity contrast (default 1)
+    coeffs : a CoefficientSet at ``lam`` or a callable lam -> CoefficientSet (default the
+        paper's)
+    omega_in_f4, leading_order, area_f4 : the :class:`~reduced.model.ReducedModel` options
+
+    Raises
+    ------
+    ValueError
+        Invalid input.
+    RuntimeError
+        No stable TT fixed point at ``omega_start``, or TT stable up to ``omega_max``.
+    """
+    from .coefficients import CoefficientSet
+
+    delta = check_delta(delta)
+    eps = eps_from_delta(delta)
+    kappa_bar = kappa_bar_from_ca(ca, eps)
+    big = big_lambda(lam, delta)
+    lam = float(lam)
+    if isinstance(coeffs, CoefficientSet):
+        if abs(coeffs.lam - lam) > 1e-12 * max(1.0, lam):
+            raise ValueError(f"coeffs.lam = {coeffs.lam} does not match lam = {lam}")
+        fixed = coeffs
+        coeffs = lambda _lam: fixed  # noqa: E731
+    coeffs = _coeff_factory(coeffs)
+    opts = {"omega_in_f4": bool(omega_in_f4), "leading_order": bool(leading_order),
+            "area_f4": bool(area_f4)}
+    x0 = float(omega_start)
+    if not (math.isfinite(x0) and x0 >= 0.0):
+        raise ValueError(f"omega_start must be finite and >= 0, got {omega_start}")
+    dx = 1.0 / big / 40.0 if domega is None else float(domega)
+    x_max = 10.0 / big if omega_max is None else float(omega_max)
+    if not (math.isfinite(dx) and dx > 0.0):
+        raise ValueError(f"domega must be finite and > 0, got {domega}")
+
+    def model_at(x):
+        return _model(delta, lam, kappa_bar, coeffs, opts, planar_flow(1.0, x))
+
+    fp = tt_state(delta, lam, kappa_bar, coeffs, opts, flow=planar_flow(1.0, x0),
+                  guess=_lot_state(x0 * big), require_stable=True)
+    if not fp.converged:
+        raise RuntimeError(f"no TT fixed point at omega_ratio={x0}, delta={delta}, "
+                           f"kappa_bar={kappa_bar}, lam={lam}")
+    x, kind, z0, freq, history, mode, tilt = _crossing(model_at, x0, fp, dx, x_max, tol,
+                                                       "omega_ratio")
+    return RotationC(x, kind, delta, kappa_bar, lam, z0, freq, history, mode, tilt)
