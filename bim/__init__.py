@@ -26,7 +26,7 @@ from .solver import (
     prepare,
     solve,
 )
-from .stability import Critical, critical_lambda
+from .stability import Critical, CriticalRotation, critical_lambda, critical_rotation
 from .steady import TankTreading, tank_treading
 from .surface import Surface
 
@@ -35,6 +35,8 @@ __all__ = [
     "TankTreading",
     "critical_lambda",
     "Critical",
+    "critical_rotation",
+    "CriticalRotation",
     "spectrum",
     "Spectrum",
     "EvolutionError",

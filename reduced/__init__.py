@@ -27,6 +27,8 @@ from .model import ReducedModel
 from .projections import project_terms, rotation_generators
 from .stability import (
     LambdaC,
+    RotationC,
+    critical_rotation,
     lambda_c_at_kappa,
     lambda_c_ca,
     tt_angle,
@@ -60,6 +62,8 @@ __all__ = [
     "integrate",
     "lambda_c",
     "lambda_c_at_kappa",
+    "critical_rotation",
+    "RotationC",
     "lambda_c_ca",
     "lot_lambda_c",
     "lot_tt_angle",

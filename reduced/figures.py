@@ -16,7 +16,7 @@ import numpy as np
 from ._checks import check_delta
 from .dynamics import classify
 from .lot import big_lambda, lot_lambda_c, lot_tt_angle
-from .model import ReducedModel
+from .model import ReducedModel, model_options
 from .stability import lambda_c_at_kappa, tt_angle, tt_state
 from .units import eps_from_delta, kappa_bar_from_ca
 
@@ -35,12 +35,6 @@ SECOND_BORDER_MAX_CA = 12
 SECOND_LIMITS_MAX_DELTAS = 4
 
 
-def _constraint_options(area_f4) -> dict:
-    """The :class:`~reduced.model.ReducedModel` options of one constraint (the paper's ω in
-    the f4 equation), as :mod:`reduced.stability` takes them in its ``omega_in_f4``."""
-    return {"omega_in_f4": True, "leading_order": False, "area_f4": bool(area_f4)}
-
-
 def tt_border(delta, ca_values, coeffs=None, area_f4=False) -> list:
     """The TT border λ_c(Ca) at each Ca (continuation at κ̄ = ε/Ca,
     :func:`~reduced.stability.lambda_c_at_kappa`) with the paper's constraint or the f4 area:
@@ -53,7 +47,7 @@ def tt_border(delta, ca_values, coeffs=None, area_f4=False) -> list:
             raise ValueError(f"ca_values must be > 0, got {ca}")
         try:
             lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(float(ca), eps), coeffs=coeffs,
-                                   omega_in_f4=_constraint_options(area_f4))
+                                   omega_in_f4=model_options(area_f4=area_f4))
             border, kind = lc.lambda_c, lc.kind
         except RuntimeError as exc:  # no TT branch to continue
             border, kind = -math.inf, f"none ({exc})"
@@ -77,7 +71,7 @@ def limit_points(deltas, coeffs=None, area_f4=True, limits=("lambda_c0", "lambda
         if key not in limits:
             continue
         out[key] = [{"delta": float(d), "lambda_c": float(
-            lambda_c_ca(d, ca, coeffs=coeffs, omega_in_f4=_constraint_options(area_f4)).lambda_c)}
+            lambda_c_ca(d, ca, coeffs=coeffs, omega_in_f4=model_options(area_f4=area_f4)).lambda_c)}
             for d in deltas]
     return out
 
@@ -246,20 +240,23 @@ def plot_lambda_c(path, result=None, coeffs=None, progress=True, other=None) -> 
 
 
 def tt_angle_curves(deltas=(0.15, 0.24, 0.42), ca=100.0, n=30, coeffs=None,
-                    progress=False) -> dict:
-    """TT inclination along the stable branch against Λ, for each Δ, at capillary number ``ca``."""
+                    progress=False, area_f4=False) -> dict:
+    """TT inclination along the stable branch against Λ, for each Δ, at capillary number ``ca``
+    (``area_f4``: the f4 part of the excess area in the constraint)."""
     from tqdm import tqdm
 
-    out = {"ca": float(ca), "curves": []}
+    opts = model_options(area_f4=area_f4)
+    out = {"ca": float(ca), "curves": [], "area_f4": bool(area_f4)}
     for delta in tqdm(deltas, disable=not progress, desc="TT angle"):
         eps = math.sqrt(check_delta(delta))
-        lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), coeffs=coeffs).lambda_c
+        lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps), coeffs=coeffs,
+                               omega_in_f4=opts).lambda_c
         lams = np.linspace(0.0, lc, n + 1)[:-1]
         guess = None
         rows = []
         for lam in lams:
             fp = tt_state(delta, float(lam), kappa_bar_from_ca(ca, eps), coeffs=coeffs,
-                          guess=guess)
+                          guess=guess, omega_in_f4=opts)
             if not fp.converged:
                 break
             guess = fp.c

@@ -27,9 +27,19 @@ from .projections import node_data
 from .units import ca_from_kappa_bar, eps_from_delta
 from .units import kappa_bar_from_ca as _kappa_bar_from_ca
 
-__all__ = ["ReducedModel", "check_delta", "check_lam", "kappa_bar_from_ca", "FOUR_PI"]
+__all__ = ["ReducedModel", "check_delta", "check_lam", "kappa_bar_from_ca", "FOUR_PI",
+           "model_options"]
 
 FOUR_PI = 4.0 * math.pi
+
+
+def model_options(omega_in_f4=True, area_f4=False, leading_order=False) -> dict:
+    """The :class:`ReducedModel` options as one dict, in the form :mod:`reduced.stability` takes
+    them in its ``omega_in_f4`` argument: the paper's ω (or the plain Ω) in the f4 equation, the
+    f4 part of the excess area in the constraint (``area_f4``; default off, the paper's model),
+    the leading-order model."""
+    return {"omega_in_f4": bool(omega_in_f4), "leading_order": bool(leading_order),
+            "area_f4": bool(area_f4)}
 _PTS6, _W6 = sphere_cubature(6)  # exact for ∫ f2³
 _Y2_PTS6 = eval_y2(_PTS6)
 _PTS8, _W8 = sphere_cubature(8)  # exact for ∫ f2² f4, ∫ f2² Y4, ∫ f2 f4 Y2

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .lot import LOT_OFFSET, LOT_SLOPE, lot_lambda_c
+from .model import model_options
 from .stability import KAPPA_BAR_CA0, KAPPA_BAR_CAINF, lambda_c_ca
 from .units import eps_from_delta
 
@@ -96,7 +97,7 @@ def fit_small_delta(deltas, lam_c) -> dict:
     }
 
 
-def lambda_c(delta, ca, coeffs=None, omega_in_f4=True) -> dict:
+def lambda_c(delta, ca, coeffs=None, omega_in_f4=True, area_f4=False) -> dict:
     """The reduced model's critical viscosity contrast at (Δ, Ca); Ca may be 0 or inf.
 
     Returns
@@ -105,11 +106,13 @@ def lambda_c(delta, ca, coeffs=None, omega_in_f4=True) -> dict:
         ``lambda_c``, ``kind`` ("fold", "hopf" or "pitchfork"), ``delta``, ``ca``,
         ``kappa_bar`` (the κ̄ used; for Ca = inf the extrapolation points), ``lot``, ``z0``,
         ``frequency`` (``|Im σ|`` of the critical eigenvalue), ``omega_in_f4``, ``mode_z_odd``
-        (fraction of the critical eigenvector odd under z -> −z: 0 = in the shear plane) and
-        ``tilt`` (the same for the TT state: 0 = branch in the shear plane).
+        (fraction of the critical eigenvector odd under z -> −z: 0 = in the shear plane),
+        ``tilt`` (the same for the TT state: 0 = branch in the shear plane) and ``area_f4``
+        (the f4 part of the excess area in the constraint: :func:`reduced.model.model_options`).
     """
     ca = float(ca)
-    r = lambda_c_ca(delta, ca, coeffs=coeffs, omega_in_f4=omega_in_f4)
+    r = lambda_c_ca(delta, ca, coeffs=coeffs,
+                    omega_in_f4=model_options(omega_in_f4, area_f4=area_f4))
     if ca == 0.0:
         kb = list(KAPPA_BAR_CA0)
     elif math.isinf(ca):
@@ -128,17 +131,19 @@ def lambda_c(delta, ca, coeffs=None, omega_in_f4=True) -> dict:
         "omega_in_f4": bool(omega_in_f4),
         "mode_z_odd": float(r.mode_z_odd),
         "tilt": float(r.tilt),
+        "area_f4": bool(area_f4),
     }
 
 
-def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label, computed=None):
+def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label, computed=None, area_f4=False):
     rows = []
     for d in deltas:
         if computed is not None:  # every point computed beforehand (tables' lambda_c_map)
             lc, kind = computed[(float(d), float(ca), bool(omega_in_f4))]
             rows.append((d, lc, kind))
             continue
-        r = lambda_c_ca(d, ca, coeffs=coeffs, omega_in_f4=omega_in_f4)
+        r = lambda_c_ca(d, ca, coeffs=coeffs,
+                        omega_in_f4=model_options(omega_in_f4, area_f4=area_f4))
         rows.append((d, r.lambda_c, r.kind))
         if bar is not None:
             bar.set_postfix_str(f"{label} delta={d}")
@@ -147,7 +152,8 @@ def _limit_rows(ca, coeffs, omega_in_f4, deltas, bar, label, computed=None):
 
 
 def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
-           omega_variants=True, small_deltas=SMALL_DELTAS, lambda_c_map=None) -> dict:
+           omega_variants=True, small_deltas=SMALL_DELTAS, lambda_c_map=None,
+           area_f4=False) -> dict:
     """The reduced model's Tables 1 and 2 next to LOT and the printed values.
 
     Parameters
@@ -169,6 +175,9 @@ def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
         ``lambda_c_map(points) -> [(lambda_c, kind), ...]`` for a list of
         ``(delta, ca, omega_in_f4)`` computed with ``coeffs``: every point at once, e.g. in
         parallel (:mod:`validation.engine.sweep`); by default they are computed here one by one.
+    area_f4 : bool
+        The reduced model with the f4 part of the excess area in its constraint (every fit;
+        default off: the paper's model). ``lambda_c_map`` must then compute its points so.
     """
     from tqdm import tqdm
 
@@ -189,13 +198,14 @@ def tables(coeffs=None, progress=True, omega_in_f4=True, deltas=TABLE_DELTAS,
         entry = {"lot": {"slope": LOT_SLOPE, "offset": LOT_OFFSET, "fit": "closed form"},
                  "paper": paper[key]}
         for o4, name in variants:
-            rows = _limit_rows(ca, coeffs, o4, deltas, bar, key, computed)
+            rows = _limit_rows(ca, coeffs, o4, deltas, bar, key, computed, area_f4)
             fit = fit_lambda_c([r[0] for r in rows], [r[1] for r in rows], LINEAR_DELTA_MAX)
             fit["kind"] = sorted({r[2] for r in rows})
             fit["points"] = [{"delta": r[0], "lambda_c": r[1], "kind": r[2]} for r in rows]
             fit["omega_in_f4"] = o4
+            fit["area_f4"] = bool(area_f4)
             if small_deltas:
-                small = _limit_rows(ca, coeffs, o4, small_deltas, bar, key, computed)
+                small = _limit_rows(ca, coeffs, o4, small_deltas, bar, key, computed, area_f4)
                 fit["small_delta_asymptotic"] = fit_small_delta([r[0] for r in small],
                                                                 [r[1] for r in small])
             fit["limit"] = ("kappa_bar -> inf (extrapolated in 1/kappa_bar^2 from "

@@ -103,8 +103,7 @@ def test_tt_state_is_classified_tt():
     assert m.kind == "TT" and m.converged and m.period is None
     ref = bim.tank_treading(0.1, 1.0, 1.0, p)
     assert np.linalg.norm(m.state.coeffs - ref.coeffs) < 1e-6 * np.linalg.norm(ref.coeffs[1:])
-    assert m.inclination[0] == m.inclination[1] == pytest.approx(
-        inplane_direction(ref.coeffs), abs=1e-12)
+    assert m.inclination == (inplane_direction(m.state.coeffs),) * 2
     assert m.out_of_plane is False and m.out_of_plane_stable is True
     assert m.out_of_plane_growth == pytest.approx(ref.spectrum().by_block(1)[0].real, rel=1e-6)
 

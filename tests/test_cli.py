@@ -166,6 +166,48 @@ def test_lambda_c_keys_and_files(tmp_path, capsys):
     assert not (tmp_path / "none").exists()  # --no-files is honoured
 
 
+def test_area_f4_moves_the_reduced_lambda_c(tmp_path, capsys):
+    """--area-f4: the reduced model with the f4 part of the excess area (Ca -> inf: +2.1 at
+    Δ = 0.1, docs/FINDINGS.md), said in the JSON."""
+    plain = _run_json(["lambda-c", "--delta", "0.1", "--ca", "inf", "--no-files"], capsys)
+    f4 = _run_json(["lambda-c", "--delta", "0.1", "--ca", "inf", "--area-f4", "--no-files"],
+                   capsys)
+    assert plain["area_f4"] is False and f4["area_f4"] is True
+    assert f4["lambda_c"] - plain["lambda_c"] > 1.0
+
+
+def test_full_motion_keys(tmp_path, capsys):
+    """full-motion at a stable TT point (Δ = 0.1, λ = 1, Ca = 1, p = 6): both models say TT,
+    with their inclinations; the full one through the sweep and its store."""
+    r = _run_json(["full-motion", "--delta", "0.1", "--lam", "1", "--ca", "1", "--degree",
+                   "6", "--t-max", "40", "--out", str(tmp_path), "--serial"], capsys)
+    for model in ("full", "reduced"):
+        assert {"kind", "period", "inclination"} <= set(r[model])
+        assert r[model]["kind"] == "TT" and r[model]["period"] is None
+    assert r["full"]["inclination"][0] == pytest.approx(r["reduced"]["inclination"][0],
+                                                        abs=0.01)
+    assert r["sweep"]["computed"] == 1
+    assert any(f.startswith("full_motion") for f in os.listdir(tmp_path))
+
+
+@pytest.mark.slow
+def test_full_phase_diagram_keys(tmp_path, capsys):
+    """full-phase-diagram's keys on a run too short to classify (p = 4, 8 strain units): the
+    VB/TB point is not located and says why; the reduced borders (both constraints) are."""
+    r = _run_json(["full-phase-diagram", "--delta", "0.43", "--cas", "10", "--degree", "4",
+                   "--t-max", "8", "--lam-tol", "1", "--no-tt-border", "--serial",
+                   "--area-f4", "--out", str(tmp_path)], capsys)
+    assert r["tt_border"] == []
+    [vb] = r["vb_tb_border"]
+    assert {"ca", "lambda", "kind", "error_estimate"} <= set(vb)
+    assert vb["lambda"] is None and "undetermined" in vb["reason"]
+    assert set(r["reduced"]) == {"tt_border", "vb_tb_border"}
+    assert r["reduced_constraint"] == "area_f4"
+    assert r["reduced"] == r["reduced_constraints"]["area_f4"]
+    assert r["reduced"]["tt_border"][0]["lambda"] > 0
+    assert any(f.endswith(".png") for f in os.listdir(tmp_path))
+
+
 def test_coefficients_keys(outdir, capsys):
     r = _run_json(["coefficients", "--lam", "2", "--quick", "--degree", "8", "--out", outdir]
                   + SWEEP, capsys)
@@ -273,6 +315,9 @@ ERROR_PATHS = [
      "MAX_EXCESS_AREA"),
     (["full-tables", "--deltas", "0.01", "0.02"], None, 2, "three excess areas"),
     (["full-tables", "--deltas", "0.01", "0.02", "3.5"], None, 2, "MAX_EXCESS_AREA"),
+    (["full-motion", "--delta", "3.5", "--lam", "1", "--ca", "1", "--degree", "4"], None, 2,
+     "MAX_EXCESS_AREA"),
+    (["full-phase-diagram", "--delta", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
     (["tt-angle", "--delta", "3", "--lam", "2", "--ca", "10"],
      ("bim", "tank_treading", _planted_no_steady_state), 4,
      "no steady TT state at Delta = 3, lambda = 2, Ca = 10, p = 8"),

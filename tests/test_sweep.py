@@ -177,6 +177,8 @@ def _run_killing_at_start_up(tmp_path, workers, plan):
         for c in _worker_children(proc.pid):
             if c.pid in {s.pid for s in seen}:
                 continue
+            if len(seen) == len(plan):  # several appeared in one scan: the plan is done
+                break
             seen.append(c)
             if plan[len(seen) - 1] == "k":
                 os.kill(c.pid, signal.SIGKILL)  # a real kill, while the cluster starts

@@ -24,13 +24,33 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
 
+from validation._cli_support import (
+    NoSolutionError,
+    UsageError,
+    _check_delta,
+    _emit,
+    _int_at_least,
+    _log,
+    _nonneg_float,
+    _out_dir,
+    _positive_float,
+    _sweep_info,
+    _sweeper,
+    _write_table,
+    documented_errors,
+    parse_capillary,
+)
+from validation.cli_full import FULL_COMMANDS, FULL_SWEEP_COMMANDS, add_full_parsers
 from validation.engine.output import to_jsonable
-from validation.engine.sweep import SweepError, add_sweep_arguments, sweeper_from_args
+from validation.engine.sweep import SweepError, add_sweep_arguments
+
+__all__ = ["main", "build_parser", "invocation", "parse_capillary", "documented_errors",
+           "UsageError", "NoSolutionError", "SWEEP_COMMANDS", "OPTION_USERS", "EXIT_USAGE",
+           "EXIT_SWEEP", "EXIT_NO_SOLUTION", "EXIT_INTERRUPTED"]
 
 DEFAULT_OUT = "out"
 #: exit codes (module docstring)
@@ -39,69 +59,11 @@ EXIT_USAGE, EXIT_SWEEP, EXIT_NO_SOLUTION, EXIT_INTERRUPTED = 2, 3, 4, 130
 _QUIET_OPTIONS = ("--json", "--quiet", "--no-files")
 #: the subcommands that run many independent tasks through validation.engine.sweep
 SWEEP_COMMANDS = ("tables", "figures", "run", "coefficients", "convergence", "bench",
-                  "full-lambda-c", "full-tables")
-
-
-def _log(msg):
-    print(msg, file=sys.stderr, flush=True)
-
-
-def _emit(result, as_json, summary):
-    if as_json:
-        json.dump(to_jsonable(result), sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    else:
-        print(summary)
-
-
-def parse_capillary(text):
-    """Parse a capillary number: a positive number, ``0`` (Ca -> 0) or ``inf`` (Ca -> infinity).
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For anything else (negative, NaN, not a number).
-    """
-    t = str(text).strip().lower()
-    if t in ("inf", "infinity", "+inf"):
-        return math.inf
-    try:
-        ca = float(t)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(
-            f"capillary number must be a number, 0 or inf, got {text!r}") from exc
-    if math.isnan(ca) or ca < 0:
-        raise argparse.ArgumentTypeError(f"capillary number must be >= 0 (or inf), got {text!r}")
-    return ca
-
-
-def _positive_float(text):
-    try:
-        v = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return v
-
-
-def _out_dir(args):
-    if args.no_files:
-        return None
-    os.makedirs(args.out, exist_ok=True)
-    return args.out
+                  *FULL_SWEEP_COMMANDS)
 
 
 def _omega_in_f4(args):
     return args.omega_f4 == "paper"
-
-
-def _write_table(out, name, md, result):
-    """Write ``name.md`` (a Markdown table) and ``name.json`` (the result) under ``out``."""
-    with open(os.path.join(out, name + ".md"), "w") as fh:
-        fh.write(md)
-    with open(os.path.join(out, name + ".json"), "w") as fh:
-        json.dump(to_jsonable(result), fh, indent=2)
 
 
 def _per_lam_result(found, seconds, sw):
@@ -112,17 +74,6 @@ def _per_lam_result(found, seconds, sw):
             "sweep": _sweep_info(sw)}
 
 
-def _sweep_info(sweeper):
-    """The sweep's engine, store and task counts (for the JSON output)."""
-    return {"engine": sweeper.engine,
-            "store": None if sweeper.store is None else str(sweeper.store.root),
-            **sweeper.stats}
-
-
-# --------------------------------------------------------------------------- subcommands
-
-
-#: what --quick changes (each makes the subcommand do less work; tests/test_cli.py checks it)
 QUICK_TABLES = {"deltas": (0.05, 0.1, 0.2), "small_deltas": ()}
 QUICK_GRID = 3
 QUICK_TT_ANGLE = {"deltas": (0.15,), "n": 4}
@@ -150,7 +101,8 @@ def cmd_tables(args):
     t0 = time.perf_counter()
     kw = QUICK_TABLES if args.quick else {}
     with _sweeper(args) as sw:
-        result = sweep_tables(sw, omega_in_f4=_omega_in_f4(args), corrected=not args.no_corrected,
+        result = sweep_tables(sw, omega_in_f4=_omega_in_f4(args), area_f4=args.area_f4,
+                              corrected=not args.no_corrected,
                               **kw)
     result["seconds"] = time.perf_counter() - t0
     result["sweep"] = _sweep_info(sw)
@@ -167,21 +119,13 @@ def cmd_tables(args):
     return 0
 
 
-def _check_delta(delta):
-    from reduced.model import check_delta
-
-    try:
-        return check_delta(delta)
-    except ValueError as exc:
-        raise UsageError(f"--delta: {exc}") from exc
-
-
 def cmd_lambda_c(args):
     from reduced import tables as rt
 
     _check_delta(args.delta)
     try:
-        result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args))
+        result = rt.lambda_c(args.delta, args.ca, omega_in_f4=_omega_in_f4(args),
+                             area_f4=args.area_f4)
     except RuntimeError as exc:  # reduced.stability: no TT branch, or no loss of stability
         raise NoSolutionError(f"the reduced model gives no lambda_c at Delta = {args.delta:g}, "
                               f"Ca = {args.ca:g}: {exc}") from exc
@@ -209,10 +153,11 @@ def cmd_figures(args):
     grid = QUICK_GRID if args.quick else args.grid
     paths["phase_diagram"] = os.path.join(out, "fig1_phase_diagram.png")
     with _sweeper(args) as sw:
-        data = sweep_phase_diagram(sw, delta=args.delta, n_ca=grid, n_lam=grid)
+        data = sweep_phase_diagram(sw, delta=args.delta, n_ca=grid, n_lam=grid,
+                                   area_f4=args.area_f4)
     pd = rf.plot_phase_diagram(paths["phase_diagram"], data=data)
     paths["tt_angle"] = os.path.join(out, "fig3_tt_angle.png")
-    rf.plot_tt_angle(paths["tt_angle"], progress=not args.quiet,
+    rf.plot_tt_angle(paths["tt_angle"], progress=not args.quiet, area_f4=args.area_f4,
                      **(QUICK_TT_ANGLE if args.quick else {}))
     result = {"files": paths, "phase_diagram": pd, "seconds": time.perf_counter() - t0,
               "sweep": _sweep_info(sw)}
@@ -378,171 +323,6 @@ def cmd_convergence(args):
     return 0
 
 
-def _full_error(exc):
-    """An input the full equations cannot take (Δ, degree) as a one-line usage error."""
-    return UsageError(str(exc))
-
-
-def cmd_full_lambda_c(args):
-    from validation.studies.full import full_lambda_c
-    from validation.studies.shape import preflight
-
-    t0 = time.perf_counter()
-    try:
-        preflight(args.delta, args.ca, args.degree)
-    except ValueError as exc:
-        raise _full_error(exc) from exc
-    with _sweeper(args) as sw:
-        result = full_lambda_c(args.delta, args.ca, degree=args.degree, sweeper=sw)
-    result["seconds"] = time.perf_counter() - t0
-    result["sweep"] = _sweep_info(sw)
-    red = result["reduced"]
-    summary = (f"full: lambda_c = {result['lambda_c']:.6g} +- {result['error_estimate']:.1e} "
-               f"({result['kind']}, p = {result['degree']}); reduced: {red['lambda_c']:.6g} "
-               f"({red['kind']})")
-    out = _out_dir(args)
-    if out:
-        name = f"full_lambda_c_delta{args.delta:g}_ca{args.ca:g}"
-        _write_table(out, name,
-                     "| Delta | Ca | p | full lambda_c | error | kind | reduced lambda_c | kind |\n"
-                     "|---|---|---|---|---|---|---|---|\n"
-                     f"| {args.delta:g} | {args.ca:g} | {args.degree} | "
-                     f"{result['lambda_c']:.6g} | {result['error_estimate']:.1e} | "
-                     f"{result['kind']} | {red['lambda_c']:.6g} | {red['kind']} |\n", result)
-    _emit(result, args.json, summary)
-    return 0
-
-
-def cmd_full_tables(args):
-    from validation.studies.full import (
-        FULL_STUDY,
-        QUICK_STUDY,
-        lambda_c_study,
-        plot_lambda_c_full,
-        study_markdown,
-    )
-
-    t0 = time.perf_counter()
-    st = QUICK_STUDY if args.quick else FULL_STUDY
-    deltas = tuple(args.deltas) if args.deltas else st["lc_deltas"]
-    if len(deltas) < 3:
-        raise UsageError("--deltas: the fit s/eps + o + c*eps needs at least three excess areas")
-    degrees = ((args.degree,) if args.quick else (args.degree - 2, args.degree)) \
-        if args.degree else st["degrees"]
-    try:
-
-        for d in deltas:
-            _check_delta(d)
-    except ValueError as exc:
-        raise _full_error(exc) from exc
-    with _sweeper(args) as sw:
-        lc = lambda_c_study(sw, deltas=deltas, degrees=degrees, classes=st["lc_classes"])
-    result = {"lambda_c0": lc["lambda_c0"], "lambda_cinf": lc["lambda_cinf"],
-              "settings": lc["settings"], "failures": lc["failures"],
-              "seconds": time.perf_counter() - t0, "sweep": _sweep_info(sw)}
-    md = study_markdown({"lambda_c": lc})
-    out = _out_dir(args)
-    if out:
-        _write_table(out, "full_tables", md, result)
-        plot_lambda_c_full(os.path.join(out, "full_lambda_c.png"), lc)
-        _log(f"wrote {out}/full_tables.md, {out}/full_tables.json, {out}/full_lambda_c.png")
-    _emit(result, args.json, md)
-    return 0
-
-
-def cmd_tt_angle(args):
-    from validation.studies.full_points import full_tt_angle
-    from validation.studies.reduced_points import reduced_tt_angle
-
-    if not (0 < args.ca < math.inf):
-        raise UsageError(f"--ca: the TT angle needs a finite capillary number > 0, got {args.ca}")
-    t0 = time.perf_counter()
-    import bim
-
-    try:
-        full = full_tt_angle(args.delta, args.lam, args.ca, degree=args.degree)
-    except ValueError as exc:
-        raise _full_error(exc) from exc
-    except bim.NoSteadyState as exc:
-        raise NoSolutionError(
-            f"the full equations have no steady TT state at Delta = {args.delta:g}, lambda = "
-            f"{args.lam:g}, Ca = {args.ca:g}, p = {args.degree} (the solver, on its way there: "
-            f"{exc})") from exc
-    red = reduced_tt_angle(args.delta, args.lam, args.ca)
-    result = {"full": full["inclination"], "reduced": red["reduced"], "lot": red["lot"],
-              "full_f2": full["f2_inclination"], "degree": args.degree,
-              "details": {"full": full, "reduced": red}, "seconds": time.perf_counter() - t0}
-
-    def deg(v):
-        return "none" if v is None else f"{math.degrees(v):.5f} deg"
-
-    summary = (f"TT inclination at Delta = {args.delta:g}, lambda = {args.lam:g}, Ca = "
-               f"{args.ca:g}: full {deg(result['full'])} (p = {args.degree}), reduced "
-               f"{deg(result['reduced'])}, LOT {deg(result['lot'])}")
-    out = _out_dir(args)
-    if out:
-        name = f"tt_angle_delta{args.delta:g}_lam{args.lam:g}_ca{args.ca:g}"
-        _write_table(out, name,
-                     "| Delta | lambda | Ca | p | full (rad) | reduced (rad) | LOT (rad) |\n"
-                     "|---|---|---|---|---|---|---|\n"
-                     f"| {args.delta:g} | {args.lam:g} | {args.ca:g} | {args.degree} | "
-                     f"{result['full']:.7f} | {result['reduced']} | {result['lot']} |\n", result)
-    _emit(result, args.json, summary)
-    return 0
-
-
-def _nonneg_float(text):
-    try:
-        v = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return v
-
-
-def documented_errors():
-    """The library's documented errors, as ``(bad input, no answer)`` tuples of classes: the
-    command line ends on them with one line and exit code 2 or 4, and a sweep logs a task
-    failing with one of them by its one-line cause (a bug keeps its traceback)."""
-    import bim
-    from validation.bridge.extraction import ExtractionError
-    from validation.studies.shape import UnresolvedShapeError
-
-    return (ExtractionError, UnresolvedShapeError), (bim.NoSteadyState, bim.EvolutionError)
-
-
-def _sweeper(args):
-    usage, no_answer = documented_errors()
-    names = [f"{c.__module__}.{c.__qualname__}" for c in usage + no_answer]
-    return sweeper_from_args(args, expected_errors=names)
-
-
-class UsageError(ValueError):
-    """Invalid input found by a subcommand (reported as one line, exit code 2)."""
-
-
-class NoSolutionError(RuntimeError):
-    """No answer at the user's inputs, said in their terms (one line, exit code 4)."""
-
-
-def _int_at_least(lo, what, even=False):
-    """argparse type: an integer >= ``lo`` (and even), with a message naming ``what``."""
-
-    def parse(text):
-        try:
-            v = int(text)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from exc
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"{what} must be >= {lo}, got {v}")
-        if even and v % 2:
-            raise argparse.ArgumentTypeError(f"{what} must be even, got {v}")
-        return v
-
-    return parse
-
-
 def _extraction_degree(text):
     from validation.bridge.extraction import MIN_EXTRACTION_DEGREE
 
@@ -553,12 +333,15 @@ def _extraction_degree(text):
 #: options of the shared parent parser and the subcommands that use them; given to another
 #: subcommand, they are rejected rather than silently ignored.
 OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
+                "area_f4": ("tables", "lambda-c", "figures", "full-lambda-c", "tt-angle",
+                            "full-motion", "full-phase-diagram"),
                 "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench",
-                             "full-lambda-c", "full-tables", "tt-angle")}
+                             *FULL_COMMANDS)}
 
 
 def _reject_unused(parser, args):
-    given = {"omega_f4": args.omega_f4 != "paper", "no_files": args.no_files}
+    given = {"omega_f4": args.omega_f4 != "paper", "area_f4": args.area_f4,
+             "no_files": args.no_files}
     for opt, users in OPTION_USERS.items():
         if given[opt] and args.command not in users:
             parser.error(f"--{opt.replace('_', '-')} does not apply to {args.command!r} (used by: "
@@ -577,6 +360,9 @@ def build_parser():
                         help="folder for plots and tables (default out/)")
     common.add_argument("--no-files", action="store_true", help="write nothing under --out")
     common.add_argument("--quiet", action="store_true", help="no progress bars")
+    common.add_argument("--area-f4", action="store_true",
+                        help="the reduced model with the f4 part of the excess area in its "
+                             "constraint (default off: the paper's model)")
     common.add_argument("--omega-f4", choices=("paper", "plain"), default="paper",
                         help="rotation rate in the f4 equation: the paper's corrected omega "
                              "(default) or the plain vorticity Omega")
@@ -669,34 +455,7 @@ def build_parser():
     s.add_argument("--quick", action="store_true", help="p = 6 and 8 (reference p = 16)")
     s.set_defaults(func=cmd_bench)
 
-    s = sub.add_parser("full-lambda-c", parents=[common],
-                       help="the full equations' critical viscosity contrast (and the reduced)")
-    s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
-    s.add_argument("--ca", type=parse_capillary, required=True,
-                   help="capillary number: a positive number, 0 or inf for the limits")
-    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
-                   help="SH degree p of the full solver (default 8)")
-    s.set_defaults(func=cmd_full_lambda_c)
-
-    s = sub.add_parser("full-tables", parents=[common],
-                       help="Tables 1 and 2 from the full equations (fit s/eps + o + c eps)")
-    s.add_argument("--deltas", type=_positive_float, nargs="+", default=None,
-                   help="excess areas (default 0.01 ... 0.1; 0.01 0.02 0.05 with --quick)")
-    s.add_argument("--degree", type=_int_at_least(6, "--degree"), default=None,
-                   help="top SH degree p (the error bars compare with p - 2; default 8, 6 "
-                        "with --quick)")
-    s.add_argument("--quick", action="store_true",
-                   help="three excess areas at p = 6, TT block only")
-    s.set_defaults(func=cmd_full_tables)
-
-    s = sub.add_parser("tt-angle", parents=[common],
-                       help="TT inclination: full equations, reduced model, LOT")
-    s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
-    s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
-    s.add_argument("--ca", type=parse_capillary, required=True, help="capillary number (> 0)")
-    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
-                   help="SH degree p of the full solver (default 8)")
-    s.set_defaults(func=cmd_tt_angle)
+    add_full_parsers(sub, common)
     for name in SWEEP_COMMANDS:
         add_sweep_arguments(sub.choices[name])
     return p

@@ -17,7 +17,9 @@ modules and registered here; the front's own (:func:`coefficient_comparison`,
 - full equations (:mod:`validation.studies.full_points`): ``full_tt_angle``,
   ``full_lambda_c_kappa`` (λ_c at one κ̄), ``full_branch_scan``;
 - motion above the TT border (:mod:`validation.studies.motion`): ``reduced_start``,
-  ``full_evolution_point``; Fig. 1 (:mod:`validation.studies.fig1`): ``block_check``;
+  ``full_evolution_point``, ``full_motion_point`` (:func:`bim.motion` at one point); Fig. 1
+  (:mod:`validation.studies.fig1`): ``block_check``; the VB/TB border
+  (:mod:`validation.studies.phase_diagram`): ``vbtb_border_point``;
 - term by term (:mod:`validation.studies.termwise`): ``hybrid_lambda_c``,
   ``hybrid_fold_lambda``, ``constraint_lambda_c``;
 - coefficient bridge: :func:`coefficient_comparison` (every coefficient extracted from the full
@@ -38,7 +40,8 @@ import numpy as np
 from validation.bridge.reference import REFERENCE_FILE
 from validation.studies.fig1 import block_check
 from validation.studies.full_points import full_branch_scan, full_lambda_c_kappa, full_tt_angle
-from validation.studies.motion import full_evolution_point, reduced_start
+from validation.studies.motion import full_evolution_point, full_motion_point, reduced_start
+from validation.studies.phase_diagram import vbtb_border_point
 from validation.studies.reduced_points import (
     COEFFICIENT_SETS,
     lambda_c_point,
@@ -51,7 +54,8 @@ from validation.studies.termwise import constraint_lambda_c, hybrid_fold_lambda,
 
 __all__ = ["TASKS", "lambda_c_point", "phase_border", "phase_point", "reduced_tt_angle",
            "reduced_branch_scan", "full_tt_angle", "full_lambda_c_kappa", "full_branch_scan",
-           "reduced_start", "full_evolution_point", "block_check", "hybrid_lambda_c",
+           "reduced_start", "full_evolution_point", "full_motion_point",
+           "vbtb_border_point", "block_check", "hybrid_lambda_c",
            "hybrid_fold_lambda", "constraint_lambda_c", "coefficient_comparison",
            "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
            "sweep_coefficients", "sweep_convergence", "PHASE_DIAGRAM_DEFAULTS",
@@ -106,23 +110,26 @@ def bench_task(degrees=(8, 12, 16, 24, 32)):
 TASKS = {fn.__name__: fn for fn in (
     lambda_c_point, phase_border, phase_point, reduced_tt_angle, reduced_branch_scan,
     full_tt_angle, full_lambda_c_kappa, full_branch_scan, reduced_start, full_evolution_point,
-    block_check, hybrid_lambda_c, hybrid_fold_lambda, constraint_lambda_c,
-    coefficient_comparison, convergence_point, bench_task)}
+    full_motion_point, vbtb_border_point, block_check, hybrid_lambda_c, hybrid_fold_lambda,
+    constraint_lambda_c, coefficient_comparison, convergence_point, bench_task)}
 
 
 # ---------------------------------------------------------------------- studies
 
 
-def _lambda_c_map(sweeper, coeffs, desc):
+def _lambda_c_map(sweeper, coeffs, desc, area_f4=False):
+    # the area_f4 input only where set: the paper's model keeps the task keys it always had
+    extra = {"area_f4": True} if area_f4 else {}
+
     def run(points):
         return sweeper.map(lambda_c_point, [{"delta": d, "ca": ca, "omega_in_f4": o4,
-                                             "coeffs": coeffs} for d, ca, o4 in points],
-                           desc=desc)
+                                             "coeffs": coeffs, **extra}
+                                            for d, ca, o4 in points], desc=desc)
 
     return run
 
 
-def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
+def sweep_tables(sweeper, omega_in_f4=True, corrected=True, area_f4=False, **kw) -> dict:
     """:func:`reduced.tables.tables` with every λ_c point a task of ``sweeper``.
 
     With ``corrected`` (and a stored reference) the ``"corrected"`` rows are added as
@@ -131,21 +138,25 @@ def sweep_tables(sweeper, omega_in_f4=True, corrected=True, **kw) -> dict:
     from reduced import tables as rt
     from validation.bridge.reference import add_corrected_tables
 
-    result = rt.tables(progress=False, omega_in_f4=omega_in_f4,
-                       lambda_c_map=_lambda_c_map(sweeper, "paper", "lambda_c"), **kw)
+    result = rt.tables(progress=False, omega_in_f4=omega_in_f4, area_f4=area_f4,
+                       lambda_c_map=_lambda_c_map(sweeper, "paper", "lambda_c", area_f4),
+                       **kw)
     if corrected and REFERENCE_FILE.exists():
-        add_corrected_tables(result, progress=False, omega_in_f4=omega_in_f4,
+        add_corrected_tables(result, progress=False, omega_in_f4=omega_in_f4, area_f4=area_f4,
                              lambda_c_map=_lambda_c_map(sweeper, "corrected",
-                                                        "lambda_c corrected"))
+                                                        "lambda_c corrected", area_f4))
     return result
 
 
 def sweep_phase_diagram(sweeper, delta=0.43, n_ca=40, n_lam=40, ca_values=None,
-                        lam_values=None, **kw) -> dict:
+                        lam_values=None, area_f4=False, **kw) -> dict:
     """:func:`reduced.figures.phase_diagram` as two sweeps, with the same result.
 
-    First one task per Ca (the TT border, :func:`phase_border`), then one task per (Ca, λ)
-    point above it (:func:`phase_point`); the points below the border are TT.
+    First one task per Ca and constraint (the TT borders, :func:`phase_border`), then one task
+    per (Ca, λ) point above the border (:func:`phase_point`); the points below it are TT. The
+    model is the paper's, or with ``area_f4`` the one with the f4 part of the excess area in its
+    constraint; ``tt_border_other`` is the other constraint's border. The ``area_f4`` input goes
+    to a task only where set, so the paper's model keeps its task keys.
     """
     from reduced.model import check_delta
 
@@ -159,18 +170,24 @@ def sweep_phase_diagram(sweeper, delta=0.43, n_ca=40, n_lam=40, ca_values=None,
     lam = [float(v) for v in lam_values]
     if not ca or not lam or min(ca) <= 0:
         raise ValueError("need at least one Ca > 0 and one lambda")
-    borders = sweeper.map(phase_border, [{"delta": delta, "ca": c} for c in ca],
-                          desc=f"TT border delta={delta}")
+    a4 = {"area_f4": True} if area_f4 else {}
+    other = {} if area_f4 else {"area_f4": True}
+    borders = sweeper.map(phase_border, [{"delta": delta, "ca": c, **a4} for c in ca] +
+                          [{"delta": delta, "ca": c, **other} for c in ca],
+                          desc=f"TT borders delta={delta}")
+    borders, borders_other = borders[:len(ca)], borders[len(ca):]
     kinds = [["TT"] * len(ca) for _ in lam]
     above = [(i, j) for j, b in enumerate(borders) for i, v in enumerate(lam)
              if b["lambda_c"] is None or not v < b["lambda_c"]]
     found = sweeper.map(phase_point, [{"delta": delta, "ca": ca[j], "lam": lam[i],
                                        "t_transient": opts["t_transient"],
-                                       "t_window": opts["t_window"]} for i, j in above],
+                                       "t_window": opts["t_window"], **a4}
+                                      for i, j in above],
                         desc=f"phase diagram delta={delta}")
     for (i, j), kind in zip(above, found, strict=True):
         kinds[i][j] = kind
-    return {"delta": delta, "ca": ca, "lam": lam, "kind": kinds, "tt_border": borders}
+    return {"delta": delta, "ca": ca, "lam": lam, "kind": kinds, "tt_border": borders,
+            "area_f4": bool(area_f4), "tt_border_other": borders_other}
 
 
 def sweep_coefficients(sweeper, lams, **kw) -> list:

@@ -2,7 +2,8 @@
 
 A reduced-model-like shape (f = ε f2 + ε² f4 with f2 at 45° in the shear plane, ε = 0.3),
 λ = 5, κ = 0.1, free tension, default tolerance: seconds, steps, rejections and right-hand
-sides per degree, with a yardstick (a 1500x1500 matmul timed in the same run) and the machine
+sides per degree and time integrator (the default ROS34PW2 beside the old ROS2, alternated),
+with a yardstick (a 1500x1500 matmul timed in the same run) and the machine
 (``scripts/bench_evolve.py``, data/bench_evolve.json).
 """
 
@@ -30,15 +31,17 @@ def initial_shape(p, eps=0.3):
     return bim.Surface(c, p)
 
 
-def evolve_timings(degrees=(12, 16), t_end=1.0, log=None) -> dict:
-    """One run of :func:`bim.evolve` per degree from :func:`initial_shape`, timed.
+def evolve_timings(degrees=(12, 16), t_end=1.0, log=None,
+                   methods=("ros34pw2", "ros2")) -> dict:
+    """One run of :func:`bim.evolve` per degree and method from :func:`initial_shape`, timed.
 
     Returns
     -------
     dict
         ``description``, ``lam``, ``kappa``, ``t_end``, ``rtol``, the yardstick, the machine
-        and ``rows`` (per degree: seconds, steps, rejected, rhs_calls, seconds_per_rhs, the
-        area and volume drifts, inclination, tension_mean and spectral_tail at the end).
+        and ``rows`` (per degree and method: method, seconds, steps, rejected, rhs_calls,
+        seconds_per_rhs, the area and volume drifts, inclination, tension_mean and
+        spectral_tail at the end).
     """
     import bim
     from validation.bench import yardstick
@@ -48,12 +51,14 @@ def evolve_timings(degrees=(12, 16), t_end=1.0, log=None) -> dict:
     matmul = yardstick()
     if log is not None:
         log(f"yardstick: 1500x1500 matmul {matmul:.3f} s; cores {os.cpu_count()}")
-    for p in degrees:
+    for p, method in ((p, m) for p in degrees for m in methods):
         surf = initial_shape(p)
+        if method == methods[0]:  # untimed warm-up: compilation and the grids of degree p
+            bim.evolve(surf, lam, kappa, bim.SHEAR, 1e-3, n_out=1, dt=1e-3)
         t0 = time.perf_counter()
-        traj = bim.evolve(surf, lam, kappa, bim.SHEAR, t_end, n_out=1)
+        traj = bim.evolve(surf, lam, kappa, bim.SHEAR, t_end, n_out=1, method=method)
         sec = time.perf_counter() - t0
-        row = dict(degree=p, seconds=sec, steps=int(traj.steps[-1]),
+        row = dict(degree=p, method=method, seconds=sec, steps=int(traj.steps[-1]),
                    rejected=int(traj.rejected[-1]), rhs_calls=int(traj.rhs_calls[-1]),
                    seconds_per_rhs=sec / traj.rhs_calls[-1],
                    area_drift=float(traj.area_drift[-1]),
@@ -63,7 +68,8 @@ def evolve_timings(degrees=(12, 16), t_end=1.0, log=None) -> dict:
                    spectral_tail=float(traj.spectral_tail[-1]))
         rows.append(row)
         if log is not None:
-            log(f"p = {p}: {sec:.1f} s, {row['steps']} steps ({row['rejected']} rejected), "
+            log(f"p = {p}, {method}: {sec:.1f} s, {row['steps']} steps "
+                f"({row['rejected']} rejected), "
                 f"{row['rhs_calls']} RHS ({row['seconds_per_rhs']:.3f} s each), "
                 f"area drift {row['area_drift']:.1e}, volume drift {row['volume_drift']:.1e}")
     return dict(

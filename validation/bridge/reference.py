@@ -82,7 +82,7 @@ def stored_label() -> str:
 
 def add_corrected_tables(result: dict, reference: dict | None = None, progress=True,
                          omega_in_f4=True, source: str | None = None,
-                         lambda_c_map=None) -> dict:
+                         lambda_c_map=None, area_f4=False) -> dict:
     """Add the ``"corrected"`` rows to a :func:`reduced.tables.tables` result, in place.
 
     They are the same fits with the coefficient set rebuilt from the recovered integer
@@ -91,7 +91,8 @@ def add_corrected_tables(result: dict, reference: dict | None = None, progress=T
     set *is* the appendix's, so the rows are the ``"present"`` ones by construction: they are
     copied, not recomputed, and marked ``"identical_to_present": true``. Nothing is added when
     no numerators exist or some were not recovered. ``lambda_c_map`` goes to
-    :func:`reduced.tables.tables` when the rows must be recomputed.
+    :func:`reduced.tables.tables` when the rows must be recomputed, with ``area_f4`` (the f4
+    part of the excess area in the constraint, as the ``"present"`` rows were computed).
     """
     from reduced.tables import tables
 
@@ -113,7 +114,7 @@ def add_corrected_tables(result: dict, reference: dict | None = None, progress=T
         return result
     kw = {} if lambda_c_map is None else {"lambda_c_map": lambda_c_map}
     corr = tables(coeffs=corrected_coefficients(nums), progress=progress,
-                  omega_in_f4=omega_in_f4, omega_variants=False, **kw)
+                  omega_in_f4=omega_in_f4, omega_variants=False, area_f4=area_f4, **kw)
     for key in ("lambda_c0", "lambda_cinf"):
         result[key]["corrected"] = dict(corr[key]["present"], source=source,
                                         identical_to_present=False,

@@ -50,19 +50,22 @@ __all__ = ["full_lambda_c", "lambda_c_study", "angle_study", "SHORT_STUDY", "sho
 
 
 def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
-                  lam_start=None) -> dict:
+                  lam_start=None, area_f4=False) -> dict:
     """The full equations' λ_c at (Δ, Ca) (Ca a number, 0 or inf), beside the reduced model's.
 
     The limits are several :func:`full_lambda_c_kappa` tasks (one per κ̄ of
     :func:`limit_kappa_bars`) combined by :func:`extrapolate_limit`; ``sweeper`` runs them
-    (default: one after another here). ``lam_start`` defaults to half the reduced model's λ_c.
+    (default: one after another here). ``lam_start`` defaults to half the reduced model's λ_c
+    (the paper's model, whatever ``area_f4``: the full answer does not depend on the option).
+    ``area_f4``: the reduced model reported beside has the f4 part of the excess area in its
+    constraint.
 
     Returns
     -------
     dict
         ``lambda_c``, ``kind``, ``error_estimate`` (extrapolation + location), ``degree``,
-        ``reduced`` {``lambda_c``, ``kind``}, ``points`` (the κ̄ tasks' results), ``delta``,
-        ``ca``.
+        ``reduced`` {``lambda_c``, ``kind``, ``area_f4``}, ``points`` (the κ̄ tasks' results),
+        ``delta``, ``ca``.
     """
     from reduced.tables import lambda_c as reduced_lambda_c
 
@@ -70,6 +73,8 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
     ca = float(ca)
     red = reduced_lambda_c(delta, ca)
     start = max(1.0, 0.5 * red["lambda_c"]) if lam_start is None else float(lam_start)
+    if area_f4:
+        red = reduced_lambda_c(delta, ca, area_f4=True)
     kbs = limit_kappa_bars(ca) or [kappa_bar_from_ca(ca, eps_from_delta(delta))]
     inputs = [{"delta": delta, "kappa_bar": float(k), "degree": int(degree), "lam_start": start,
                "classes": classes, "rtol": rtol, "check": False} for k in kbs]
@@ -86,7 +91,8 @@ def full_lambda_c(delta, ca, degree=8, sweeper=None, classes=None, rtol=1e-4,
             "error_estimate": extra + loc, "extrapolation_error": extra,
             "location_error": loc, "tail": max(p["tail"] for p in pts), "tail_tol": TAIL_TOL,
             "resolved": bool(max(p["tail"] for p in pts) <= TAIL_TOL),
-            "reduced": {"lambda_c": red["lambda_c"], "kind": red["kind"]},
+            "reduced": {"lambda_c": red["lambda_c"], "kind": red["kind"],
+                        "area_f4": bool(area_f4)},
             "points": pts, "lam_start": start,
             "seconds_tasks": sum(p["seconds"] for p in pts)}
 

@@ -27,7 +27,8 @@ from reduced.units import kappa_from_ca
 from validation.studies.shape import shape_tail
 
 __all__ = ["ANGLE_STEADY_TOL", "inplane_max_direction", "classify_motion", "check_point",
-           "reduced_to_full", "reduced_start", "full_evolution_point"]
+           "reduced_to_full", "reduced_start", "full_evolution_point", "flow_of",
+           "full_motion_point", "reduced_motion_point"]
 
 #: the in-plane direction counts as steady (TT) when it moves by less than this (radians) over
 #: the classification window
@@ -302,3 +303,85 @@ def full_evolution_point(delta, ca, lam, c0, degree=8, t_end=60.0, dt_out=0.2, t
             "rejected": last(traj.rejected), "rhs_calls": last(traj.rhs_calls),
             "start_tail": shape_tail(surf), "seconds": secs,
             "seconds_per_unit": secs / t_reached if t_reached > 0 else None}
+
+
+# --------------------------------------------------------------------------- bim.motion tasks
+
+
+def flow_of(omega_ratio=None):
+    """The imposed flow of a motion task: simple shear (``omega_ratio`` None; rate 1, κ = 1/Ca),
+    or the planar flow ``s0 = 1, ω0 = omega_ratio`` (κ = 1/Ca with Ca built on s0,
+    docs/conventions.md §15). The same gradient goes to ``bim`` and to ``reduced``."""
+    import bim
+
+    if omega_ratio is None:
+        return np.array(bim.SHEAR)
+    return bim.planar_flow(1.0, float(omega_ratio))
+
+
+def full_motion_point(delta, ca, lam, degree=8, omega_ratio=None, t_max=600.0,
+                      rtol=1e-3) -> dict:
+    """:func:`bim.motion` at (Δ, Ca, λ) from its default start, as plain data.
+
+    Returns
+    -------
+    dict
+        ``kind``, ``period``, ``inclination`` [min, max], ``converged``, ``reason``,
+        ``out_of_plane``, ``out_of_plane_growth``, ``out_of_plane_stable``, ``t_end``,
+        ``shape_tail`` (:func:`validation.studies.shape.shape_tail` of the last shape),
+        ``timings``, the inputs and ``seconds``.
+    """
+    import bim
+
+    delta, ca, lam = check_point(delta, ca, lam)
+    t0 = time.perf_counter()
+    m = bim.motion(delta, lam, kappa_from_ca(ca), int(degree), flow=flow_of(omega_ratio),
+                   t_max=float(t_max), rtol=float(rtol))
+    out = m.as_dict()
+    out.update(delta=delta, ca=ca, lam=lam, degree=int(degree), omega_ratio=omega_ratio,
+               t_max=float(t_max), shape_tail=shape_tail(m.trajectory.surfaces[-1]),
+               seconds=time.perf_counter() - t0)
+    return out
+
+
+def reduced_motion_point(delta, ca, lam, omega_ratio=None, area_f4=False, t_transient=400.0,
+                         t_window=200.0, dt_out=0.1) -> dict:
+    """The reduced model's attractor at (Δ, Ca, λ) from its default start
+    (:func:`reduced.dynamics.initial_state`), read by the same return map as the full
+    equations' (:func:`bim.motion.return_map` on the in-plane direction of the maximum of f
+    over the window after ``t_transient``). TT when the state is steady
+    (:func:`reduced.dynamics.classify`'s rule); a blow-up of the model is its own kind.
+
+    Returns
+    -------
+    dict
+        ``kind`` ("TT", "VB", "TB", "blowup", ...), ``period``, ``inclination`` [min, max],
+        ``area_f4``, the inputs and ``seconds``.
+    """
+    from bim.motion import return_map
+    from reduced.dynamics import STEADY_TOL, initial_state, inplane_axis_angle, integrate
+    from reduced.model import ReducedModel
+
+    delta, ca, lam = check_point(delta, ca, lam)
+    t0 = time.perf_counter()
+    m = ReducedModel(delta, lam=lam, ca=ca, flow=flow_of(omega_ratio), area_f4=bool(area_f4))
+    t_end = float(t_transient) + float(t_window)
+    n = int(round(float(t_window) / float(dt_out)))
+    t_eval = np.linspace(float(t_transient), t_end, n + 1)
+    tr = integrate(m, initial_state(m), t_end, t_eval=t_eval, rtol=1e-7, atol=1e-9)
+    out = {"delta": delta, "ca": ca, "lam": lam, "omega_ratio": omega_ratio,
+           "area_f4": bool(area_f4), "kind": tr.status, "period": None, "inclination": None,
+           "message": tr.message}
+    if tr.ok:
+        psi = inplane_axis_angle(m, tr.c)
+        if float(np.abs(tr.c - tr.c[-1]).max()) < STEADY_TOL:
+            out.update(kind="TT", inclination=[float(psi[-1])] * 2)
+        else:
+            rmap = return_map(tr.t, psi)
+            out["kind"] = rmap["kind"] if rmap["kind"] != "none" else "undetermined"
+            if rmap["periods"]:
+                out["period"] = float(rmap["periods"][-1])
+            out["inclination"] = ([-0.5 * math.pi, 0.5 * math.pi] if rmap["kind"] == "TB" else
+                                  [float(psi.min()), float(psi.max())])
+    out["seconds"] = time.perf_counter() - t0
+    return out

@@ -42,16 +42,18 @@ def _coeffs(name):
     raise ValueError(f"unknown coefficient set {name!r}; expected one of {COEFFICIENT_SETS}")
 
 
-def lambda_c_point(delta, ca, omega_in_f4=True, coeffs="paper"):
+def lambda_c_point(delta, ca, omega_in_f4=True, coeffs="paper", area_f4=False):
     """The reduced model's ``(lambda_c, kind)`` at excess area ``delta`` and capillary ``ca``.
 
     ``ca`` may be ``0.0`` or ``inf`` (the limits); ``coeffs`` names the coefficient set
-    (:data:`COEFFICIENT_SETS`).
+    (:data:`COEFFICIENT_SETS`); ``area_f4`` puts the f4 part of the excess area in the
+    constraint (:func:`reduced.model.model_options`).
     """
+    from reduced.model import model_options
     from reduced.stability import lambda_c_ca
 
     r = lambda_c_ca(float(delta), float(ca), coeffs=_coeffs(coeffs),
-                    omega_in_f4=bool(omega_in_f4))
+                    omega_in_f4=model_options(omega_in_f4, area_f4=area_f4))
     return float(r.lambda_c), r.kind
 
 
@@ -60,35 +62,34 @@ lambda_c_point.sweep_data = lambda inputs: ((REFERENCE_FILE,) if inputs.get("coe
                                             else ())
 
 
-def phase_border(delta, ca):
+def phase_border(delta, ca, area_f4=False):
     """The TT border of the phase diagram at one Ca: ``{"ca", "lambda_c", "kind"}``.
 
     As in :func:`reduced.figures.phase_diagram`: λ_c by continuation at κ̄ = ε/Ca, or
-    ``lambda_c = None`` and ``kind = "none (...)"`` when there is no TT branch to continue.
+    ``lambda_c = None`` and ``kind = "none (...)"`` when there is no TT branch to continue;
+    ``area_f4``: the f4 part of the excess area in the constraint.
+    (:func:`reduced.figures.tt_border` at one Ca.)
     """
-    from reduced.stability import lambda_c_at_kappa
+    from reduced.figures import tt_border
 
-    try:
-        lc = lambda_c_at_kappa(delta, kappa_bar_from_ca(ca, eps_from_delta(delta)))
-        border, kind = lc.lambda_c, lc.kind
-    except RuntimeError as exc:  # no TT branch to continue: classify every point
-        border, kind = -math.inf, f"none ({exc})"
-    return {"ca": float(ca), "lambda_c": border if math.isfinite(border) else None,
-            "kind": kind}
+    return tt_border(delta, [float(ca)], area_f4=bool(area_f4))[0]
 
 
-def phase_point(delta, ca, lam, t_transient=300.0, t_window=150.0):
-    """The motion (:func:`reduced.dynamics.classify`) at one (Ca, λ) above the TT border."""
+def phase_point(delta, ca, lam, t_transient=300.0, t_window=150.0, area_f4=False):
+    """The motion (:func:`reduced.dynamics.classify`) at one (Ca, λ) above the TT border;
+    ``area_f4``: the f4 part of the excess area in the constraint."""
     from reduced.coefficients import CoefficientSet
     from reduced.dynamics import classify
     from reduced.model import ReducedModel
 
-    m = ReducedModel(delta, coeffs=CoefficientSet.paper(float(lam)), ca=float(ca))
+    m = ReducedModel(delta, coeffs=CoefficientSet.paper(float(lam)), ca=float(ca),
+                     area_f4=bool(area_f4))
     return classify(m, t_transient=t_transient, t_window=t_window)["kind"]
 
 
-def reduced_tt_angle(delta, lam, ca) -> dict:
-    """The reduced model's and LOT's TT inclination at (Δ, λ, Ca) (κ̄ = ε/Ca).
+def reduced_tt_angle(delta, lam, ca, area_f4=False) -> dict:
+    """The reduced model's and LOT's TT inclination at (Δ, λ, Ca) (κ̄ = ε/Ca); ``area_f4``:
+    the f4 part of the excess area in the constraint (:func:`reduced.model.model_options`).
 
     Returns
     -------
@@ -97,10 +98,12 @@ def reduced_tt_angle(delta, lam, ca) -> dict:
         beyond the LOT fold), ``z0``.
     """
     from reduced.lot import lot_tt_angle
+    from reduced.model import model_options
     from reduced.stability import tt_angle, tt_state
 
     delta, lam, ca = float(delta), float(lam), float(ca)
-    fp = tt_state(delta, lam, kappa_bar_from_ca(ca, eps_from_delta(delta)), require_stable=False)
+    fp = tt_state(delta, lam, kappa_bar_from_ca(ca, eps_from_delta(delta)), require_stable=False,
+                  omega_in_f4=model_options(area_f4=area_f4))
     lot = lot_tt_angle(lam, delta)
     return {"delta": delta, "lam": lam, "ca": ca,
             "reduced": float(tt_angle(fp.c)) if fp.converged else None,
