@@ -191,6 +191,19 @@ def test_full_motion_keys(tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_full_critical_rotation_keys(tmp_path, capsys):
+    """full-critical-rotation at Δ = 0.05, Ca = 1, λ = 1, p = 4: the full and the reduced
+    border in ω0/s0 beside each other; they differ at the reduced model's order, O(ε)
+    relative (measured 9.022 against 8.785: 2.7%, ε = 0.22)."""
+    r = _run_json(["full-critical-rotation", "--delta", "0.05", "--ca", "1", "--degree", "4",
+                   "--serial", "--out", str(tmp_path)], capsys)
+    assert {"omega_ratio", "kind", "error_estimate", "degree", "reduced"} <= set(r)
+    assert r["kind"] in ("fold", "hopf") and r["degree"] == 4
+    assert {"omega_ratio", "kind"} <= set(r["reduced"])
+    assert r["omega_ratio"] == pytest.approx(r["reduced"]["omega_ratio"], rel=math.sqrt(0.05))
+
+
+@pytest.mark.slow
 def test_full_phase_diagram_keys(tmp_path, capsys):
     """full-phase-diagram's keys on a run too short to classify (p = 4, 8 strain units): the
     VB/TB point is not located and says why; the reduced borders (both constraints) are."""
@@ -318,6 +331,8 @@ ERROR_PATHS = [
     (["full-motion", "--delta", "3.5", "--lam", "1", "--ca", "1", "--degree", "4"], None, 2,
      "MAX_EXCESS_AREA"),
     (["full-phase-diagram", "--delta", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
+    (["full-critical-rotation", "--delta", "3.5", "--ca", "1", "--degree", "4"], None, 2,
+     "MAX_EXCESS_AREA"),
     (["tt-angle", "--delta", "3", "--lam", "2", "--ca", "10"],
      ("bim", "tank_treading", _planted_no_steady_state), 4,
      "no steady TT state at Delta = 3, lambda = 2, Ca = 10, p = 8"),

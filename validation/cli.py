@@ -334,7 +334,7 @@ def _extraction_degree(text):
 #: subcommand, they are rejected rather than silently ignored.
 OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
                 "area_f4": ("tables", "lambda-c", "figures", "full-lambda-c", "tt-angle",
-                            "full-motion", "full-phase-diagram"),
+                            "full-motion", "full-phase-diagram", "full-critical-rotation"),
                 "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench",
                              *FULL_COMMANDS)}
 

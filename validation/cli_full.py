@@ -1,5 +1,6 @@
 """The full-equation subcommands of the command line (:mod:`validation.cli` registers them):
-``full-lambda-c``, ``full-tables``, ``tt-angle``, ``full-motion``, ``full-phase-diagram``.
+``full-lambda-c``, ``full-tables``, ``tt-angle``, ``full-motion``, ``full-phase-diagram``,
+``full-critical-rotation``.
 
 Each runs the full equations and, beside them, the reduced model (``--area-f4``: with the f4
 part of the excess area in its constraint); the keys of their ``--json`` objects are those of
@@ -33,9 +34,10 @@ __all__ = ["FULL_COMMANDS", "FULL_SWEEP_COMMANDS", "add_full_parsers"]
 
 #: the subcommands of this module
 FULL_COMMANDS = ("full-lambda-c", "full-tables", "tt-angle", "full-motion",
-                 "full-phase-diagram")
+                 "full-phase-diagram", "full-critical-rotation")
 #: those that run through validation.engine.sweep (and take its options)
-FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phase-diagram")
+FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phase-diagram",
+                       "full-critical-rotation")
 
 
 def cmd_full_lambda_c(args):
@@ -243,6 +245,48 @@ def cmd_full_phase_diagram(args):
     return 0
 
 
+def cmd_full_critical_rotation(args):
+    from reduced.stability import critical_rotation as reduced_critical_rotation
+    from validation.studies.full_points import full_critical_rotation
+    from validation.studies.shape import check_delta
+
+    t0 = time.perf_counter()
+    if not 0 < args.ca < math.inf:
+        raise UsageError(f"--ca: needs a finite capillary number > 0, got {args.ca}")
+    try:
+        check_delta(args.delta)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    inputs = {"delta": args.delta, "ca": args.ca, "lam": args.lam, "degree": args.degree}
+    if args.check_degree is not None:
+        inputs["check_degree"] = args.check_degree
+    with _sweeper(args) as sw:
+        [full] = sw.map(full_critical_rotation, [inputs], desc="full-critical-rotation")
+    try:
+        red = reduced_critical_rotation(args.delta, args.ca, lam=args.lam, area_f4=args.area_f4)
+    except RuntimeError as exc:
+        raise NoSolutionError(f"the reduced model gives no critical rotation at Delta = "
+                              f"{args.delta:g}, Ca = {args.ca:g}, lambda = {args.lam:g}: "
+                              f"{exc}") from exc
+    result = {"omega_ratio": full["omega_ratio"], "kind": full["kind"],
+              "error_estimate": full["error_estimate"], "degree": args.degree,
+              "lambda_tilde": full["lambda_tilde"], "tail": full["tail"],
+              "reduced": {"omega_ratio": float(red.omega_ratio), "kind": red.kind,
+                          "lambda_tilde": float(red.lambda_tilde), "area_f4": args.area_f4},
+              "details": full, "seconds": time.perf_counter() - t0, "sweep": _sweep_info(sw)}
+    md = ("| Delta | Ca | lambda | p | full omega0/s0 | error | kind | reduced omega0/s0 | "
+          "kind |\n|---|---|---|---|---|---|---|---|---|\n"
+          f"| {args.delta:g} | {args.ca:g} | {args.lam:g} | {args.degree} | "
+          f"{full['omega_ratio']:.6g} | {full['error_estimate']:.1e} | {full['kind']} | "
+          f"{red.omega_ratio:.6g} | {red.kind} |\n")
+    out = _out_dir(args)
+    if out:
+        _write_table(out, f"full_critical_rotation_delta{args.delta:g}_ca{args.ca:g}_lam"
+                     f"{args.lam:g}", md, result)
+    _emit(result, args.json, md)
+    return 0
+
+
 def add_full_parsers(sub, common):
     """Register the subcommands of this module on ``sub`` (argparse subparsers)."""
     s = sub.add_parser("full-lambda-c", parents=[common],
@@ -303,3 +347,15 @@ def add_full_parsers(sub, common):
     s.add_argument("--quick", action="store_true",
                    help="one Ca at p = 6 with a wide bracket: a smoke run")
     s.set_defaults(func=cmd_full_phase_diagram)
+
+    s = sub.add_parser("full-critical-rotation", parents=[common],
+                       help="the full equations' critical omega0/s0 of a planar flow")
+    s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
+    s.add_argument("--ca", type=parse_capillary, required=True,
+                   help="capillary number built on the strain rate s0 = 1 (> 0)")
+    s.add_argument("--lam", type=_nonneg_float, default=1.0, help="viscosity contrast (1)")
+    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
+                   help="SH degree p of the full solver (default 8)")
+    s.add_argument("--check-degree", type=_int_at_least(4, "--check-degree"), default=None,
+                   help="a second degree: its difference is the degree error")
+    s.set_defaults(func=cmd_full_critical_rotation)

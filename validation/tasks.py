@@ -15,7 +15,8 @@ modules and registered here; the front's own (:func:`coefficient_comparison`,
   (Δ, Ca), for the tables), ``phase_border``, ``phase_point`` (the phase diagram),
   ``reduced_tt_angle``, ``reduced_branch_scan``;
 - full equations (:mod:`validation.studies.full_points`): ``full_tt_angle``,
-  ``full_lambda_c_kappa`` (λ_c at one κ̄), ``full_branch_scan``;
+  ``full_lambda_c_kappa`` (λ_c at one κ̄), ``full_branch_scan``, ``full_critical_rotation``
+  (the critical ω0/s0 of a planar flow);
 - motion above the TT border (:mod:`validation.studies.motion`): ``reduced_start``,
   ``full_evolution_point``, ``full_motion_point`` (:func:`bim.motion` at one point); Fig. 1
   (:mod:`validation.studies.fig1`): ``block_check``; the VB/TB border
@@ -39,7 +40,12 @@ import numpy as np
 
 from validation.bridge.reference import REFERENCE_FILE
 from validation.studies.fig1 import block_check
-from validation.studies.full_points import full_branch_scan, full_lambda_c_kappa, full_tt_angle
+from validation.studies.full_points import (
+    full_branch_scan,
+    full_critical_rotation,
+    full_lambda_c_kappa,
+    full_tt_angle,
+)
 from validation.studies.motion import full_evolution_point, full_motion_point, reduced_start
 from validation.studies.phase_diagram import vbtb_border_point
 from validation.studies.reduced_points import (
@@ -54,7 +60,8 @@ from validation.studies.termwise import constraint_lambda_c, hybrid_fold_lambda,
 
 __all__ = ["TASKS", "lambda_c_point", "phase_border", "phase_point", "reduced_tt_angle",
            "reduced_branch_scan", "full_tt_angle", "full_lambda_c_kappa", "full_branch_scan",
-           "reduced_start", "full_evolution_point", "full_motion_point",
+           "full_critical_rotation", "reduced_start", "full_evolution_point",
+           "full_motion_point",
            "vbtb_border_point", "block_check", "hybrid_lambda_c",
            "hybrid_fold_lambda", "constraint_lambda_c", "coefficient_comparison",
            "convergence_point", "bench_task", "sweep_tables", "sweep_phase_diagram",
@@ -109,7 +116,8 @@ def bench_task(degrees=(8, 12, 16, 24, 32)):
 #: every sweep task, by name (its store key uses ``fn.__module__`` and ``fn.__qualname__``)
 TASKS = {fn.__name__: fn for fn in (
     lambda_c_point, phase_border, phase_point, reduced_tt_angle, reduced_branch_scan,
-    full_tt_angle, full_lambda_c_kappa, full_branch_scan, reduced_start, full_evolution_point,
+    full_tt_angle, full_lambda_c_kappa, full_branch_scan, full_critical_rotation, reduced_start,
+    full_evolution_point,
     full_motion_point, vbtb_border_point, block_check, hybrid_lambda_c, hybrid_fold_lambda,
     constraint_lambda_c, coefficient_comparison, convergence_point, bench_task)}
 

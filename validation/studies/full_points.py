@@ -23,7 +23,7 @@ from reduced.units import eps_from_delta, kappa_from_ca, kappa_from_kappa_bar
 from validation.studies.shape import check_delta, check_resolved, f2_inclination, shape_tail
 
 __all__ = ["BRANCH_SCAN_MIN_STEP", "BRANCH_SCAN_SHORT_STEP", "full_tt_angle",
-           "full_lambda_c_kappa", "full_branch_scan"]
+           "full_lambda_c_kappa", "full_branch_scan", "full_critical_rotation"]
 
 #: smallest λ step (relative) of :func:`full_branch_scan` before the branch is declared ended
 BRANCH_SCAN_MIN_STEP = 1e-3
@@ -222,3 +222,36 @@ def full_branch_scan(delta, kappa_bar, degree, lams, classes=(0,), n_eigs=4) -> 
     return {"delta": delta, "kappa_bar": kb, "degree": p, "lams": lams, "classes": cls,
             "rows": rows, "crossings": crossings, "ended": ended,
             "seconds": time.perf_counter() - t0}
+
+
+def full_critical_rotation(delta, ca, lam=1.0, degree=8, check_degree=None) -> dict:
+    """The full equations' critical ω0/s0 at (Δ, Ca, λ) (:func:`bim.critical_rotation`; s0 = 1,
+    κ = 1/Ca with Ca built on s0), and, with ``check_degree``, the same at that degree: the
+    degree error is their difference.
+
+    Returns
+    -------
+    dict
+        ``omega_ratio``, ``kind``, ``error_estimate`` (location, plus the degree error where
+        checked), ``location_error``, ``degree_error``, ``lambda_tilde``, ``bracket``,
+        ``eigenvalue`` ([re, im]), ``tail`` (the shape tail of the state below the border),
+        ``check`` (the check degree's ``omega_ratio``), the inputs and ``seconds``.
+    """
+    import bim
+
+    delta = check_delta(delta)
+    t0 = time.perf_counter()
+    cr = bim.critical_rotation(delta, _kappa(ca), int(degree), lam=float(lam))
+    loc = float(cr.error_estimate)
+    check = derr = None
+    if check_degree is not None and int(check_degree) != int(degree):
+        cc = bim.critical_rotation(delta, _kappa(ca), int(check_degree), lam=float(lam))
+        check, derr = float(cc.omega_ratio), abs(float(cr.omega_ratio) - float(cc.omega_ratio))
+    return {"delta": delta, "ca": float(ca), "lam": float(lam), "degree": int(degree),
+            "check_degree": None if check_degree is None else int(check_degree),
+            "omega_ratio": float(cr.omega_ratio), "kind": cr.kind,
+            "error_estimate": loc + (derr or 0.0), "location_error": loc,
+            "degree_error": derr, "check": check, "lambda_tilde": float(cr.lambda_tilde),
+            "bracket": [float(b) for b in cr.bracket],
+            "eigenvalue": [float(np.real(cr.eigenvalue)), float(np.imag(cr.eigenvalue))],
+            "tail": shape_tail(cr.state.surface), "seconds": time.perf_counter() - t0}
