@@ -205,10 +205,10 @@ def test_full_critical_rotation_keys(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_full_phase_diagram_keys(tmp_path, capsys):
-    """full-phase-diagram's keys on a run too short to classify (p = 4, 8 strain units): the
+    """full-phase-diagram's keys on a run too short to classify (p = 6, 8 strain units): the
     VB/TB point is not located and says why; the reduced borders (both constraints) are."""
-    r = _run_json(["full-phase-diagram", "--delta", "0.43", "--cas", "10", "--degree", "4",
-                   "--t-max", "8", "--lam-tol", "1", "--no-tt-border", "--serial",
+    r = _run_json(["full-phase-diagram", "--delta", "0.43", "--cas", "10", "--degree", "6",
+                   "--t-max", "8", "--lam-tol", "1", "--lam-lo", "11", "--serial",
                    "--area-f4", "--out", str(tmp_path)], capsys)
     assert r["tt_border"] == []
     [vb] = r["vb_tb_border"]

@@ -204,7 +204,7 @@ def cmd_full_phase_diagram(args):
 
     t0 = time.perf_counter()
     st = dict(QUICK_PHASE if args.quick else PHASE_STUDY)
-    for key in ("cas", "degree", "lam_tol", "t_max"):
+    for key in ("cas", "degree", "lam_tol", "t_max", "lam_lo"):
         v = getattr(args, key)
         if v is not None:
             st[key] = tuple(v) if key == "cas" else v
@@ -213,8 +213,7 @@ def cmd_full_phase_diagram(args):
     except ValueError as exc:
         raise _full_error(exc) from exc
     with _sweeper(args) as sw:
-        result = phase_diagram_study(args.delta, sweeper=sw, settings=st,
-                                     tt_border=not args.no_tt_border)
+        result = phase_diagram_study(args.delta, sweeper=sw, settings=st)
     result["seconds"] = time.perf_counter() - t0
     result["sweep"] = _sweep_info(sw)
     reduced = result["reduced_constraints"]["area_f4" if args.area_f4 else "paper"]
@@ -342,8 +341,9 @@ def add_full_parsers(sub, common):
                    help="half-width of the VB/TB bracket (default 0.05; 1 with --quick)")
     s.add_argument("--t-max", type=_positive_float, default=None,
                    help="longest time of each motion (default 600; 150 with --quick)")
-    s.add_argument("--no-tt-border", action="store_true",
-                   help="skip the full TT border (critical_lambda per Ca)")
+    s.add_argument("--lam-lo", type=_positive_float, default=None,
+                   help="start of the VB/TB bracket (default just above the full TT border, "
+                        "which is then not computed)")
     s.add_argument("--quick", action="store_true",
                    help="one Ca at p = 6 with a wide bracket: a smoke run")
     s.set_defaults(func=cmd_full_phase_diagram)

@@ -1,15 +1,18 @@
 """The full equations' Fig. 1 at one excess area: the TT border and the VB/TB border in (Ca, λ),
 beside the reduced model's with both constraints (the paper's and ``area_f4``).
 
-The TT border is :mod:`validation.studies.fig1`'s (``critical_lambda`` at each Ca). The VB/TB
-border is located at each Ca by bisection on the classification of :func:`bim.motion`
-(:func:`vbtb_border_point`): from a bracket ``[lam_lo, lam_hi]`` whose ends are VB and TB
-(widened upwards while the top is not TB), halved until narrower than ``2·lam_tol``; the
-border is the bracket's middle, its error estimate the half-width plus, where the ends were
-also classified at ``check_degree``, nothing more when they keep their kinds there (else the
-point is flagged ``degree_flag``). A classification that stays "undetermined" (a transient
-longer than ``t_max``) ends the bisection with that point flagged, never guessed. The
-reduced model's border is the same bisection on :func:`reduced_motion_point` (seconds).
+One task per Ca (:func:`vbtb_border_point`): the TT border λ_c (:func:`bim.critical_lambda`
+at ``degree``, and at ``check_degree`` for its degree error), then the VB/TB border by bisection
+on the kind of :func:`bim.motion`. The bracket starts at ``lam_lo`` (default just above the TT
+border, ``λ_c (1 + LO_MARGIN)``): TB there means the TT state gives way to tumbling directly and
+the VB band is closed at this Ca; VB there opens a bracket ``[lam_lo, lam_lo + lam_span]``,
+widened upwards while its top is VB, then halved until narrower than ``2·lam_tol``. The border
+is the bracket's middle, its error estimate the half-width; the bracket ends are classified
+again at ``check_degree`` and the point is flagged (``degree_flag``) when one changes kind. A
+classification that stays "undetermined" (a transient longer than ``t_max``), or an evolution
+that leaves the degree's resolution ("unresolved", :class:`bim.EvolutionError`), stops the
+bisection, with the point flagged, never guessed. The reduced model's borders are the same
+bisection on :func:`reduced_motion_point` (seconds) and its continuation λ_c.
 
 The paper's claim judged here (section "Discussion of TB/VB transition"): "The VB/TB
 transition curve does not saturate upon increasing shear rate (or Ca), rather it exhibits a
@@ -23,23 +26,29 @@ import time
 
 import numpy as np
 
+from reduced.units import kappa_from_ca
 from validation.studies.motion import check_point, full_motion_point, reduced_motion_point
 
-__all__ = ["PHASE_STUDY", "QUICK_PHASE", "vbtb_border_point", "reduced_vbtb_border",
-           "phase_diagram_study", "plot_phase_diagram_full"]
+__all__ = ["PHASE_STUDY", "QUICK_PHASE", "LO_MARGIN", "vbtb_border_point",
+           "reduced_vbtb_border", "phase_diagram_study", "plot_phase_diagram_full"]
+
+#: the VB/TB bracket starts this far (relative) above the TT border
+LO_MARGIN = 0.01
 
 #: the study of ``python -m validation full-phase-diagram --delta 0.43``: 8 log-spaced Ca from
-#: 0.5 to 100, the VB/TB border to 0.05 in λ at p = 8 with the bracket ends checked at p = 6
+#: 0.5 to 100, the VB/TB border to 0.05 in λ at p = 8 with the TT border and the bracket ends
+#: checked at p = 6
 PHASE_STUDY = {"cas": tuple(float(c) for c in np.geomspace(0.5, 100.0, 8)), "degree": 8,
-               "check_degree": 6, "lam_lo": 8.0, "lam_hi": 12.0, "lam_tol": 0.05,
+               "check_degree": 6, "lam_lo": None, "lam_span": 3.0, "lam_tol": 0.05,
                "t_max": 600.0, "max_widen": 4}
 #: a short version (one Ca, p = 6, a wide tolerance, short runs): a smoke run of the machinery
 QUICK_PHASE = dict(PHASE_STUDY, cas=(10.0,), degree=6, check_degree=6, lam_tol=1.0,
                    t_max=150.0, max_widen=1)
 
 
-def _bisect(classify, lam_lo, lam_hi, lam_tol, max_widen):
-    """Bisection of the VB/TB border on ``classify(lam) -> kind``; the evaluations in order."""
+def _bisect(classify, lam_lo, lam_span, lam_tol, max_widen):
+    """Bisection of the VB/TB border on ``classify(lam) -> kind`` from ``lam_lo``: the border
+    (or None), the bracket, the evaluations in order and why it stopped."""
     evals = []
 
     def kind(lam):
@@ -47,17 +56,23 @@ def _bisect(classify, lam_lo, lam_hi, lam_tol, max_widen):
         evals.append({"lam": float(lam), "kind": k})
         return k
 
-    lo, hi = float(lam_lo), float(lam_hi)
-    k_lo, k_hi = kind(lo), kind(hi)
+    lo = float(lam_lo)
+    k_lo = kind(lo)
+    if k_lo == "TB":
+        return None, (lo, lo), evals, (f"no VB band: TB already at lambda = {lo:g}, the start "
+                                       f"of the bracket")
+    if k_lo != "VB":
+        return None, (lo, lo), evals, f"{k_lo} at lambda = {lo:g}, the start of the bracket"
+    hi = lo + float(lam_span)
+    k_hi = kind(hi)
     widen = 0
     while k_hi == "VB" and widen < max_widen:
-        lo, k_lo = hi, k_hi
-        hi = hi + (hi - float(lam_lo))
+        lo, hi = hi, hi + float(lam_span) * 2 ** (widen + 1)
         k_hi = kind(hi)
         widen += 1
-    if k_lo != "VB" or k_hi != "TB":
-        return None, (lo, hi), evals, (f"no VB/TB bracket: {k_lo} at lambda = {lo:g}, "
-                                       f"{k_hi} at lambda = {hi:g}")
+    if k_hi != "TB":
+        return None, (lo, hi), evals, (f"no VB/TB bracket: VB at lambda = {lo:g}, {k_hi} at "
+                                       f"lambda = {hi:g}")
     while hi - lo > 2.0 * float(lam_tol):
         mid = 0.5 * (lo + hi)
         k = kind(mid)
@@ -70,62 +85,85 @@ def _bisect(classify, lam_lo, lam_hi, lam_tol, max_widen):
     return 0.5 * (lo + hi), (lo, hi), evals, ""
 
 
-def vbtb_border_point(delta, ca, degree=8, lam_lo=8.0, lam_hi=12.0, lam_tol=0.05,
+def vbtb_border_point(delta, ca, degree=8, lam_lo=None, lam_span=3.0, lam_tol=0.05,
                       t_max=600.0, check_degree=None, max_widen=4) -> dict:
-    """The full equations' VB/TB border at (Δ, Ca): bisection on the kind of
-    :func:`bim.motion` (module docstring).
+    """The full equations' TT and VB/TB borders at (Δ, Ca) (module docstring).
 
     Returns
     -------
     dict
-        ``lambda`` (None where not located), ``error_estimate`` (the bracket's half-width),
-        ``bracket``, ``evaluations`` (every λ classified, with its full result), ``reason``,
-        ``check`` (the bracket ends at ``check_degree``: their kinds), ``degree_flag`` (an end
-        changed kind at ``check_degree``), ``shape_tail`` (largest over the evaluations),
-        the inputs and ``seconds``.
+        ``tt`` (the TT border: ``lambda_c``, ``kind``, ``error_estimate`` (location plus the
+        degree error), ``check`` (λ_c at ``check_degree``); None with ``lam_lo`` given),
+        ``lambda`` (the VB/TB border, None where not located), ``error_estimate`` (the
+        bracket's half-width), ``bracket``, ``evaluations`` (every λ classified, with its full
+        result), ``reason``, ``check`` (the bracket ends' kinds at ``check_degree``),
+        ``degree_flag``, ``shape_tail`` (largest over the evaluations), the inputs, ``seconds``.
     """
+    import bim
+
     delta, ca, _ = check_point(delta, ca, 0.0)
     t0 = time.perf_counter()
+    p = int(degree)
+    q = None if check_degree is None or int(check_degree) == p else int(check_degree)
+    tt = None
+    if lam_lo is None:
+        cr = bim.critical_lambda(delta, kappa_from_ca(ca), p)
+        chk = bim.critical_lambda(delta, kappa_from_ca(ca), q) if q is not None else None
+        derr = abs(cr.lambda_c - chk.lambda_c) if chk is not None else None
+        tt = {"lambda_c": float(cr.lambda_c), "kind": cr.kind,
+              "location_error": float(cr.error_estimate), "degree_error": derr,
+              "error_estimate": float(cr.error_estimate) + (derr or 0.0),
+              "check": None if chk is None else float(chk.lambda_c)}
+        lam_lo = round(cr.lambda_c * (1.0 + LO_MARGIN), 6)
     results = {}
 
-    def classify(lam, p=int(degree)):
-        r = full_motion_point(delta, ca, lam, degree=p, t_max=t_max)
-        results[(p, float(lam))] = r
+    def classify(lam, deg=p):
+        try:
+            r = full_motion_point(delta, ca, lam, degree=deg, t_max=t_max)
+        except bim.EvolutionError as exc:  # not resolved at this degree: a flagged point
+            r = {"kind": "unresolved", "reason": str(exc), "shape_tail": None}
+        results[(deg, float(lam))] = r
         return r["kind"]
 
-    lam, (lo, hi), evals, why = _bisect(classify, lam_lo, lam_hi, lam_tol, max_widen)
+    lam, (lo, hi), evals, why = _bisect(classify, lam_lo, lam_span, lam_tol, max_widen)
     for e in evals:
-        e["full"] = results[(int(degree), e["lam"])]
-    check, flag = None, None
-    if lam is not None and check_degree is not None and int(check_degree) != int(degree):
-        check = {"degree": int(check_degree), "lo": classify(lo, int(check_degree)),
-                 "hi": classify(hi, int(check_degree))}
+        e["full"] = results[(p, e["lam"])]
+    check = flag = None
+    if lam is not None and q is not None:
+        check = {"degree": q, "lo": classify(lo, q), "hi": classify(hi, q)}
         flag = not (check["lo"] == "VB" and check["hi"] == "TB")
     tails = [r["shape_tail"] for r in results.values() if r.get("shape_tail") is not None]
-    return {"delta": delta, "ca": ca, "degree": int(degree), "lambda": lam,
+    return {"delta": delta, "ca": ca, "degree": p, "tt": tt, "lambda": lam,
             "error_estimate": None if lam is None else 0.5 * (hi - lo), "bracket": [lo, hi],
             "evaluations": evals, "reason": why, "check": check, "degree_flag": flag,
-            "shape_tail": max(tails) if tails else None, "lam_tol": float(lam_tol),
-            "t_max": float(t_max), "seconds": time.perf_counter() - t0}
+            "shape_tail": max(tails) if tails else None, "lam_lo": float(lam_lo),
+            "lam_tol": float(lam_tol), "t_max": float(t_max),
+            "seconds": time.perf_counter() - t0}
 
 
-def reduced_vbtb_border(delta, ca, area_f4=False, lam_lo=8.0, lam_hi=12.0, lam_tol=0.01,
+def reduced_vbtb_border(delta, ca, area_f4=False, lam_lo=None, lam_span=3.0, lam_tol=0.01,
                         max_widen=8) -> dict:
-    """The reduced model's VB/TB border at (Δ, Ca), by the same bisection on
-    :func:`reduced_motion_point` (a blow-up stops it, as an undetermined kind does)."""
+    """The reduced model's TT border (:func:`validation.studies.reduced_points.phase_border`)
+    and VB/TB border at (Δ, Ca), by the same bisection on :func:`reduced_motion_point` from
+    just above its TT border (a blow-up stops it, as an undetermined kind does)."""
+    from validation.studies.reduced_points import phase_border
+
     delta, ca, _ = check_point(delta, ca, 0.0)
+    tt = phase_border(delta, ca, area_f4=area_f4)
+    if lam_lo is None:
+        lam_lo = (round(tt["lambda_c"] * (1.0 + LO_MARGIN), 6) if tt["lambda_c"] is not None
+                  else 1.0)
     lam, (lo, hi), evals, why = _bisect(
         lambda lm: reduced_motion_point(delta, ca, lm, area_f4=area_f4)["kind"],
-        lam_lo, lam_hi, lam_tol, max_widen)
-    return {"delta": delta, "ca": ca, "area_f4": bool(area_f4), "lambda": lam,
+        lam_lo, lam_span, lam_tol, max_widen)
+    return {"delta": delta, "ca": ca, "area_f4": bool(area_f4), "tt": tt, "lambda": lam,
             "error_estimate": None if lam is None else 0.5 * (hi - lo), "bracket": [lo, hi],
             "evaluations": evals, "reason": why}
 
 
-def phase_diagram_study(delta, sweeper=None, settings=None, tt_border=True) -> dict:
-    """The full Fig. 1 at ``delta``: TT border (``critical_lambda`` per Ca, as
-    :func:`validation.studies.fig1.border_study`), VB/TB border per Ca
-    (:func:`vbtb_border_point`), the reduced model's borders with both constraints.
+def phase_diagram_study(delta, sweeper=None, settings=None) -> dict:
+    """The full Fig. 1 at ``delta``: per Ca, the TT border and the VB/TB border
+    (:func:`vbtb_border_point`, one task each), and the reduced model's with both constraints.
 
     Returns
     -------
@@ -133,54 +171,36 @@ def phase_diagram_study(delta, sweeper=None, settings=None, tt_border=True) -> d
         ``tt_border`` and ``vb_tb_border``: lists of ``{"ca", "lambda", "kind",
         "error_estimate", ...}``; ``reduced``: the same keys for the paper's constraint;
         ``reduced_constraints``: both, under ``"paper"`` and ``"area_f4"``; ``vb_tb_points``
-        (the bisections in full), ``settings``, ``seconds``.
+        (the tasks' results in full), ``settings``, ``seconds``.
     """
-    from validation.studies.fig1 import FIG1_STUDY, border_study
-    from validation.studies.reduced_points import phase_border
-
     st = dict(PHASE_STUDY if settings is None else settings)
     delta = float(delta)
     t0 = time.perf_counter()
     cas = [float(c) for c in st["cas"]]
-
-    def run(fn, inputs, desc):
-        if sweeper is None:
-            return [fn(**kw) for kw in inputs]
-        return sweeper.map(fn, inputs, desc=desc)
-
-    tt = []
-    if tt_border:
-        b = border_study(sweeper, dict(FIG1_STUDY, delta=delta, cas=tuple(cas),
-                                       reduced_cas=tuple(cas), degree=int(st["degree"]),
-                                       check_degree=int(st["check_degree"]),
-                                       block_check_cas=()))
-        for row in b["rows"]:
-            f = row["full"]
-            tt.append({"ca": row["ca"], "lambda": f.get("lambda_c"), "kind": f.get("kind"),
-                       "error_estimate": row["degree_error"], "shape_tail": f.get("tail")})
-    vb = run(vbtb_border_point,
-             [{"delta": delta, "ca": ca, "degree": int(st["degree"]),
-               "lam_lo": float(st["lam_lo"]), "lam_hi": float(st["lam_hi"]),
-               "lam_tol": float(st["lam_tol"]), "t_max": float(st["t_max"]),
-               "check_degree": int(st["check_degree"]), "max_widen": int(st["max_widen"])}
-              for ca in cas], f"VB/TB border delta={delta:g}")
+    inputs = [{"delta": delta, "ca": ca, "degree": int(st["degree"]),
+               "lam_span": float(st["lam_span"]), "lam_tol": float(st["lam_tol"]),
+               "t_max": float(st["t_max"]), "check_degree": int(st["check_degree"]),
+               "max_widen": int(st["max_widen"]),
+               **({} if st.get("lam_lo") is None else {"lam_lo": float(st["lam_lo"])})}
+              for ca in cas]
+    vb = ([vbtb_border_point(**kw) for kw in inputs] if sweeper is None else
+          sweeper.map(vbtb_border_point, inputs, desc=f"Fig. 1 borders delta={delta:g}"))
+    tt = [{"ca": r["ca"], "lambda": r["tt"]["lambda_c"], "kind": r["tt"]["kind"],
+           "error_estimate": r["tt"]["error_estimate"], "degree_error": r["tt"]["degree_error"]}
+          for r in vb if r["tt"] is not None]
     vb_rows = [{"ca": r["ca"], "lambda": r["lambda"], "kind": "VB/TB",
                 "error_estimate": r["error_estimate"], "degree_flag": r["degree_flag"],
                 "shape_tail": r["shape_tail"], "reason": r["reason"]} for r in vb]
     reduced = {}
     for name, a4 in (("paper", False), ("area_f4", True)):
-        # the area_f4 input only where set: the paper's model keeps its task keys
-        tt_red = run(phase_border, [{"delta": delta, "ca": c, **({"area_f4": True} if a4 else
-                                                                {})} for c in cas],
-                     f"reduced TT border ({name})")
-        vb_red = [reduced_vbtb_border(delta, c, area_f4=a4, lam_lo=float(st["lam_lo"]),
-                                      lam_hi=float(st["lam_hi"])) for c in cas]
+        red = [reduced_vbtb_border(delta, c, area_f4=a4, lam_span=float(st["lam_span"]))
+               for c in cas]
         reduced[name] = {
-            "tt_border": [{"ca": r["ca"], "lambda": r.get("lambda_c"), "kind": r.get("kind"),
-                           "error_estimate": None} for r in tt_red],
+            "tt_border": [{"ca": r["ca"], "lambda": r["tt"]["lambda_c"], "kind": r["tt"]["kind"],
+                           "error_estimate": None} for r in red],
             "vb_tb_border": [{"ca": r["ca"], "lambda": r["lambda"], "kind": "VB/TB",
                               "error_estimate": r["error_estimate"], "reason": r["reason"]}
-                             for r in vb_red]}
+                             for r in red]}
     return {"delta": delta, "tt_border": tt, "vb_tb_border": vb_rows,
             "reduced": reduced["paper"], "reduced_constraints": reduced,
             "vb_tb_points": vb, "settings": {k: (list(v) if isinstance(v, tuple) else v)
