@@ -5,9 +5,9 @@ own (:func:`reduced.flows.simple_shear`): ``bim`` imports neither ``reduced`` no
 ``validation`` (docs/interface.md, layering).
 """
 
-import math
-
 import numpy as np
+
+from ._checks import check_real
 
 __all__ = ["SHEAR", "planar_flow"]
 
@@ -38,15 +38,7 @@ def planar_flow(s0, omega0):
     ValueError
         Non-real or non-finite input, or s0 = ω0 = 0 (no flow).
     """
-    vals = {}
-    for name, v in (("s0", s0), ("omega0", omega0)):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise ValueError(f"{name} must be a real number, got {v!r}")
-        v = float(v)
-        if not math.isfinite(v):
-            raise ValueError(f"{name} must be finite, got {v!r}")
-        vals[name] = v
-    s, w = vals["s0"], vals["omega0"]
+    s, w = check_real("s0", s0), check_real("omega0", omega0)
     if s == 0.0 and w == 0.0:
         raise ValueError("s0 = omega0 = 0 is no flow")
     G = np.zeros((3, 3))
