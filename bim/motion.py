@@ -33,9 +33,12 @@ border last hundreds of cycles: until the map has converged the answer is not gi
 TT is decided by the state itself: once the swings of ψ shrink from one chunk to the next, a
 Newton solve (:func:`bim.tank_treading`) from the current shape looks for the steady state; the
 motion is TT when that state exists, is linearly stable (:func:`bim.spectrum`, every symmetry
-class: in the plane and out of it) and the trajectory is approaching it. A slowly damped
-oscillation about a stable TT state is thus called TT without waiting for it to die out; a VB
-orbit about an unstable TT state is not.
+class: in the plane and out of it) and the trajectory is at it (within the integrator's rtol)
+or its oscillation about it decays geometrically to zero (:func:`decays_to_zero`: the VB
+cycles' swings fall at a steady ratio and extrapolate to zero). A slowly damped oscillation
+about a stable TT state is thus called TT without waiting for it to die out; a VB orbit about
+an unstable TT state is not, nor is one whose swing converges to a finite value (VB also needs
+its converged swing to exceed :data:`VB_AMPLITUDE_SIGMA` times its error).
 
 Out of the plane
 ----------------
@@ -71,8 +74,10 @@ from .steady import tank_treading
 from .surface import Surface
 
 __all__ = ["motion", "Motion", "default_start", "inplane_direction", "return_map",
-           "sequence_converged", "KINDS", "MOTION_TOL", "CONTRACTION_MAX", "SECTION_NOISE",
-           "OUT_OF_PLANE_TOL", "START_TILT", "START_ANGLE", "TT_APPROACH_TOL"]
+           "sequence_converged", "decays_to_zero", "out_of_plane_fraction", "KINDS",
+           "MOTION_TOL", "CONTRACTION_MAX", "SECTION_NOISE", "OUT_OF_PLANE_TOL", "START_TILT",
+           "START_ANGLE", "TT_APPROACH_TOL", "VB_AMPLITUDE_SIGMA", "DECAY_RATIO_SPREAD",
+           "DECAY_ZERO_FRACTION"]
 
 #: the kinds :func:`motion` answers
 KINDS = ("TT", "VB", "TB", "kayaking", "spinning", "undetermined")
@@ -102,6 +107,13 @@ SPIN_ANGLE = 30.0
 #: out-of-plane fractions below this are at the integrator's noise and left out of the growth
 #: fit
 Z_FLOOR = 1e-10
+#: a VB cycle's converged swing must exceed this many times its estimated error (else it may be
+#: a damped oscillation converging to zero swing)
+VB_AMPLITUDE_SIGMA = 5.0
+#: decays_to_zero: the successive amplitude ratios agree to this fraction, and the extrapolated
+#: limit lies below this fraction of the last amplitude
+DECAY_RATIO_SPREAD = 0.2
+DECAY_ZERO_FRACTION = 0.1
 
 _N_CIRCLE = 720
 
@@ -569,6 +581,11 @@ def _analyse(run, c_now, t_max):
         if rmap["kind"] == "VB":
             seqs += [(rmap["maxima"], False), (rmap["minima"], False)]
         checks = [sequence_converged(v, tol, relative=r) for v, r in seqs]
+        amps = _amplitudes(rmap)
+        if rmap["kind"] == "VB":  # a cycle of non-vanishing amplitude, not a damped focus
+            ok, rest = sequence_converged(amps, tol)
+            checks.append((ok and amps[-1] > VB_AMPLITUDE_SIGMA * max(rest, SECTION_NOISE),
+                           rest))
         if all(ok for ok, _ in checks):
             period = float(rmap["periods"][-1])
             if rmap["kind"] == "TB":
@@ -586,18 +603,21 @@ def _analyse(run, c_now, t_max):
         st, why = run.try_tt(c_now)
         if st is not None:
             d_now = _distance(c_now, st.coeffs, p)
-            approaching = (run.tt_distance is not None and d_now < run.tt_distance) or \
-                d_now < max(TT_APPROACH_TOL, run.rtol)
+            at_state = d_now < max(TT_APPROACH_TOL, run.rtol)
+            decaying, limit = decays_to_zero(_amplitudes(rmap))
             run.tt_distance = d_now
-            if approaching:
+            if at_state or decaying:
                 sp = st._motion_spectrum
                 zodd = [b for b in (1, 3) if np.any(sp.blocks == b)]
                 g = (float(max(sp.by_block(b)[0].real for b in zodd)) if zodd else None)
                 psi_tt = inplane_direction(st.coeffs, p)
+                how = ("the trajectory is at it" if at_state else
+                       f"the oscillation about it decays geometrically to {limit:.1e} rad")
                 return ("TT", None, (psi_tt, psi_tt), True,
-                        f"a stable TT state lies at distance {d_now:.2e} and the trajectory "
-                        f"approaches it", rmap, st, g, None)
-            why = f"a stable TT state lies at distance {d_now:.2e}; approach not yet seen"
+                        f"a stable TT state lies at distance {d_now:.2e}; {how}", rmap, st, g,
+                        None)
+            why = (f"a stable TT state lies at distance {d_now:.2e}; no geometric decay of "
+                   f"the oscillation about it yet")
         run.say(f"t = {t_end:.4g}: not TT yet: {why}")
     run.last_swing = swing
     if t_end >= t_max - 1e-9 * t_max:
@@ -609,6 +629,35 @@ def _analyse(run, c_now, t_max):
     run.say(f"t = {t_end:.4g}: {rmap['kind']}, {len(rmap['periods'])} cycles, swing "
             f"{swing:.3g}")
     return None
+
+
+def _amplitudes(rmap):
+    """Peak-to-peak swing of ψ in each VB cycle of a return map (empty for TB)."""
+    return [hi - lo for hi, lo in zip(rmap["maxima"], rmap["minima"], strict=True)]
+
+
+def decays_to_zero(amplitudes):
+    """Whether a sequence of oscillation amplitudes decays geometrically to zero (a damped
+    oscillation about a stable focus), and its extrapolated limit.
+
+    The last four amplitudes must fall with ratios in (0, 1) that agree to ``DECAY_RATIO_SPREAD``
+    (a linear decay, whatever its rate: near a Hopf bifurcation the ratio is close to 1), and
+    their Aitken extrapolation must lie below ``DECAY_ZERO_FRACTION`` of the last amplitude (a
+    limit cycle of finite amplitude extrapolates to that amplitude instead).
+
+    Returns
+    -------
+    (bool, float)
+    """
+    a = np.asarray(amplitudes, dtype=float)
+    if a.size < 4 or np.any(a[-4:] <= 0):
+        return False, math.inf
+    q = a[-3:] / a[-4:-1]
+    if not (np.all(q < 1.0) and q.max() / q.min() < 1.0 + DECAY_RATIO_SPREAD):
+        return False, math.inf
+    d1, d2 = a[-2] - a[-3], a[-1] - a[-2]
+    limit = float(a[-1] - d2 * d2 / (d2 - d1)) if d2 != d1 else float(a[-1])
+    return abs(limit) < DECAY_ZERO_FRACTION * a[-1], limit
 
 
 def _distance(c, c_ref, p):

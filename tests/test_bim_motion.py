@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 import bim
 from bim.motion import (
     CONTRACTION_MAX,
+    decays_to_zero,
     default_start,
     inplane_direction,
     motion,
@@ -45,6 +46,19 @@ def test_sequence_not_contracting():
     x = 1.0 + 1e-3 * q ** np.arange(20)
     assert sequence_converged(x, tol=1.0, noise=0.0) == (False, math.inf)
     assert not sequence_converged([1.0, 2.0, 3.0], tol=1.0)[0]  # too few values
+
+
+def test_decay_to_zero_against_a_limit_cycle():
+    """Swings A q^k (a damped focus, even at q = 0.95 near a Hopf) decay to zero; swings
+    a* + B q^k (approach to a limit cycle) do not; a noisy or growing sequence does not."""
+    k = np.arange(8)
+    for q in (0.5, 0.95):
+        ok, limit = decays_to_zero(0.4 * q**k)
+        assert ok and abs(limit) < 1e-12
+    ok, limit = decays_to_zero(0.3 + 0.2 * 0.7**k)
+    assert not ok and limit == pytest.approx(0.3, rel=1e-12)
+    assert not decays_to_zero(0.4 * 1.05**k)[0]
+    assert not decays_to_zero([0.4, 0.3, 0.29, 0.1, 0.09])[0]  # ratios that disagree
 
 
 def test_return_map_vb_synthetic():
