@@ -14,21 +14,30 @@ operators for the current shape.
 Scheme
 ------
 Bending makes the problem stiff: mode l relaxes at a rate growing like κ l³ (and like Z̄ l for a
-large mean tension), so an explicit step is bounded by the stiffest mode. The integrator is
-the two-stage Rosenbrock-W method ROS2 (:mod:`bim._rosenbrock`) with the diagonal approximate
-Jacobian ``J = diag(min(r_l, 0))``, ``r_l`` the unit-sphere relaxation rates
-(:func:`bim.sphere_rates`) at the current mean tension Z̄ (that of the last solve with free
-tension, the prescribed value otherwise); positive rates (Z̄ < −6κ) are clipped to 0 so that
-``W = I − γ h J`` stays invertible. A W-method keeps its order for any J, so the order is 2
-whatever the deformation; J only has to capture the stiff part, which the unit-sphere rates
-do (the full linearisation differs from them at O(deformation)). Two right-hand sides per step,
-no linear algebra. See docs/evolve.md for the measurements behind this choice.
+large mean tension), so an explicit step is bounded by the stiffest mode. The integrator is a
+Rosenbrock-W method (:mod:`bim._rosenbrock`), by default the four-stage ROS34PW2 (Rang &
+Angermann 2005: order 3 for any approximate Jacobian, embedded order 2, L-stable, stiffly
+accurate); ``method="ros2"`` selects the two-stage ROS2 used before, whose order falls to
+0.8–1.2 where the steps are long against the stiff rates (h |r_max| ~ 3–11), while ROS34PW2
+keeps 2.7–3.1 there (docs/evolve.md). The approximate Jacobian is
+``J = diag(min(r_l, 0))``, ``r_l`` the unit-sphere relaxation rates (:func:`bim.sphere_rates`)
+at the current mean tension Z̄ (that of the last solve with free tension, the prescribed
+value otherwise; positive rates, Z̄ < −6κ, are clipped to 0 so that ``W = I − γ h J`` stays
+invertible), with free tension plus the rank-one area-constraint term (:meth:`_Run.jacobian`).
+A W-method keeps its order for any J; J only has to capture the stiff part, which the
+unit-sphere rates do (the full linearisation differs from them at O(deformation)). W is
+inverted in O(ncoef) (Sherman–Morrison), so a step costs s − 1 right-hand sides at the stages
+plus the one at the new state (reused by the next step): 4 for ROS34PW2, 2 for ROS2.
 
-Step control: the embedded first-order solution ``y + h k1`` gives the local error
-``e = (h/2)(k1 + k2)``; a step is accepted when ``‖e‖₂ <= atol + rtol ‖c_{l≥1}‖₂`` (‖c‖₂ is the
-L2 norm of the function over the unit sphere, so the tolerance is relative to the size of the
-deformation). With ``dt`` given the steps are fixed (at most dt, equal within each output
-interval) and no error control is done (the mode of the order measurement).
+Step control: the embedded solution gives the local error e (order q = 2 for ROS34PW2, 1 for
+ROS2); a step is accepted when ``‖e‖₂ <= atol + rtol ‖c_{l≥1}‖₂`` (‖c‖₂ is the L2 norm of the
+function over the unit sphere, so the tolerance is relative to the size of the deformation),
+and the next step is scaled by ``0.9 err^(−1/(q+1))``. The steps do not stop at the output
+times (only at t_end): an output inside a step is the cubic Hermite interpolant of the step's
+end values and slopes (error O(h⁴), below the schemes' local error), so a dense output grid
+costs no extra steps. With ``dt`` given the steps are fixed (at most dt, equal within each
+output interval, landing on the output times) and no error control is done (the mode of the
+order measurement).
 
 Validity
 --------
@@ -63,8 +72,13 @@ from .rates import dfdt_coeffs, sphere_rates
 from .sh import degree_order
 from .surface import Surface
 
-__all__ = ["evolve", "Trajectory", "DEFAULT_RTOL", "DEFAULT_ATOL", "TAIL_TOL",
-           "AREA_UPSAMPLE"]
+__all__ = ["evolve", "Trajectory", "DEFAULT_METHOD", "METHODS", "DEFAULT_RTOL",
+           "DEFAULT_ATOL", "TAIL_TOL", "AREA_UPSAMPLE"]
+
+#: default time integrator: the four-stage third-order W-method ROS34PW2
+DEFAULT_METHOD = "ros34pw2"
+#: the time integrators (:data:`bim._rosenbrock.TABLEAUS`)
+METHODS = tuple(ros.TABLEAUS)
 
 #: default relative local-error tolerance (relative to the L2 norm of the deformation)
 DEFAULT_RTOL = 1e-3
@@ -91,13 +105,15 @@ class Trajectory:
     inclination : (k,) angle (radians) of the long axis in the (x, y) plane from x towards y
         (:func:`bim.diagnostics.inclination`)
     f2, f4 : (k,) L2 norms of the degree-2 and degree-4 parts of f
-    tension_mean : (k,) Z̄ of the solve at each output shape (the prescribed value when given)
+    tension_mean : (k,) Z̄ of the solve at each output shape (the prescribed value when given;
+        interpolated linearly between the step's ends where an output falls inside a step)
     spectral_tail : (k,) L2 fraction of the deformation in the degrees p−1, p
     steps, rejected, rhs_calls : (k,) accepted steps, rejected steps and right-hand sides
-        evaluated up to each output time (cumulative)
+        evaluated up to the step that reached each output time (cumulative)
     seconds : wall time of the run
     lam, kappa, flow, tension_prescribed : the parameters (tension_prescribed None: free)
     rtol, atol, dt : the step control (dt None: adaptive)
+    method : the time integrator (:data:`METHODS`)
     """
 
     times: np.ndarray
@@ -122,6 +138,7 @@ class Trajectory:
     rtol: float = DEFAULT_RTOL
     atol: float = DEFAULT_ATOL
     dt: float = None
+    method: str = DEFAULT_METHOD
 
     @property
     def coeffs(self):
@@ -152,7 +169,7 @@ def _output_times(t_end, t_out, n_out):
 def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTOL,
            atol=DEFAULT_ATOL, dt=None, t_out=None, n_out=None, tail_tol=TAIL_TOL,
            h_init=None, h_min=None, max_steps=100_000, jacobian="constrained",
-           progress=False, solve_kw=None):
+           method=DEFAULT_METHOD, progress=False, solve_kw=None):
     """Evolve the shape by the full equations ``∂t f = v·n`` over ``[0, t_end]``.
 
     Parameters
@@ -189,7 +206,11 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
     jacobian : {"constrained", "sphere", "none"}
         Approximate Jacobian of the W-method: "constrained" (default), the unit-sphere rates
         plus, with free tension, the rank-one area-constraint term; "sphere", the rates only;
-        "none", J = 0 (the explicit two-stage method, for comparison).
+        "none", J = 0 (the explicit method of the same tableau, for comparison).
+    method : {"ros34pw2", "ros2"}
+        Time integrator: "ros34pw2" (default), the four-stage W-method of order 3 with an
+        embedded second-order error estimate; "ros2", the two-stage W-method of order 2 (first
+        order in the stiff range, docs/evolve.md), kept for comparison.
     progress : bool
         Show a tqdm progress bar (simulated time) on stderr; off by default.
     solve_kw : dict, optional
@@ -227,6 +248,7 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
         h_init = check_positive("h_init", h_init)
     max_steps = check_integer("max_steps", max_steps, 1)
     check_choice("jacobian", jacobian, ("constrained", "sphere", "none"))
+    check_choice("method", method, METHODS)
     if solve_kw is not None and not isinstance(solve_kw, dict):
         raise ValueError("solve_kw must be a dict of bim.solve keyword arguments")
     solve_kw = dict(solve_kw or {})
@@ -237,7 +259,8 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
         raise ValueError(f"the initial shape is not resolved at degree {surf.degree}: its top "
                          f"two degrees hold {tail0:.2e} > tail_tol = {tail_tol:.1e} of the "
                          f"deformation (raise the degree)")
-    run = _Run(surf.degree, lam, kappa, G, tension_mean, tail_tol, solve_kw, jacobian)
+    run = _Run(surf.degree, lam, kappa, G, tension_mean, tail_tol, solve_kw, jacobian,
+               ros.TABLEAUS[method])
     t0 = time.perf_counter()
     bar = _progress_bar(t_end) if progress else None
     try:
@@ -248,17 +271,21 @@ def evolve(surf, lam, kappa, flow, t_end, tension_mean=None, *, rtol=DEFAULT_RTO
             raise EvolutionError(f"evolution failed at t = 0: {err}", time=0.0,
                                  cause=str(err)) from None
         run.record(0.0, y, zbar)
-        t, h = 0.0, h_init
-        for t_next in outputs[1:]:
-            if dt is not None:
-                y, f0, zbar = run.fixed_steps(y, f0, zbar, t, t_next, dt)
-            else:
-                y, f0, zbar, h = run.adaptive_steps(y, f0, zbar, t, t_next, h, rtol, atol,
-                                                    h_min, max_steps)
-            t = float(t_next)
-            run.record(t, y, zbar)
+
+        def reached(t):
             if bar is not None:
                 bar.update(t - bar.n)
+
+        if dt is None:
+            run.adaptive_steps(y, f0, zbar, outputs, h_init, rtol, atol, h_min, max_steps,
+                               reached)
+        else:
+            t = 0.0
+            for t_next in outputs[1:]:
+                y, f0, zbar = run.fixed_steps(y, f0, zbar, t, t_next, dt)
+                t = float(t_next)
+                run.record(t, y, zbar)
+                reached(t)
     except EvolutionError as err:
         err.trajectory = run.trajectory(time.perf_counter() - t0, rtol, atol, dt)
         raise
@@ -274,6 +301,14 @@ def _tail_fraction(y, p):
     return float(np.linalg.norm(y[(p - 1) ** 2:]) / body) if body > 0 else 0.0
 
 
+def _hermite(y0, f0, y1, f1, h, theta):
+    """Cubic Hermite interpolant of a step of length h at the fraction theta: the value and
+    slope at both ends (error O(h⁴), below the schemes' local error)."""
+    t2, t3 = theta * theta, theta * theta * theta
+    return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + theta) * h * f0
+            + (3 * t2 - 2 * t3) * y1 + (t3 - t2) * h * f1)
+
+
 def _progress_bar(t_end):
     from tqdm import tqdm
 
@@ -284,11 +319,11 @@ def _progress_bar(t_end):
 class _Run:
     """The state of one evolution: parameters, counters and the recorded outputs."""
 
-    def __init__(self, p, lam, kappa, G, tension_mean, tail_tol, solve_kw, jac_mode):
+    def __init__(self, p, lam, kappa, G, tension_mean, tail_tol, solve_kw, jac_mode, tab):
         self.p, self.lam, self.kappa, self.G = p, lam, kappa, G
         self.tension_mean, self.tail_tol, self.solve_kw = tension_mean, tail_tol, solve_kw
         l_of, _ = degree_order(p)
-        self.jac_mode = jac_mode
+        self.jac_mode, self.tab = jac_mode, tab
         self.d_rates = sphere_rates(p, lam, 0.0, 1.0)  # ∂r_l/∂Z̄ (r is affine in Z̄)
         self.area_weight = ((l_of - 1) * (l_of + 2)).astype(float)
         self.steps = self.rejected = self.rhs_calls = 0
@@ -356,7 +391,7 @@ class _Run:
         for i in range(n):
             try:
                 D, u, v = self.jacobian(y, zbar)
-                y_new, _ = ros.ros2_step(self.rhs, y, h, D, f0, u, v)
+                y_new, _ = ros.w_step(self.tab, self.rhs, y, h, D, f0, u, v)
                 f0, zbar = self.rhs_state(y_new)
             except _StageError as err:
                 tt = t + i * h
@@ -367,13 +402,17 @@ class _Run:
             self.check_resolved(t + (i + 1) * h, y)
         return y, f0, zbar
 
-    def adaptive_steps(self, y, f0, zbar, t, t_next, h, rtol, atol, h_min, max_steps):
+    def adaptive_steps(self, y, f0, zbar, outputs, h, rtol, atol, h_min, max_steps, reached):
+        """Adaptive steps over ``[0, outputs[-1]]``, recording the state at each output time
+        (dense output inside a step, :func:`_hermite`) and calling ``reached(t)`` there."""
+        t, t_end, nxt = 0.0, float(outputs[-1]), 1
         if h is None:  # the time in which the shape moves by the tolerance
             scale = atol + rtol * np.linalg.norm(y[1:])
             speed = np.linalg.norm(f0)
-            h = t_next - t if speed == 0 else max(h_min, scale / speed)
+            h = t_end if speed == 0 else max(h_min, scale / speed)
         last_failure = None
-        while t < t_next:
+        q = self.tab.embedded_order
+        while t < t_end:
             if self.steps + self.rejected >= max_steps:
                 raise EvolutionError(f"evolution stopped at t = {t:.6g}: max_steps = "
                                      f"{max_steps} reached", time=t, cause="max_steps")
@@ -382,16 +421,16 @@ class _Run:
                          + (f" (last failure: {last_failure})" if last_failure else ""))
                 raise EvolutionError(f"step failed at t = {t:.6g}: {cause}", time=t,
                                      cause=cause)
-            remaining = t_next - t
+            remaining = t_end - t
             clipped = h >= remaining * (1 - 1e-12)
             hh = remaining if clipped else h
             try:
                 D, u, v = self.jacobian(y, zbar)
-                y_new, e = ros.ros2_step(self.rhs, y, hh, D, f0, u, v)
+                y_new, e = ros.w_step(self.tab, self.rhs, y, hh, D, f0, u, v)
                 err = ros.error_norm(e, atol + rtol * np.linalg.norm(y[1:]))
                 if not err <= 1.0:
                     self.rejected += 1
-                    h = hh * ros.next_step_factor(err)
+                    h = hh * ros.next_step_factor(err, embedded_order=q)
                     continue
                 f_new, z_new = self.rhs_state(y_new)
             except _StageError as failure:
@@ -400,12 +439,20 @@ class _Run:
                 h = 0.25 * hh
                 continue
             self.steps += 1
-            t = t_next if clipped else t + hh
-            y, f0, zbar = y_new, f_new, z_new
-            self.check_resolved(t, y)
-            h_next = hh * ros.next_step_factor(err)
-            h = max(h, h_next) if clipped else h_next
-        return y, f0, zbar, h
+            t_new = t_end if clipped else t + hh
+            self.check_resolved(t_new, y_new)
+            while nxt < len(outputs) and outputs[nxt] <= t_new + 1e-12 * t_end:
+                t_out = float(outputs[nxt])
+                theta = (t_out - t) / hh
+                if theta >= 1.0 - 1e-12:
+                    self.record(t_out, y_new, z_new)
+                else:
+                    self.record(t_out, _hermite(y, f0, y_new, f_new, hh, theta),
+                                zbar + theta * (z_new - zbar))
+                reached(t_out)
+                nxt += 1
+            t, y, f0, zbar = t_new, y_new, f_new, z_new
+            h = hh * ros.next_step_factor(err, embedded_order=q)
 
     # -------------------------------------------------------------- outputs
     def record(self, t, y, zbar):
@@ -428,4 +475,5 @@ class _Run:
             tension_mean=col["tension_mean"], spectral_tail=col["tail"],
             steps=col["steps"], rejected=col["rejected"], rhs_calls=col["rhs_calls"],
             seconds=seconds, lam=self.lam, kappa=self.kappa, flow=self.G.copy(),
-            tension_prescribed=self.tension_mean, rtol=rtol, atol=atol, dt=dt)
+            tension_prescribed=self.tension_mean, rtol=rtol, atol=atol, dt=dt,
+            method=self.tab.name)
