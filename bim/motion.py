@@ -31,8 +31,10 @@ border last hundreds of cycles: until the map has converged the answer is not gi
 ``t_max`` it is ``"undetermined"``, with the reason.
 
 TT is decided by the state itself: once the swings of ψ shrink from one chunk to the next, a
-Newton solve (:func:`bim.tank_treading`) from the current shape looks for the steady state; the
-motion is TT when that state exists, is linearly stable (:func:`bim.spectrum`, every symmetry
+Newton solve (:func:`bim.tank_treading`) from the current shape looks for the steady state (and,
+where that state is unstable or not found, the TT branch's own state: at large Δ Newton from a
+shape far from the state can land on another steady state); the motion is TT when that state
+exists, is linearly stable (:func:`bim.spectrum`, every symmetry
 class: in the plane and out of it) and the trajectory is at it (within the integrator's rtol)
 or its oscillation about it decays geometrically to zero (:func:`decays_to_zero`: the VB
 cycles' swings fall at a steady ratio and extrapolate to zero). A slowly damped oscillation
@@ -68,7 +70,7 @@ from .diagnostics import second_moments
 from .errors import NoSteadyState
 from .evolve import DEFAULT_RTOL, Trajectory, evolve
 from .flows import SHEAR
-from .linearisation import spectrum, to_manifold
+from .linearisation import to_manifold
 from .sh import degree_order, get_grid
 from .steady import tank_treading
 from .surface import Surface
@@ -417,6 +419,7 @@ class _Follow:
         self.parts, self.t_tt, self.tt_tries = [], 0.0, 0
         self.last_swing = math.inf
         self.tt_distance = None
+        self.branch_state = None
 
     def samples(self, window=None):
         tr = _concatenate(self.parts)
@@ -428,23 +431,40 @@ class _Follow:
         return tr, t, c
 
     def try_tt(self, c_now):
-        """The stable TT state near the current shape, or (None, why)."""
+        """A stable TT state: Newton from the current shape, else the TT branch's state
+        (:func:`bim.tank_treading` without a guess, once per run: at large Δ Newton from a
+        shape far from the state may land on another steady state). (state, "") or
+        (None, why)."""
         t0 = time.perf_counter()
         self.tt_tries += 1
-        try:
-            st = tank_treading(self.delta, self.lam, self.kappa, self.p, flow=self.G,
-                               guess=c_now)
-        except NoSteadyState as err:
-            self.t_tt += time.perf_counter() - t0
-            return None, f"no steady state near the trajectory ({err})"
-        sp = spectrum(st)
+        whys = []
+        for where in ("near the trajectory", "of the TT branch"):
+            if where == "of the TT branch":
+                if self.branch_state is None:
+                    try:
+                        self.branch_state = tank_treading(self.delta, self.lam, self.kappa,
+                                                          self.p, flow=self.G)
+                    except NoSteadyState as err:
+                        self.branch_state = err
+                st = self.branch_state
+                if isinstance(st, NoSteadyState):
+                    whys.append(f"no steady state {where} ({st})")
+                    continue
+            else:
+                try:
+                    st = tank_treading(self.delta, self.lam, self.kappa, self.p, flow=self.G,
+                                       guess=c_now)
+                except NoSteadyState as err:
+                    whys.append(f"no steady state {where} ({err})")
+                    continue
+            lead = st.spectrum().leading
+            if lead.real < 0:
+                self.t_tt += time.perf_counter() - t0
+                return st, ""
+            whys.append(f"the steady state {where} is unstable (leading eigenvalue "
+                        f"{lead:.3g}, class {st.spectrum().leading_block})")
         self.t_tt += time.perf_counter() - t0
-        lead = sp.leading
-        if not lead.real < 0:
-            return None, (f"the steady state near the trajectory is unstable (leading "
-                          f"eigenvalue {lead:.3g}, class {sp.leading_block})")
-        st._motion_spectrum = sp
-        return st, ""
+        return None, "; ".join(whys)
 
 
 def motion(excess_area, lam, kappa, degree, flow=None, start=None, *, t_max=1000.0,
@@ -607,7 +627,7 @@ def _analyse(run, c_now, t_max):
             decaying, limit = decays_to_zero(_amplitudes(rmap))
             run.tt_distance = d_now
             if at_state or decaying:
-                sp = st._motion_spectrum
+                sp = st.spectrum()
                 zodd = [b for b in (1, 3) if np.any(sp.blocks == b)]
                 g = (float(max(sp.by_block(b)[0].real for b in zodd)) if zodd else None)
                 psi_tt = inplane_direction(st.coeffs, p)
