@@ -391,7 +391,7 @@ def _concatenate(parts):
                       rhs_calls=arr["rhs_calls"], seconds=float(sum(p.seconds for p in parts)),
                       lam=first.lam, kappa=first.kappa, flow=first.flow,
                       tension_prescribed=first.tension_prescribed, rtol=first.rtol,
-                      atol=first.atol, dt=first.dt)
+                      atol=first.atol, dt=first.dt, method=first.method)
 
 
 def _long_axis_tilt(coeffs, p):

@@ -11,6 +11,7 @@ arguments and writes the data file):
 - :mod:`~validation.benchmarks.solver_speed`: the solver's run time against p;
 - :mod:`~validation.benchmarks.dynamics`: TT states and λ_c;
 - :mod:`~validation.benchmarks.evolve`: time stepping;
+- :mod:`~validation.benchmarks.evolve_precision`: work-precision and order of the time stepping;
 - :mod:`~validation.benchmarks.reduced_speed`: the reduced model;
 - :mod:`~validation.benchmarks.sweep_speed`: the sweep engine;
 - :mod:`~validation.benchmarks.threads`: BLAS threads in plain processes.
