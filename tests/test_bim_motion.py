@@ -140,7 +140,8 @@ def _spheroid(delta, p, angle=math.pi / 4):
 
 #: Jeffery's period is for a rigid spheroid (λ = ∞); at λ = 1e4 the membrane still moves at
 #: O(1/λ) and the degree-6 spheroid is one to ~1e-4: the converged relative gap, measured with
-#: tight integrators (ROS34PW2 at rtol 1e-5: +5.2e-4; ROS2 at rtol 1e-4: +4.8e-4), is 5e-4
+#: tight integrators (ROS34PW2 at rtol 1e-5: +5.2e-4; ROS2 at rtol 1e-4: +4.8e-4), is 5e-4; the
+#: test's run (ROS34PW2, rtol 1e-4) measures +4.0e-4
 JEFFERY_PERIOD_RTOL = 8e-4
 
 
@@ -149,7 +150,7 @@ def test_rigid_limit_tumbles_with_jeffery_period():
     """λ = 1e4: the spheroid of Δ = 0.05 (r = 1.163) tumbles with period 2π(r + 1/r) (Jeffery
     1922; 12.711, against 4π = 12.566 for a sphere)."""
     r, s = _spheroid(0.05, 6)
-    m = motion(0.05, 1e4, 1.0, 6, start=s, t_max=100.0, chunk=10.0, rtol=1e-5)
+    m = motion(0.05, 1e4, 1.0, 6, start=s, t_max=100.0, chunk=10.0, rtol=1e-4)
     assert m.kind == "TB" and m.converged
     assert m.period == pytest.approx(2 * math.pi * (r + 1 / r), rel=JEFFERY_PERIOD_RTOL)
     assert abs(m.period - 4 * math.pi) > 10 * JEFFERY_PERIOD_RTOL * m.period  # not the sphere's
