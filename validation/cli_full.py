@@ -197,6 +197,7 @@ def cmd_full_phase_diagram(args):
     from validation.studies.phase_diagram import (
         PHASE_STUDY,
         QUICK_PHASE,
+        phase_diagram_markdown,
         phase_diagram_study,
         plot_phase_diagram_full,
     )
@@ -219,21 +220,7 @@ def cmd_full_phase_diagram(args):
     reduced = result["reduced_constraints"]["area_f4" if args.area_f4 else "paper"]
     result["reduced"] = reduced
     result["reduced_constraint"] = "area_f4" if args.area_f4 else "paper"
-    lines = ["| Ca | full TT | full VB/TB | error | reduced TT | reduced VB/TB |",
-             "|---|---|---|---|---|---|"]
-
-    def f(v):
-        return "-" if v is None else f"{v:.4g}"
-
-    tt = {r["ca"]: r for r in result["tt_border"]}
-    rtt = {r["ca"]: r for r in reduced["tt_border"]}
-    rvb = {r["ca"]: r for r in reduced["vb_tb_border"]}
-    for r in result["vb_tb_border"]:
-        ca = r["ca"]
-        lines.append(f"| {ca:.4g} | {f(tt.get(ca, {}).get('lambda'))} | {f(r['lambda'])} | "
-                     f"{f(r['error_estimate'])} | {f(rtt.get(ca, {}).get('lambda'))} | "
-                     f"{f(rvb.get(ca, {}).get('lambda'))} |")
-    md = "\n".join(lines) + "\n"
+    md = phase_diagram_markdown(result)
     out = _out_dir(args)
     if out:
         _write_table(out, f"full_phase_diagram_delta{args.delta:g}", md, result)

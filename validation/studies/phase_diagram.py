@@ -30,7 +30,8 @@ from reduced.units import kappa_from_ca
 from validation.studies.motion import check_point, full_motion_point, reduced_motion_point
 
 __all__ = ["PHASE_STUDY", "QUICK_PHASE", "LO_MARGIN", "vbtb_border_point",
-           "reduced_vbtb_border", "phase_diagram_study", "plot_phase_diagram_full"]
+           "reduced_vbtb_border", "phase_diagram_study", "phase_diagram_markdown",
+           "run_phase_diagram", "plot_phase_diagram_full"]
 
 #: the VB/TB bracket starts this far (relative) above the TT border
 LO_MARGIN = 0.01
@@ -161,9 +162,15 @@ def reduced_vbtb_border(delta, ca, area_f4=False, lam_lo=None, lam_span=3.0, lam
             "evaluations": evals, "reason": why}
 
 
-def phase_diagram_study(delta, sweeper=None, settings=None) -> dict:
+def phase_diagram_study(delta, sweeper=None, settings=None, finished_only=False) -> dict:
     """The full Fig. 1 at ``delta``: per Ca, the TT border and the VB/TB border
     (:func:`vbtb_border_point`, one task each), and the reduced model's with both constraints.
+
+    ``finished_only``: compute nothing of the full equations; take the tasks already in the
+    ``sweeper``'s store (a study still running, or stopped), matched by function and inputs,
+    and leave the other Ca out (``missing`` lists them). An entry made by another code version
+    than the current one is taken too and says so (``code_version``, ``current_code`` in each
+    ``vb_tb_points`` row): the store of a long study may outlive edits of its sources.
 
     Returns
     -------
@@ -183,8 +190,38 @@ def phase_diagram_study(delta, sweeper=None, settings=None) -> dict:
                "max_widen": int(st["max_widen"]),
                **({} if st.get("lam_lo") is None else {"lam_lo": float(st["lam_lo"])})}
               for ca in cas]
-    vb = ([vbtb_border_point(**kw) for kw in inputs] if sweeper is None else
-          sweeper.map(vbtb_border_point, inputs, desc=f"Fig. 1 borders delta={delta:g}"))
+    missing = []
+    if finished_only:
+        from validation.engine.store import canonical_inputs
+        from validation.engine.sweep import Task
+
+        if sweeper is None or sweeper.store is None:
+            raise ValueError("finished_only needs a sweeper with a result store")
+        store = sweeper.store
+        entries = []
+        for key in store.keys():
+            try:
+                value, prov = store.read(key)
+            except Exception:  # noqa: BLE001 - a corrupt or foreign entry is no result here
+                continue
+            if prov.get("fn") == Task(vbtb_border_point, {}).name:
+                entries.append((prov, value))
+        vb = []
+        for kw in inputs:
+            want = Task(vbtb_border_point, kw)
+            same = [(p, v) for p, v in entries if p.get("inputs") == canonical_inputs(kw)]
+            if not same:
+                missing.append(kw["ca"])
+                continue
+            prov, value = max(same, key=lambda e: (e[0].get("code_version") ==
+                                                    want.code_version(), e[0].get("stored", 0)))
+            vb.append(dict(value, code_version=prov.get("code_version"),
+                           current_code=prov.get("code_version") == want.code_version(),
+                           task_seconds=prov.get("seconds")))
+        cas = [r["ca"] for r in vb]
+    else:
+        vb = ([vbtb_border_point(**kw) for kw in inputs] if sweeper is None else
+              sweeper.map(vbtb_border_point, inputs, desc=f"Fig. 1 borders delta={delta:g}"))
     tt = [{"ca": r["ca"], "lambda": r["tt"]["lambda_c"], "kind": r["tt"]["kind"],
            "error_estimate": r["tt"]["error_estimate"], "degree_error": r["tt"]["degree_error"]}
           for r in vb if r["tt"] is not None]
@@ -203,9 +240,58 @@ def phase_diagram_study(delta, sweeper=None, settings=None) -> dict:
                              for r in red]}
     return {"delta": delta, "tt_border": tt, "vb_tb_border": vb_rows,
             "reduced": reduced["paper"], "reduced_constraints": reduced,
-            "vb_tb_points": vb, "settings": {k: (list(v) if isinstance(v, tuple) else v)
-                                             for k, v in st.items()},
+            "vb_tb_points": vb, "missing": missing,
+            "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in st.items()},
             "seconds": time.perf_counter() - t0}
+
+
+def phase_diagram_markdown(result) -> str:
+    """The borders per Ca as a Markdown table: full TT and VB/TB (with the VB/TB error or why it
+    is missing), the reduced model's (``result["reduced"]``: the constraint it names)."""
+    def f(v):
+        return "-" if v is None else f"{v:.4g}"
+
+    red = result["reduced"]
+    tt = {r["ca"]: r for r in result["tt_border"]}
+    rtt = {r["ca"]: r for r in red["tt_border"]}
+    rvb = {r["ca"]: r for r in red["vb_tb_border"]}
+    lines = [f"Fig. 1 at Delta = {result['delta']:g}; reduced model: "
+             f"{result.get('reduced_constraint', 'paper')}'s constraint", "",
+             "| Ca | full TT | full VB/TB | error | reduced TT | reduced VB/TB | note |",
+             "|---|---|---|---|---|---|---|"]
+    for r in result["vb_tb_border"]:
+        ca = r["ca"]
+        note = r.get("reason") or ("degree check failed" if r.get("degree_flag") else "")
+        lines.append(f"| {ca:.4g} | {f(tt.get(ca, {}).get('lambda'))} | {f(r['lambda'])} | "
+                     f"{f(r['error_estimate'])} | {f(rtt.get(ca, {}).get('lambda'))} | "
+                     f"{f(rvb.get(ca, {}).get('lambda'))} | {note} |")
+    if result.get("missing"):
+        left = ", ".join(f"{c:.4g}" for c in result["missing"])
+        lines += ["", f"Not finished (left out): Ca = {left}"]
+    return "\n".join(lines) + "\n"
+
+
+def run_phase_diagram(sweeper, delta, settings, out, command, finished_only=False,
+                      store=None) -> dict:
+    """:func:`phase_diagram_study` with its record: the command, the store, the wall time and
+    the sweep's counts; writes ``full_phase_diagram_delta{Δ}.md`` and ``.png`` under ``out``."""
+    import os
+
+    t0 = time.perf_counter()
+    result = phase_diagram_study(delta, sweeper=sweeper, settings=settings,
+                                 finished_only=finished_only)
+    result["reduced_constraint"] = "paper"
+    result.update(command=command, store=store, finished_only=bool(finished_only),
+                  wall_seconds=time.perf_counter() - t0,
+                  sweep=dict(sweeper.stats) if sweeper is not None else None,
+                  task_seconds=sum(float(r.get("task_seconds") or r.get("seconds") or 0.0)
+                                   for r in result["vb_tb_points"]))
+    os.makedirs(out, exist_ok=True)
+    name = f"full_phase_diagram_delta{float(delta):g}"
+    with open(os.path.join(out, name + ".md"), "w") as fh:
+        fh.write(phase_diagram_markdown(result))
+    plot_phase_diagram_full(os.path.join(out, name + ".png"), result)
+    return result
 
 
 def plot_phase_diagram_full(path, result):
