@@ -4,7 +4,7 @@ beside the reduced model's with both constraints (the paper's and ``area_f4``).
 One task per Ca (:func:`vbtb_border_point`): the TT border λ_c (:func:`bim.critical_lambda`
 at ``degree``, and at ``check_degree`` for its degree error), then the VB/TB border by bisection
 on the kind of :func:`bim.motion`. The bracket starts at ``lam_lo`` (default just above the TT
-border, ``λ_c (1 + LO_MARGIN)``): TB there means the TT state gives way to tumbling directly and
+border, ``λ_c (1 + LO_MARGIN)``, 10% above it): TB there means the TT state gives way to tumbling directly and
 the VB band is closed at this Ca; VB there opens a bracket ``[lam_lo, lam_lo + lam_span]``,
 widened upwards while its top is VB, then halved until narrower than ``2·lam_tol``. The border
 is the bracket's middle, its error estimate the half-width; the bracket ends are classified
@@ -33,8 +33,10 @@ __all__ = ["PHASE_STUDY", "QUICK_PHASE", "LO_MARGIN", "vbtb_border_point",
            "reduced_vbtb_border", "phase_diagram_study", "phase_diagram_markdown",
            "run_phase_diagram", "plot_phase_diagram_full"]
 
-#: the VB/TB bracket starts this far (relative) above the TT border
-LO_MARGIN = 0.01
+#: the VB/TB bracket starts this far (relative) above the TT border. Near a Hopf bifurcation a
+#: VB cycle is approached at a rate ∝ λ − λ_c: 1% above it (Δ = 0.43, Ca = 1.07, p = 8:
+#: λ_c = 8.536) the return map had not converged after 600 strain units (37 cycles)
+LO_MARGIN = 0.1
 
 #: the study of ``python -m validation full-phase-diagram --delta 0.43``: 8 log-spaced Ca from
 #: 0.5 to 100, the VB/TB border to 0.05 in λ at p = 8 with the TT border and the bracket ends
