@@ -93,6 +93,16 @@ def _sweep_info(sweeper):
 
 
 
+def _finite_float(text):
+    try:
+        v = float(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
 def _nonneg_float(text):
     try:
         v = float(text)

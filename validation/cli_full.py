@@ -18,6 +18,7 @@ from validation._cli_support import (
     UsageError,
     _check_delta,
     _emit,
+    _finite_float,
     _full_error,
     _int_at_least,
     _log,
@@ -309,7 +310,7 @@ def add_full_parsers(sub, common):
     s.add_argument("--delta", type=_positive_float, required=True, help="excess area")
     s.add_argument("--lam", type=_nonneg_float, required=True, help="viscosity contrast")
     s.add_argument("--ca", type=parse_capillary, required=True, help="capillary number (> 0)")
-    s.add_argument("--omega-ratio", type=float, default=None,
+    s.add_argument("--omega-ratio", type=_finite_float, default=None,
                    help="planar flow s0 = 1, omega0/s0 = R (Ca built on s0); default: shear")
     s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=8,
                    help="SH degree p of the full solver (default 8)")
