@@ -1,18 +1,19 @@
 """The full equations' Fig. 1 at one excess area: the TT border and the VB/TB border in (Ca, λ),
 beside the reduced model's with both constraints (the paper's and ``area_f4``).
 
-One task per Ca (:func:`vbtb_border_point`): the TT border λ_c (:func:`bim.critical_lambda`
-at ``degree``, and at ``check_degree`` for its degree error), then the VB/TB border by bisection
-on the kind of :func:`bim.motion`. The bracket starts at ``lam_lo`` (default just above the TT
-border, ``λ_c (1 + LO_MARGIN)``, 10% above it): TB there means the TT state gives way to tumbling directly and
-the VB band is closed at this Ca; VB there opens a bracket ``[lam_lo, lam_lo + lam_span]``,
-widened upwards while its top is VB, then halved until narrower than ``2·lam_tol``. The border
-is the bracket's middle, its error estimate the half-width; the bracket ends are classified
-again at ``check_degree`` and the point is flagged (``degree_flag``) when one changes kind. A
-classification that stays "undetermined" (a transient longer than ``t_max``), or an evolution
-that leaves the degree's resolution ("unresolved", :class:`bim.EvolutionError`), stops the
-bisection, with the point flagged, never guessed. The reduced model's borders are the same
-bisection on :func:`reduced_motion_point` (seconds) and its continuation λ_c.
+One task per Ca (:func:`vbtb_border_point`): the TT border λ_c (:func:`bim.critical_lambda` at
+``degree``, and at ``check_degree`` for its degree error), then the VB/TB border by bisection
+on the kind of :func:`bim.motion`. The bracket starts at ``lam_lo`` (default above the TT
+border, ``λ_c (1 + LO_MARGIN)``, 10% above it): TB there means the TT state gives way to
+tumbling directly and the VB band is closed at this Ca; VB there opens a bracket ``[lam_lo,
+lam_lo + lam_span]``, widened upwards while its top is VB, then halved until narrower than
+``2·lam_tol``. The border is the bracket's middle, its error estimate the half-width; the
+bracket ends are classified again at ``check_degree`` and the point is flagged
+(``degree_flag``) when one changes kind. A classification that stays "undetermined" (a
+transient longer than ``t_max``), or an evolution that leaves the degree's resolution
+("unresolved", :class:`bim.EvolutionError`), stops the bisection, with the point flagged, never
+guessed. The reduced model's borders are the same bisection on :func:`reduced_motion_point`
+(seconds) and its continuation λ_c.
 
 The paper's claim judged here (section "Discussion of TB/VB transition"): "The VB/TB
 transition curve does not saturate upon increasing shear rate (or Ca), rather it exhibits a
