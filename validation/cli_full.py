@@ -43,11 +43,11 @@ FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phas
 
 def cmd_full_lambda_c(args):
     from validation.studies.full import full_lambda_c
-    from validation.studies.shape import check_delta
+    from validation.studies.shape import preflight
 
     t0 = time.perf_counter()
     try:
-        check_delta(args.delta)  # the resolution is the evolution's to judge (shape_tail)
+        preflight(args.delta, args.ca, args.degree)
     except ValueError as exc:
         raise _full_error(exc) from exc
     with _sweeper(args) as sw:
