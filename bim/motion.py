@@ -26,7 +26,10 @@ values (the intervals between sections, and for VB the extremes of each cycle) m
 :func:`sequence_converged` asks the last three differences to shrink geometrically (ratio below
 ``CONTRACTION_MAX``) and the remaining change they extrapolate to, ``|d| q/(1 − q)``, to lie
 below the tolerance (``tol`` relative for the period, ``tol`` radians for the extremes), or
-the differences to lie at the sampling noise (:data:`SECTION_NOISE`). Transients near the TT
+the differences to lie at the sampling noise (:data:`SECTION_NOISE`). A motion whose sections
+keep scattering about a stationary mean (quasi-periodic: a second frequency beats with the swing)
+is read from the means over the last cycles instead (:func:`sequence_stationary`, with looser,
+named tolerances; the reason says so). Transients near the TT
 border last hundreds of cycles: until the map has converged the answer is not given, and at
 ``t_max`` it is ``"undetermined"``, with the reason.
 
@@ -79,7 +82,8 @@ __all__ = ["motion", "Motion", "default_start", "inplane_direction", "return_map
            "sequence_converged", "decays_to_zero", "out_of_plane_fraction", "KINDS",
            "MOTION_TOL", "CONTRACTION_MAX", "SECTION_NOISE", "OUT_OF_PLANE_TOL", "START_TILT",
            "START_ANGLE", "TT_APPROACH_TOL", "VB_AMPLITUDE_SIGMA", "DECAY_RATIO_SPREAD",
-           "DECAY_ZERO_FRACTION"]
+           "DECAY_ZERO_FRACTION", "sequence_stationary", "STATIONARY_CYCLES",
+           "STATIONARY_PERIOD_RTOL", "STATIONARY_ANGLE_TOL"]
 
 #: the kinds :func:`motion` answers
 KINDS = ("TT", "VB", "TB", "kayaking", "spinning", "undetermined")
@@ -116,6 +120,12 @@ VB_AMPLITUDE_SIGMA = 5.0
 #: limit lies below this fraction of the last amplitude
 DECAY_RATIO_SPREAD = 0.2
 DECAY_ZERO_FRACTION = 0.1
+#: a cycle that does not converge to a fixed point of the return map but keeps a stationary
+#: mean (quasi-periodic) is read over the last 2 × this many cycles: the means of the two halves
+#: must agree to these (relative for the period, radians for the extremes)
+STATIONARY_CYCLES = 4
+STATIONARY_PERIOD_RTOL = 0.01
+STATIONARY_ANGLE_TOL = 0.02
 
 _N_CIRCLE = 720
 
@@ -616,6 +626,10 @@ def _analyse(run, c_now, t_max):
             return (rmap["kind"], period, incl, True,
                     f"return map converged after {len(rmap['periods'])} cycles (remaining "
                     f"change {rest:.1e})", rmap, None, growth, None)
+        stat = _stationary(rmap)
+        if stat is not None:
+            period, incl, why = stat
+            return (rmap["kind"], period, incl, True, why, rmap, None, growth, None)
     # 3. TT: the swings of ψ shrink -> look for the stable steady state nearby
     swing = float(psi[last].max() - psi[last].min())
     shrinking = swing < run.last_swing < math.inf or swing <= SECTION_NOISE
@@ -649,6 +663,53 @@ def _analyse(run, c_now, t_max):
     run.say(f"t = {t_end:.4g}: {rmap['kind']}, {len(rmap['periods'])} cycles, swing "
             f"{swing:.3g}")
     return None
+
+
+def sequence_stationary(values, tol, relative=False, window=STATIONARY_CYCLES):
+    """Whether the last ``2·window`` values of a section sequence have a stationary mean: the
+    means of the two halves differ by at most ``tol`` (relative to the last mean if
+    ``relative``). Fewer values: not stationary. Returns (bool, the difference)."""
+    x = np.asarray(values, dtype=float)
+    if x.size < 2 * window:
+        return False, math.inf
+    a, b = x[-2 * window:-window].mean(), x[-window:].mean()
+    scale = abs(b) if relative else 1.0
+    return abs(b - a) <= tol * scale, float(abs(b - a))
+
+
+def _stationary(rmap):
+    """(period, inclination, reason) of a statistically stationary cycle, or None.
+
+    A motion whose sections do not converge to a fixed point but keep a stationary mean (a
+    quasi-periodic VB or TB: a second frequency beats with the swing, as measured at Δ = 0.43,
+    Ca = 1.07, λ = 9.39, where periods scatter by ±1% and extremes by ±0.015 rad cycle to cycle)
+    is read from the means over the last :data:`STATIONARY_CYCLES` cycles, once they agree
+    with those of the cycles before to :data:`STATIONARY_PERIOD_RTOL` and
+    :data:`STATIONARY_ANGLE_TOL`. A VB also needs every extreme of the window to stay
+    :data:`STATIONARY_ANGLE_TOL` away from ±π/2, and a mean swing above
+    ``VB_AMPLITUDE_SIGMA`` times that tolerance (not a damped focus)."""
+    w = STATIONARY_CYCLES
+    ok, dp = sequence_stationary(rmap["periods"], STATIONARY_PERIOD_RTOL, relative=True)
+    if not ok:
+        return None
+    period = float(np.mean(rmap["periods"][-w:]))
+    spread = float(np.ptp(rmap["periods"][-w:]))
+    if rmap["kind"] == "TB":
+        return (period, (-0.5 * math.pi, 0.5 * math.pi),
+                f"stationary over the last {2 * w} cycles: mean period {period:.4g} (spread "
+                f"{spread:.2g}, halves differ by {dp:.2g})")
+    ok_hi, d_hi = sequence_stationary(rmap["maxima"], STATIONARY_ANGLE_TOL)
+    ok_lo, d_lo = sequence_stationary(rmap["minima"], STATIONARY_ANGLE_TOL)
+    hi, lo = rmap["maxima"][-w:], rmap["minima"][-w:]
+    swing = float(np.mean(np.subtract(hi, lo)))
+    clear = (max(hi) < 0.5 * math.pi - STATIONARY_ANGLE_TOL
+             and min(lo) > -0.5 * math.pi + STATIONARY_ANGLE_TOL)
+    if not (ok_hi and ok_lo and clear and swing > VB_AMPLITUDE_SIGMA * STATIONARY_ANGLE_TOL):
+        return None
+    return (period, (float(np.mean(lo)), float(np.mean(hi))),
+            f"stationary over the last {2 * w} cycles: mean period {period:.4g} (spread "
+            f"{spread:.2g}), mean swing {swing:.3g} rad (extremes' halves differ by "
+            f"{max(d_hi, d_lo):.2g})")
 
 
 def _amplitudes(rmap):

@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 import bim
 from bim.motion import (
     CONTRACTION_MAX,
+    MOTION_TOL,
     decays_to_zero,
     default_start,
     inplane_direction,
@@ -164,3 +165,21 @@ def test_too_short_is_undetermined():
     assert m.kind == "undetermined" and not m.converged and m.period is None
     assert "t_max" in m.reason
     assert m.trajectory.times[-1] == pytest.approx(8.0)
+
+
+def test_stationary_quasi_periodic_cycle():
+    """A quasi-periodic VB (a second frequency modulating the swing by ±3%) never converges
+    as a fixed point of the return map, but its means are stationary: read as VB with the mean
+    period; a swing that keeps growing is not stationary."""
+    from bim.motion import STATIONARY_ANGLE_TOL, _stationary
+
+    t = np.arange(0.0, 200.0, 0.05)
+    T = 13.6
+    psi = 0.05 + 0.4 * (1 + 0.03 * np.sin(2 * np.pi * t / (T * 2.7))) * np.sin(2 * np.pi * t / T)
+    rmap = return_map(t, psi)
+    assert not sequence_converged(rmap["maxima"], MOTION_TOL)[0]
+    period, incl, why = _stationary(rmap)
+    assert period == pytest.approx(T, rel=1e-3) and "stationary" in why
+    assert incl[1] == pytest.approx(0.45, abs=STATIONARY_ANGLE_TOL)
+    growing = 0.05 + 0.2 * (1 + t / 100) * np.sin(2 * np.pi * t / T)
+    assert _stationary(return_map(t, growing)) is None
