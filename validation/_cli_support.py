@@ -51,11 +51,16 @@ def parse_capillary(text):
 
 
 
-def _positive_float(text):
+def _parse_float(text):
+    """argparse: ``text`` as a float, or a message saying it is not a number."""
     try:
-        v = float(text)
+        return float(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+
+
+def _positive_float(text):
+    v = _parse_float(text)
     if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
     return v
@@ -94,20 +99,14 @@ def _sweep_info(sweeper):
 
 
 def _finite_float(text):
-    try:
-        v = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    v = _parse_float(text)
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
     return v
 
 
 def _nonneg_float(text):
-    try:
-        v = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
+    v = _parse_float(text)
     if not math.isfinite(v) or v < 0:
         raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
     return v
