@@ -73,7 +73,7 @@ from .diagnostics import second_moments
 from .errors import NoSteadyState
 from .evolve import DEFAULT_RTOL, Trajectory, evolve
 from .flows import SHEAR
-from .linearisation import to_manifold
+from .linearisation import symmetry_classes, to_manifold
 from .sh import degree_order, get_grid
 from .steady import tank_treading
 from .surface import Surface
@@ -160,8 +160,9 @@ def inplane_direction(coeffs, degree=None):
 
 
 def _zodd_mask(p):
-    l_of, m_of = degree_order(p)
-    return ((l_of + m_of) % 2 == 1), (l_of >= 1)
+    """The coefficients odd under z -> −z (symmetry classes 1 and 3) and those of degree ≥ 1."""
+    l_of, _ = degree_order(p)
+    return symmetry_classes(p) % 2 == 1, l_of >= 1
 
 
 def out_of_plane_fraction(coeffs, degree=None):
