@@ -1,6 +1,6 @@
 """The full-equation subcommands of the command line (:mod:`validation.cli` registers them):
 ``full-lambda-c``, ``full-tables``, ``tt-angle``, ``full-motion``, ``full-phase-diagram``,
-``full-critical-rotation``.
+``full-critical-rotation``, ``full-fig3``.
 
 Each runs the full equations and, beside them, the reduced model (``--area-f4``: with the f4
 part of the excess area in its constraint); the keys of their ``--json`` objects are those of
@@ -35,10 +35,10 @@ __all__ = ["FULL_COMMANDS", "FULL_SWEEP_COMMANDS", "add_full_parsers"]
 
 #: the subcommands of this module
 FULL_COMMANDS = ("full-lambda-c", "full-tables", "tt-angle", "full-motion",
-                 "full-phase-diagram", "full-critical-rotation")
+                 "full-phase-diagram", "full-critical-rotation", "full-fig3")
 #: those that run through validation.engine.sweep (and take its options)
 FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phase-diagram",
-                       "full-critical-rotation")
+                       "full-critical-rotation", "full-fig3")
 
 
 def cmd_full_lambda_c(args):
@@ -274,6 +274,37 @@ def cmd_full_critical_rotation(args):
     return 0
 
 
+def cmd_full_fig3(args):
+    from validation.studies.fig3 import FIG3_STUDY, QUICK_FIG3, fig3_markdown, fig3_study, plot_fig3
+    from validation.studies.shape import check_delta
+
+    t0 = time.perf_counter()
+    st = dict(QUICK_FIG3 if args.quick else FIG3_STUDY)
+    for key in ("deltas", "ca", "n", "degree"):
+        v = getattr(args, key)
+        if v is not None:
+            st[key] = tuple(v) if key == "deltas" else v
+    if not 0 < st["ca"] < math.inf:
+        raise UsageError(f"--ca: needs a finite capillary number > 0, got {st['ca']}")
+    try:
+        for d in st["deltas"]:
+            check_delta(d)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    with _sweeper(args) as sw:
+        result = fig3_study(sweeper=sw, settings=st)
+    result["seconds"] = time.perf_counter() - t0
+    result["sweep"] = _sweep_info(sw)
+    md = fig3_markdown(result)
+    out = _out_dir(args)
+    if out:
+        _write_table(out, "full_fig3", md, result)
+        plot_fig3(os.path.join(out, "full_fig3.png"), result)
+        _log(f"wrote {out}/full_fig3.(md, json, png)")
+    _emit(result, args.json, md)
+    return 0
+
+
 def add_full_parsers(sub, common):
     """Register the subcommands of this module on ``sub`` (argparse subparsers)."""
     s = sub.add_parser("full-lambda-c", parents=[common],
@@ -347,3 +378,18 @@ def add_full_parsers(sub, common):
     s.add_argument("--check-degree", type=_int_at_least(4, "--check-degree"), default=None,
                    help="a second degree: its difference is the degree error")
     s.set_defaults(func=cmd_full_critical_rotation)
+
+    s = sub.add_parser("full-fig3", parents=[common],
+                       help="Fig. 3 from the full equations: TT inclination against Lambda")
+    s.add_argument("--deltas", type=_positive_float, nargs="+", default=None,
+                   help="excess areas (default 0.15 0.24 0.42; 0.15 with --quick)")
+    s.add_argument("--ca", type=parse_capillary, default=None,
+                   help="capillary number (default 100)")
+    s.add_argument("--n", type=_int_at_least(2, "--n"), default=None,
+                   help="lambda values per curve, from 0 past both reduced TT borders "
+                        "(default 12; 4 with --quick)")
+    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=None,
+                   help="SH degree p (default 12; 6 with --quick)")
+    s.add_argument("--quick", action="store_true",
+                   help="one excess area, four lambda, p = 6: a smoke run")
+    s.set_defaults(func=cmd_full_fig3)

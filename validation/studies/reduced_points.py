@@ -111,28 +111,29 @@ def reduced_tt_angle(delta, lam, ca, area_f4=False) -> dict:
             "lot": None if math.isnan(lot) else float(lot)}
 
 
-def reduced_branch_scan(delta, kappa_bar, lams) -> dict:
+def reduced_branch_scan(delta, kappa_bar, lams, area_f4=False) -> dict:
     """The reduced model's counterpart of :func:`full_branch_scan`: its TT fixed point followed
     over ``lams`` (each λ from the state of the one below) and the leading eigenvalue of its
     spectrum, as ``rows`` with ``lam``, ``inclination``, ``z0``, ``eigenvalues`` ([re, im] of
     the two of largest real part) and ``re_over_kappa_bar``; a λ without a fixed point ends
-    the scan."""
+    the scan. ``area_f4``: the f4 part of the excess area in the constraint."""
     from reduced.coefficients import CoefficientSet
     from reduced.dynamics import tt_angle
-    from reduced.model import ReducedModel
+    from reduced.model import ReducedModel, model_options
     from reduced.stability import tt_spectrum, tt_state
 
     delta, kb = float(delta), float(kappa_bar)
+    opts = model_options(area_f4=area_f4)
     rows, guess = [], None
     for lam in (float(x) for x in lams):
-        fp = tt_state(delta, lam, kb, guess=guess)
+        fp = tt_state(delta, lam, kb, guess=guess, omega_in_f4=opts)
         if not fp.converged:
             break
         guess = fp.c
-        ev = tt_spectrum(ReducedModel(delta, coeffs=CoefficientSet.paper(lam), kappa_bar=kb),
-                         fp.c)[0]
+        ev = tt_spectrum(ReducedModel(delta, coeffs=CoefficientSet.paper(lam), kappa_bar=kb,
+                                      area_f4=bool(area_f4)), fp.c)[0]
         rows.append({"lam": lam, "inclination": float(tt_angle(fp.c)), "z0": float(fp.z0),
                      "eigenvalues": [[float(z.real), float(z.imag)] for z in ev[:2]],
                      "re_over_kappa_bar": float(ev[0].real) / kb})
-    return {"delta": delta, "kappa_bar": kb, "rows": rows}
+    return {"delta": delta, "kappa_bar": kb, "area_f4": bool(area_f4), "rows": rows}
 
