@@ -204,6 +204,25 @@ def test_full_critical_rotation_keys(tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_full_fig3_keys(tmp_path, capsys):
+    """full-fig3 on one excess area, three λ at p = 4: per λ the full and both reduced
+    inclinations and LOT; where both exist, full and reduced agree within the reduced
+    model's order ε³ (the angle's error, docs/FINDINGS.md §3.4)."""
+    r = _run_json(["full-fig3", "--deltas", "0.15", "--n", "3", "--degree", "4", "--serial",
+                   "--out", str(tmp_path)], capsys)
+    [cur] = r["curves"]
+    assert cur["delta"] == 0.15 and cur["ca"] == 100.0 and cur["degree"] == 4
+    assert len(cur["points"]) == 3
+    eps3 = 0.15 ** 1.5
+    for pt in cur["points"]:
+        assert {"lam", "Lambda", "full", "full_f2", "tail", "resolved", "stable",
+                "reduced_paper", "reduced_area_f4", "lot"} <= set(pt)
+    first = cur["points"][0]
+    assert first["lam"] == 0.0 and abs(first["full"] - first["reduced_paper"]) < eps3
+    assert any(f == "full_fig3.png" for f in os.listdir(tmp_path))
+
+
+@pytest.mark.slow
 def test_full_phase_diagram_keys(tmp_path, capsys):
     """full-phase-diagram's keys on a run too short to classify (p = 6, 8 strain units): the
     VB/TB point is not located and says why; the reduced borders (both constraints) are."""
@@ -333,6 +352,7 @@ ERROR_PATHS = [
     (["full-phase-diagram", "--delta", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
     (["full-critical-rotation", "--delta", "3.5", "--ca", "1", "--degree", "4"], None, 2,
      "MAX_EXCESS_AREA"),
+    (["full-fig3", "--deltas", "0.15", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
     (["tt-angle", "--delta", "3", "--lam", "2", "--ca", "10"],
      ("bim", "tank_treading", _planted_no_steady_state), 4,
      "no steady TT state at Delta = 3, lambda = 2, Ca = 10, p = 8"),

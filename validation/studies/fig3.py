@@ -83,19 +83,23 @@ def _curve(delta, ca, lams, scan, reduced_scans) -> dict:
                        resolved=f["tail"] <= TAIL_TOL, stable=lead[0] < 0.0,
                        leading_eigenvalue=lead)
         rows.append(row)
-    ok = [r for r in rows if r["full"] is not None and r["resolved"] and r["stable"]
-          and r["reduced_paper"] is not None]
-    gap = max((abs(r["full"] - r["reduced_paper"]) for r in ok), default=None)
-    gap_f4 = max((abs(r["full"] - r["reduced_area_f4"]) for r in ok
-                  if r["reduced_area_f4"] is not None), default=None)
+    def gap(rs, name):
+        rs = [r for r in rs if r[f"reduced_{name}"] is not None]
+        return max((abs(r["full"] - r[f"reduced_{name}"]) for r in rs), default=None)
+
+    stable = [r for r in rows if r["full"] is not None and r["stable"]]
+    ok = [r for r in stable if r["resolved"] and r["reduced_paper"] is not None]
     return {"delta": float(delta), "ca": float(ca), "degree": int(scan["degree"]),
             "lambda_c_reduced": {"paper": _reduced_border(delta, ca, False),
                                  "area_f4": _reduced_border(delta, ca, True)},
             "points": rows, "ended": scan.get("ended"),
             "n_resolved": sum(bool(r["resolved"]) for r in rows),
             "n_stable": sum(bool(r["stable"]) for r in rows),
-            "max_gap_paper": gap, "max_gap_area_f4": gap_f4,
-            "n_compared": len(ok), "task_seconds": scan.get("seconds")}
+            "max_gap_paper": gap(ok, "paper"), "max_gap_area_f4": gap(ok, "area_f4"),
+            "n_compared": len(ok),
+            "max_gap_paper_flagged": gap(stable, "paper"),
+            "max_gap_area_f4_flagged": gap(stable, "area_f4"), "n_stable_compared": len(stable),
+            "task_seconds": scan.get("seconds")}
 
 
 def fig3_study(sweeper=None, settings=None) -> dict:
@@ -110,8 +114,9 @@ def fig3_study(sweeper=None, settings=None) -> dict:
         axis, radians), ``full_f2`` (the f2 part's), ``tail``, ``resolved``, ``stable``
         (in-plane), ``leading_eigenvalue``, ``reduced_paper``, ``reduced_area_f4`` and their
         ``_stable``, ``lot``), ``max_gap_paper`` / ``max_gap_area_f4`` (largest |full −
-        reduced| over the resolved stable points, radians), ``n_compared``; ``settings``,
-        ``seconds``.
+        reduced| over the resolved stable points, radians), ``n_compared``, and the same over
+        every stable point, unresolved ones included (``max_gap_paper_flagged``,
+        ``max_gap_area_f4_flagged``, ``n_stable_compared``); ``settings``, ``seconds``.
     """
     from validation.studies.full_points import full_branch_scan
     from validation.studies.reduced_points import reduced_branch_scan
@@ -174,6 +179,12 @@ def fig3_markdown(result) -> str:
                           f"constraint), {f4} (f4 area)."]
         else:
             lines += ["", "No resolved stable point to compare at this degree."]
+        if cur["n_stable_compared"] > cur["n_compared"]:
+            f4 = ("—" if cur["max_gap_area_f4_flagged"] is None
+                  else f"{math.degrees(cur['max_gap_area_f4_flagged']):.2f}°")
+            lines += [f"Over all {cur['n_stable_compared']} stable points, unresolved ones "
+                      f"included: {math.degrees(cur['max_gap_paper_flagged']):.2f}° (paper's "
+                      f"constraint), {f4} (f4 area)."]
         if cur.get("ended"):
             lines += [f"The full branch ended: {cur['ended']}."]
     return "\n".join(lines) + "\n"
