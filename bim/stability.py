@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._branch import jump_ratio, refusal
 from ._checks import check_choice, check_integer, check_nonnegative, check_positive
 from .errors import NoSteadyState
 from .flows import planar_flow
@@ -30,7 +31,7 @@ from .steady import BRANCH_JUMP, direct_lambda, tank_treading
 __all__ = ["Critical", "critical_lambda", "CriticalRotation", "critical_rotation",
            "lot_omega_ratio", "critical_lambda_limit", "KAPPA_BAR_CA0", "KAPPA_BAR_CAINF",
            "HOPF_IMAG_TOL", "LAMBDA_RTOL", "OMEGA_RTOL", "OMEGA_START", "MIN_LOG_STEP",
-           "FINE_BRACKET"]
+           "FINE_BRACKET", "FINE_WIDEN", "FOLLOW_RATIO", "CHECK_MARGIN"]
 
 #: |Im σ| relative to |σ| above which the critical eigenvalue counts as a complex pair
 HOPF_IMAG_TOL = 1e-6
@@ -49,8 +50,25 @@ OMEGA_START = 0.25
 #: 25.46 at three κ̄, where the branch followed in steps down to 1e-3 has Re σ < 0 until 36.5)
 MIN_LOG_STEP = 1e-3
 #: relative half-width of the bracket placed around the coarse degree's crossing at the
-#: final degree
-FINE_BRACKET = 0.01
+#: final degree, widened by FINE_WIDEN on a side that does not bracket. The coarse degree's
+#: crossing is typically 3e-4 off (Δ = 0.05, κ = 1: 22.5477 at p = 6, 22.5550 at p = 12),
+#: and a wide bracket costs regula-falsi steps (1%: four evaluations at p = 12, where 0.2%
+#: takes three); at Δ = 0.2, κ̄ ≥ 50 it is 10% off (a fold), reached in four widenings
+FINE_BRACKET = 0.002
+FINE_WIDEN = 4.0
+#: at the final degree a class is not rechecked when its leading Re σ at the coarse degree's
+#: last stable state is below −CHECK_MARGIN: between p = 6 and 10 the leading eigenvalue of
+#: each class moves by at most 1.1e-3 (measured at Δ = 0.05, κ = 1, λ = 22.3 and Δ = 0.43,
+#: κ = 0.1 and 0.01, λ = 9 and 8.2), 45 times less
+CHECK_MARGIN = 0.05
+#: a corrector refused for landing off the predictor is accepted at the halved step when its
+#: distance from the last state shrank at least to this fraction (it follows the step, as a
+#: state on the branch does; one on another branch stays at that branch's distance) and its
+#: jump ratio did not grow. The secant through the last two states misses the tangent by a
+#: fixed fraction of its own span, however short the new step: at Δ = 0.05, κ = 1, p = 6 the
+#: ratio stayed at 0.95–1.17 while the step was halved from 0.168 to 6.6e-4 in log λ, 27 of
+#: the 48 evaluations of the march
+FOLLOW_RATIO = 0.6
 
 
 @dataclass
@@ -66,6 +84,9 @@ class Critical:
     error_estimate : half the final bracket (or the last secant step) in λ
     history : list of (λ, g, degree) evaluated; state : the TT state nearest below λ_c
     timings : seconds per phase
+    check : how the classes left out at the final degree were checked (None when the
+        coarse degree is the final one): the final degree monitors the coarse crossing's
+        classes, then every class at the last stable state
     """
 
     lambda_c: float
@@ -77,6 +98,7 @@ class Critical:
     history: list
     state: object = None
     timings: dict = field(default_factory=dict)
+    check: str | None = None
 
 
 def _g(sig):
@@ -101,6 +123,7 @@ class CriticalRotation:
     error_estimate : half the final bracket (or the last secant step) in ω0/s0
     history : list of (ω0/s0, g, degree) evaluated; state : the TT state nearest below
     timings : seconds per phase
+    check : as :attr:`Critical.check`
     excess_area, kappa, lam : the problem (s0 = 1, κ = 1/Ca with Ca built on s0)
     lambda_tilde : the paper's Λ̃ = 4ω0/(√(30π) s0)·(1 + 23λ/32)·√Δ at ``omega_ratio``
         (1 at the leading-order border, :func:`lot_omega_ratio`)
@@ -115,6 +138,7 @@ class CriticalRotation:
     history: list
     state: object = None
     timings: dict = field(default_factory=dict)
+    check: str | None = None
     excess_area: float = math.nan
     kappa: float = math.nan
     lam: float = math.nan
@@ -135,9 +159,9 @@ def lot_omega_ratio(excess_area, lam):
 
 
 def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, jac0=None):
-    """(g, kind, σ, block, state, TT-block Jacobian) at λ, or None when no TT state is
-    found. With ``jac0`` (a Jacobian at a nearby state of degree p) the Newton solve is a
-    single level at p started from it."""
+    """(g, kind, σ, block, state, TT-block Jacobian, {class: leading Re σ}) at λ, or None
+    when no TT state is found. With ``jac0`` (a Jacobian at a nearby state of degree p) the
+    Newton solve is a single level at p started from it."""
     try:
         tt = tank_treading(excess_area, lam, kappa, p, flow=flow, guess=guess,
                            coarse_degree=p if jac0 is not None else coarse_degree,
@@ -148,7 +172,9 @@ def _evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree, j
     sig = sp.leading
     g, kind = _g(sig)
     J = sp.jacobians[0][1] if 0 in sp.jacobians else None
-    return g, kind, sig, sp.leading_block, tt, J
+    lead = {int(b): float(np.max(sp.eigenvalues.real[sp.blocks == b]))
+            for b in np.unique(sp.blocks)}
+    return g, kind, sig, sp.leading_block, tt, J, lead
 
 
 @dataclass
@@ -166,11 +192,20 @@ class _Path:
     classes: object
     coarse_degree: int
 
-    def at(self, x, p, guess=None, jac0=None):
-        """:func:`_evaluate` at x (looked up when called, so that tests can replace it)."""
+    def at(self, x, p, guess=None, jac0=None, classes=None):
+        """:func:`_evaluate` at x (looked up when called, so that tests can replace it);
+        ``classes`` narrows the classes monitored (default: the path's)."""
         lam, flow = self.problem(x)
-        return _evaluate(self.excess_area, lam, self.kappa, p, flow, guess, self.classes,
-                         self.coarse_degree, jac0)
+        return _evaluate(self.excess_area, lam, self.kappa, p, flow, guess,
+                         self.classes if classes is None else classes, self.coarse_degree,
+                         jac0)
+
+    def crossing_classes(self, r):
+        """The classes the final degree monitors after the coarse degree's evaluation ``r``
+        below the crossing: its leading block, and class 0 (whose Jacobian starts each
+        Newton solve), of those the path monitors."""
+        want = {0, int(r[3])}
+        return sorted(want if self.classes is None else want & set(self.classes))
 
 
 def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growth=1.4,
@@ -204,7 +239,8 @@ def critical_lambda(excess_area, kappa, degree, flow=None, lam_start=None, growt
     r = _critical(path, degree, x0, growth, lam_max, rtol, maxiter, progress)
     return Critical(lambda_c=r["x_c"], kind=r["kind"], eigenvalue=r["eigenvalue"],
                     block=r["block"], bracket=r["bracket"], error_estimate=r["error"],
-                    history=r["history"], state=r["state"], timings=r["timings"])
+                    history=r["history"], state=r["state"], timings=r["timings"],
+                    check=r["verified"])
 
 
 def critical_rotation(excess_area, kappa, degree, lam=1.0, omega_start=None, growth=1.4,
@@ -266,6 +302,7 @@ def critical_rotation(excess_area, kappa, degree, lam=1.0, omega_start=None, gro
     return CriticalRotation(omega_ratio=r["x_c"], kind=r["kind"], eigenvalue=r["eigenvalue"],
                             block=r["block"], bracket=r["bracket"], error_estimate=r["error"],
                             history=r["history"], state=r["state"], timings=r["timings"],
+                            check=r["verified"],
                             excess_area=excess_area, kappa=kappa, lam=lam)
 
 
@@ -279,18 +316,61 @@ def _critical(path, degree, x0, growth, x_max, rtol, maxiter, progress):
     lo, hi, states = _march(path, pc, x0, growth, x_max, hist, say)
     t_bracket = time.perf_counter() - t0
     levels = [pc] if degree == pc else [pc, degree]
-    result = None
+    result, verified = None, None
     for q in levels:
-        result = _locate(path, q, lo, hi, states, rtol, maxiter, hist, say)
+        if q == pc:
+            result = _locate(path, q, lo, hi, states, rtol, maxiter, hist, say)
+        else:
+            result, verified = _locate_fine(path, q, lo, hi, states, rtol, maxiter, hist, say)
         lo, hi, states = result["lo"], result["hi"], result["states"]
     return dict(x_c=result["x_c"], kind=result["kind"], eigenvalue=lo[1][2], block=lo[1][3],
                 bracket=(lo[0], hi[0]), error=result["error"], history=hist, state=lo[1][4],
-                timings=dict(bracket=t_bracket, total=time.perf_counter() - t0))
+                timings=dict(bracket=t_bracket, total=time.perf_counter() - t0),
+                verified=verified)
+
+
+def _locate_fine(path, q, lo, hi, states, rtol, maxiter, hist, say):
+    """:func:`_locate` at the final degree q monitoring only the classes of the coarse
+    crossing (:meth:`_Path.crossing_classes`; each spectrum then costs the solves of those
+    blocks only), then the spectrum of every monitored class at the last stable state: if a
+    class left out is unstable there, it crosses first at this degree and the location is
+    redone with all of them. Returns the result and the classes the check covered."""
+    narrow = path.crossing_classes(lo[1])
+    result = _locate(path, q, lo, hi, states, rtol, maxiter, hist, say, classes=narrow)
+    # the check: the classes left out, at x_c (1 − rtol), within the location's accuracy below
+    # the crossing (the bracket's lower end may lie well below it); those whose leading Re σ
+    # at the coarse degree's last stable state is below −CHECK_MARGIN are not rechecked
+    lead = lo[1][6] if len(lo[1]) > 6 else None
+    rest = [b for b in (range(4) if path.classes is None else path.classes) if b not in narrow]
+    far = [b for b in rest if lead is not None and lead.get(b, 0.0) < -CHECK_MARGIN]
+    check = [b for b in rest if b not in far]
+    skipped = f"; classes {far} not rechecked (Re σ < -{CHECK_MARGIN:g})" if far else ""
+    if not check:
+        return result, f"classes {narrow} located{skipped}"
+    (x_lo, r_lo), x_hi = result["lo"], result["hi"][0]
+    x = max(x_lo, min(result["x_c"] * (1.0 - rtol), x_hi))
+    full = path.at(x, q, _interpolate(result["states"], x), r_lo[5], check)
+    hist.append((x, None if full is None else full[0], q))
+    if full is not None and full[0] < 0:
+        return result, (f"classes {narrow} located; classes {check} stable at {path.name} = "
+                        f"{x:.6g}{skipped}")
+    which = "no state" if full is None else f"class {full[3]} unstable"
+    say(f"locate p={q}: {which} at {path.name} = {x:.6g} below the crossing of classes "
+        f"{narrow}: located again with every class")
+    return (_locate(path, q, lo, hi, states, rtol, maxiter, hist, say),
+            f"{which} below the crossing of classes {narrow}: located with every class")
 
 
 def _march(path, pc, x, growth, x_max, hist, say):
     """Bracket the crossing on degree pc by continuation from x: (lo, hi, states), lo the
-    last stable point and hi the first unstable or state-less one, each (x, evaluation)."""
+    last stable point and hi the first unstable or state-less one, each (x, evaluation).
+
+    An unstable state is accepted as hi only within MIN_LOG_STEP of lo. The first one found
+    further up is kept (``above``) and the march aims at the linear root of g between lo and
+    it (:func:`_crossing_step`) instead of halving blindly: at Δ = 0.05, κ = 1, p = 6 the
+    halving took 20 of the march's 48 evaluations (each grown by 1.5 after a good predictor
+    and halved after the unstable landing). A remembered state is never the answer: the step
+    onto it is taken again from the lo it is within MIN_LOG_STEP of."""
     r = path.at(x, pc)
     if r is None or r[0] >= 0:
         raise ValueError(f"the TT state at {path.start} = {x} is not stable at degree {pc} "
@@ -300,7 +380,11 @@ def _march(path, pc, x, growth, x_max, hist, say):
     states = [(x, r[4].surface.coeffs)]
     hist.append((x, r[0], pc))
     step = np.log(growth)
+    refused = None  # (jump ratio, distance from the last state) of a corrector refused
+    above = None  # (x, g): the nearest unstable state found above lo, not yet accepted
     while hi is None:
+        if above is not None:
+            step = min(step, _crossing_step(lo, above))
         x_new = lo[0] * np.exp(step)
         if x_new > x_max:
             raise ValueError(f"no loss of stability below {path.name} = {x_max}")
@@ -310,24 +394,37 @@ def _march(path, pc, x, growth, x_max, hist, say):
             f"g={'none' if r is None else f'{r[0]:.3e}'}")
         # step control: the corrector must stay close to the predictor, else the step may
         # have jumped to another branch (docs/conventions.md §11: several steady states near
-        # the crossing)
+        # the crossing); after a refusal, a corrector that follows the halved step is taken
+        # (FOLLOW_RATIO) if the inclination guards of bim._branch pass
+        good_predictor = False
         if r is not None and len(states) >= 2:
             c = r[4].surface.coeffs
-            jump = np.linalg.norm(c - guess) / max(np.linalg.norm(c - states[-1][1]), 1e-300)
-            if jump > BRANCH_JUMP and step > MIN_LOG_STEP:
+            jump = jump_ratio(c, guess, states[-1][1])
+            dist = float(np.linalg.norm(c - states[-1][1]))
+            follows = (refused is not None and dist <= FOLLOW_RATIO * refused[1]
+                       and jump <= refused[0]
+                       and refusal(float(r[4].inclination), float(lo[1][4].inclination),
+                                   float(lo[1][4].inclination), None) is None)
+            if jump > BRANCH_JUMP and step > MIN_LOG_STEP and not follows:
+                refused = (jump, dist)
                 step *= 0.5
                 say(f"  predictor off by {jump:.2f} of the step: halving")
                 continue
-            if jump < 0.5 * BRANCH_JUMP:
-                step = min(step * 1.5, np.log(growth))
+            if follows and jump > BRANCH_JUMP:
+                say(f"  predictor off by {jump:.2f}, the corrector follows the step: taken")
+            refused = None
+            good_predictor = jump < 0.5 * BRANCH_JUMP
         if (r is None or r[0] >= 0) and step > MIN_LOG_STEP:
             # no state, or an unstable one: refine before calling it a fold or a crossing.
             # A long step across the inclination collapse at small κ lands, within the
             # corrector test, on an unstable mirror state (Δ = 0.01, κ̄ = 2e-3, p = 6: from
             # λ = 34.57 to 35.2 inclination −0.004 and Re σ = +7.7e-3, where the branch,
             # followed in short steps, has 0.0005 and is stable; the crossing is at 50.5)
+            if r is not None and (above is None or x_new < above[0]):
+                above = (x_new, r[0])
             step *= 0.5
-            say(f"  {'no state' if r is None else 'unstable'}: halving the step")
+            say(f"  {'no state' if r is None else 'unstable'}: "
+                f"{'halving the step' if above is None else 'towards the crossing'}")
             continue
         hist.append((x_new, None if r is None else r[0], pc))
         if r is None or r[0] >= 0:
@@ -335,7 +432,25 @@ def _march(path, pc, x, growth, x_max, hist, say):
         else:
             lo = (x_new, r)
             states.append((x_new, r[4].surface.coeffs))
+            if above is not None and above[0] <= x_new:
+                above = None  # stable where it was not: that landing was off the branch
+            if good_predictor and above is None:
+                step = min(step * 1.5, np.log(growth))
     return lo, hi, states
+
+
+def _crossing_step(lo, above):
+    """The log-step from lo towards the crossing below ``above`` = (x, g > 0): just short of
+    the linear root of g between them, and onto ``above``'s x itself once it lies within
+    MIN_LOG_STEP (an unstable state is accepted only at that distance)."""
+    x_lo, g_lo = lo[0], lo[1][0]
+    x_u, g_u = above
+    span = float(np.log(x_u / x_lo))
+    if span <= MIN_LOG_STEP:
+        return span
+    root = x_lo - g_lo * (x_u - x_lo) / (g_u - g_lo)
+    return float(min(max(np.log(root / x_lo) - 0.5 * MIN_LOG_STEP, 0.5 * MIN_LOG_STEP),
+                     span - 0.5 * MIN_LOG_STEP))
 
 
 def _interpolate(states, lam):
@@ -362,13 +477,14 @@ def _extrapolate(states, lam):
     return c2[:n] + (lam - l2) / (l2 - l1) * (c2[:n] - c1[:n])
 
 
-def _locate(path, q, lo, hi, states, rtol, maxiter, hist, say):
+def _locate(path, q, lo, hi, states, rtol, maxiter, hist, say, classes=None):
     """Safeguarded regula falsi (Illinois) on g at degree q inside the bracket [lo, hi];
-    beyond a fold (no state at hi) the secant through the two largest stable points."""
+    beyond a fold (no state at hi) the secant through the two largest stable points.
+    ``classes``: those monitored (default the path's)."""
     def at(x, guess=None):
         jac = lo[1][5] if lo[1][4].degree == q else None
         guess = _extrapolate(states, x) if guess is None else guess
-        r = path.at(x, q, guess, jac)
+        r = path.at(x, q, guess, jac, classes)
         hist.append((x, None if r is None else r[0], q))
         say(f"locate p={q}: {path.name}={x:.6g} g={'none' if r is None else f'{r[0]:.3e}'}")
         return r
@@ -376,23 +492,27 @@ def _locate(path, q, lo, hi, states, rtol, maxiter, hist, say):
     if lo[1][4].degree != q:  # from the coarse degree: a new bracket around its estimate
         est0 = _estimate(lo, hi, [(lo[0], lo[1][0])])
         coarse = list(states)
-        x_a = est0 * (1.0 - FINE_BRACKET)
+        rel = FINE_BRACKET
+        x_a = est0 * (1.0 - rel)
         r = at(x_a, _interpolate(coarse, x_a))
         while r is None or r[0] >= 0:
-            x_a *= 1.0 - FINE_BRACKET
-            if x_a < coarse[0][0]:
+            rel *= FINE_WIDEN
+            x_a = est0 * (1.0 - min(rel, 0.5))
+            if x_a < coarse[0][0] or rel > 0.5:
                 raise ValueError(f"no stable TT state below the coarse crossing {path.name} "
                                  f"≈ {est0:.6g} at degree {q}: lower {path.start} or raise "
                                  f"coarse_degree")
             r = at(x_a, _interpolate(coarse, x_a))
         lo = (x_a, r)
         states = [(x_a, r[4].surface.coeffs)]
-        x_b = est0 * (1.0 + FINE_BRACKET)
+        rel = FINE_BRACKET
+        x_b = est0 * (1.0 + rel)
         rb = at(x_b, _interpolate(coarse, x_b))
         while rb is not None and rb[0] < 0:
             lo = (x_b, rb)
             states.append((x_b, rb[4].surface.coeffs))
-            x_b *= 1.0 + FINE_BRACKET
+            rel *= FINE_WIDEN
+            x_b = est0 * (1.0 + rel)
             rb = at(x_b, _extrapolate(states, x_b))
         hi = (x_b, rb)
     pts = [(lo[0], lo[1][0])]  # stable points (x, g) at this degree

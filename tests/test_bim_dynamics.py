@@ -89,7 +89,8 @@ def test_critical_lambda_refines_before_accepting_an_unstable_state(monkeypatch)
         dist, c, g = min(cands)
         if dist > 0.5:
             return None
-        tt = SimpleNamespace(surface=SimpleNamespace(coeffs=np.array([c])), degree=p)
+        tt = SimpleNamespace(surface=SimpleNamespace(coeffs=np.array([c])), degree=p,
+                             inclination=c)
         sig = complex(g, 0.5)
         return g, "hopf", sig, 0 if g < 0 else 1, tt, None
 
@@ -97,6 +98,77 @@ def test_critical_lambda_refines_before_accepting_an_unstable_state(monkeypatch)
     cr = stab.critical_lambda(0.01, 0.02, 6, lam_start=30.0, rtol=1e-6)
     assert cr.kind == "hopf" and cr.block == 0
     assert abs(cr.lambda_c - lam_cross) < 2e-6 * lam_cross  # twice the location's rtol
+
+
+def test_march_takes_a_corrector_that_follows_the_halved_step(monkeypatch):
+    """A branch curved on the scale of the march's steps (a circle in coefficient space,
+    c = (cos kλ, sin kλ)): the secant through the last two states misses the tangent by a
+    fixed fraction of its own span, so the jump ratio stays above BRANCH_JUMP however short
+    the step. Taking a corrector that follows the halved step (FOLLOW_RATIO) saves the
+    halvings down to MIN_LOG_STEP, and the crossing is the same."""
+    from types import SimpleNamespace
+
+    import bim.stability as stab
+
+    k, lam_cross = 0.5, 50.0
+
+    def run(follow_ratio):
+        calls = []
+
+        def fake_evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree,
+                          jac0=None):
+            calls.append(lam)
+            c = np.array([np.cos(k * lam), np.sin(k * lam)])
+            tt = SimpleNamespace(surface=SimpleNamespace(coeffs=c), degree=p,
+                                 inclination=0.3)
+            g = (lam - lam_cross) / lam_cross
+            return g, "hopf", complex(g, 0.5), 0, tt, None
+
+        monkeypatch.setattr(stab, "_evaluate", fake_evaluate)
+        monkeypatch.setattr(stab, "FOLLOW_RATIO", follow_ratio)
+        cr = stab.critical_lambda(0.01, 0.02, 6, lam_start=20.0, rtol=1e-6)
+        assert cr.kind == "hopf"
+        assert abs(cr.lambda_c - lam_cross) < 2e-6 * lam_cross  # twice the rtol
+        return len(calls)
+
+    ratio = stab.FOLLOW_RATIO
+    never, default = run(0.0), run(ratio)
+    # measured: 57 evaluations without following, 43 with it
+    assert default <= never - 10, (default, never)
+
+
+@pytest.mark.parametrize("c2_fine, want, block", [(51.0, 50.0, 0), (49.0, 49.0, 2)])
+def test_final_degree_monitors_the_coarse_crossing_then_checks_every_class(
+        monkeypatch, c2_fine, want, block):
+    """Four synthetic classes: class 0 crosses at λ = 50 at both degrees, class 2 at 52 on
+    the coarse degree and at ``c2_fine`` on the final one. The final degree follows only the
+    coarse crossing's classes, then checks the others just below its crossing (the fake gives
+    no per-class eigenvalues, so none is skipped by CHECK_MARGIN): where class 2 crosses first
+    at that degree (49), the location is redone with every class."""
+    from types import SimpleNamespace
+
+    import bim.stability as stab
+
+    seen = []
+
+    def fake_evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree,
+                      jac0=None):
+        cls = [0, 1, 2, 3] if classes is None else list(classes)
+        seen.append((p, tuple(cls)))
+        cross = {0: 50.0, 1: 80.0, 2: 52.0 if p == 6 else c2_fine, 3: 90.0}
+        g = {b: (lam - cross[b]) / 50.0 for b in cls}
+        b = max(g, key=g.get)
+        tt = SimpleNamespace(surface=SimpleNamespace(coeffs=np.array([lam, 0.0])), degree=p,
+                             inclination=0.3)
+        return g[b], "hopf", complex(g[b], 0.5), b, tt, None
+
+    monkeypatch.setattr(stab, "_evaluate", fake_evaluate)
+    cr = stab.critical_lambda(0.01, 0.02, 8, lam_start=20.0, rtol=1e-6, coarse_degree=6)
+    assert abs(cr.lambda_c - want) < 2e-6 * want and cr.block == block
+    fine = [cls for p, cls in seen if p == 8]
+    assert fine[0] == (0,) and (1, 2, 3) in fine  # narrowed, then the others checked
+    assert ((0, 1, 2, 3) in fine) == (block == 2)  # located again with every class
+    assert ("stable at" in cr.check) == (block == 0), cr.check
 
 
 def test_final_degree_bracket_guesses_interpolate_the_coarse_branch():
@@ -113,3 +185,34 @@ def test_final_degree_bracket_guesses_interpolate_the_coarse_branch():
     # beyond the ends: the two nearest states
     np.testing.assert_allclose(_interpolate(states, 4.0)[0], 4.0, rtol=1e-15)
     np.testing.assert_array_equal(_interpolate(states[:1], 7.0), states[0][1])
+
+
+def test_final_degree_skips_classes_far_from_the_crossing(monkeypatch):
+    """Classes whose leading Re σ at the coarse degree is below −CHECK_MARGIN are not
+    rechecked at the final degree (their eigenvalues move by ~1e-3 between degrees); one
+    near it is."""
+    from types import SimpleNamespace
+
+    import bim.stability as stab
+
+    seen = []
+    near = -0.5 * stab.CHECK_MARGIN
+
+    def fake_evaluate(excess_area, lam, kappa, p, flow, guess, classes, coarse_degree,
+                      jac0=None):
+        cls = [0, 1, 2, 3] if classes is None else list(classes)
+        seen.append((p, tuple(cls)))
+        lead = {0: (lam - 50.0) / 50.0, 1: near, 2: -0.3, 3: -0.4}
+        lead = {b: lead[b] for b in cls}
+        b = max(lead, key=lead.get)
+        g = lead[b]
+        tt = SimpleNamespace(surface=SimpleNamespace(coeffs=np.array([lam, 0.0])), degree=p,
+                             inclination=0.3)
+        return g, "hopf", complex(g, 0.5), b, tt, None, lead
+
+    monkeypatch.setattr(stab, "_evaluate", fake_evaluate)
+    cr = stab.critical_lambda(0.01, 0.02, 8, lam_start=20.0, rtol=1e-6, coarse_degree=6)
+    assert abs(cr.lambda_c - 50.0) < 2e-6 * 50.0
+    fine = {cls for p, cls in seen if p == 8}
+    assert fine == {(0,), (1,)}, fine  # class 1 rechecked, 2 and 3 not
+    assert "[2, 3] not rechecked" in cr.check, cr.check
