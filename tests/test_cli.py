@@ -223,6 +223,22 @@ def test_full_fig3_keys(tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_full_diagrams_keys(tmp_path, capsys):
+    """full-diagrams at one (Δ, S) at p = 4: the shear and the rotation border, full and
+    reduced (both constraints), as Λ and Λ̃; the full and reduced borders agree within the
+    reduced model's order, O(ε) relative (measured at p = 6: 1% to 7%, docs/diagrams.md)."""
+    r = _run_json(["full-diagrams", "--deltas", "0.15", "--s-values", "15", "--degree", "4",
+                   "--serial", "--out", str(tmp_path)], capsys)
+    [sh], [ro] = r["shear"], r["rotation"]
+    assert sh["S"] == 15.0 and ro["S_tilde"] == pytest.approx(30.0, rel=1e-12)
+    for row, key in ((sh, "Lambda"), (ro, "Lambda_tilde")):
+        assert set(row["reduced"]) == {"paper", "area_f4"}
+        full, red = row["full"][key], row["reduced"]["paper"][key]
+        assert full is not None and full == pytest.approx(red, rel=math.sqrt(0.15)), row
+    assert "verdicts" in r and any(f.endswith(".png") for f in os.listdir(tmp_path))
+
+
+@pytest.mark.slow
 def test_full_phase_diagram_keys(tmp_path, capsys):
     """full-phase-diagram's keys on a run too short to classify (p = 6, 8 strain units): the
     VB/TB point is not located and says why; the reduced borders (both constraints) are."""
@@ -353,6 +369,7 @@ ERROR_PATHS = [
     (["full-critical-rotation", "--delta", "3.5", "--ca", "1", "--degree", "4"], None, 2,
      "MAX_EXCESS_AREA"),
     (["full-fig3", "--deltas", "0.15", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
+    (["full-diagrams", "--deltas", "0.15", "3.5", "--degree", "4"], None, 2, "MAX_EXCESS_AREA"),
     (["tt-angle", "--delta", "3", "--lam", "2", "--ca", "10"],
      ("bim", "tank_treading", _planted_no_steady_state), 4,
      "no steady TT state at Delta = 3, lambda = 2, Ca = 10, p = 8"),

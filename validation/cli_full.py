@@ -1,6 +1,6 @@
 """The full-equation subcommands of the command line (:mod:`validation.cli` registers them):
 ``full-lambda-c``, ``full-tables``, ``tt-angle``, ``full-motion``, ``full-phase-diagram``,
-``full-critical-rotation``, ``full-fig3``.
+``full-critical-rotation``, ``full-fig3``, ``full-diagrams``.
 
 Each runs the full equations and, beside them, the reduced model (``--area-f4``: with the f4
 part of the excess area in its constraint); the keys of their ``--json`` objects are those of
@@ -35,10 +35,10 @@ __all__ = ["FULL_COMMANDS", "FULL_SWEEP_COMMANDS", "add_full_parsers"]
 
 #: the subcommands of this module
 FULL_COMMANDS = ("full-lambda-c", "full-tables", "tt-angle", "full-motion",
-                 "full-phase-diagram", "full-critical-rotation", "full-fig3")
+                 "full-phase-diagram", "full-critical-rotation", "full-fig3", "full-diagrams")
 #: those that run through validation.engine.sweep (and take its options)
 FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phase-diagram",
-                       "full-critical-rotation", "full-fig3")
+                       "full-critical-rotation", "full-fig3", "full-diagrams")
 
 
 def cmd_full_lambda_c(args):
@@ -305,6 +305,40 @@ def cmd_full_fig3(args):
     return 0
 
 
+def cmd_full_diagrams(args):
+    from validation.studies.diagrams import (
+        DIAGRAM_STUDY,
+        QUICK_DIAGRAMS,
+        diagrams_markdown,
+        diagrams_study,
+        plot_diagrams,
+    )
+
+    t0 = time.perf_counter()
+    st = dict(QUICK_DIAGRAMS if args.quick else DIAGRAM_STUDY)
+    for key in ("deltas", "s_values", "degree", "check_degree"):
+        v = getattr(args, key)
+        if v is not None:
+            st[key] = tuple(v) if key in ("deltas", "s_values") else v
+    if args.degree is not None and args.check_degree is None:
+        st["check_degree"] = min(st["check_degree"], st["degree"])
+    try:
+        with _sweeper(args) as sw:
+            result = diagrams_study(sweeper=sw, settings=st)
+    except ValueError as exc:
+        raise _full_error(exc) from exc
+    result["seconds"] = time.perf_counter() - t0
+    result["sweep"] = _sweep_info(sw)
+    md = diagrams_markdown(result)
+    out = _out_dir(args)
+    if out:
+        _write_table(out, "full_diagrams", md, result)
+        plot_diagrams(os.path.join(out, "full_diagrams.png"), result)
+        _log(f"wrote {out}/full_diagrams.(md, json, png)")
+    _emit(result, args.json, md)
+    return 0
+
+
 def add_full_parsers(sub, common):
     """Register the subcommands of this module on ``sub`` (argparse subparsers)."""
     s = sub.add_parser("full-lambda-c", parents=[common],
@@ -393,3 +427,18 @@ def add_full_parsers(sub, common):
     s.add_argument("--quick", action="store_true",
                    help="one excess area, four lambda, p = 6: a smoke run")
     s.set_defaults(func=cmd_full_fig3)
+
+    s = sub.add_parser("full-diagrams", parents=[common],
+                       help="the TT borders in (S, Lambda) and (S~, Lambda~) across Delta")
+    s.add_argument("--deltas", type=_positive_float, nargs="+", default=None,
+                   help="excess areas (default 0.15 0.24 0.43; 0.15 with --quick)")
+    s.add_argument("--s-values", type=_positive_float, nargs="+", default=None,
+                   help="S = 7 pi/(3 sqrt 3) Ca/Delta of the shear diagram; the planar one "
+                        "uses the same Ca, S~ = 2S (default 15 35 80 180 400 900)")
+    s.add_argument("--degree", type=_int_at_least(4, "--degree"), default=None,
+                   help="SH degree p (default 8; 6 with --quick)")
+    s.add_argument("--check-degree", type=_int_at_least(4, "--check-degree"), default=None,
+                   help="the degree of the degree error (default 6; equal to --degree: none)")
+    s.add_argument("--quick", action="store_true",
+                   help="one excess area, two S, p = 6 without a degree error: a smoke run")
+    s.set_defaults(func=cmd_full_diagrams)
