@@ -19,6 +19,7 @@ from reduced import tables as rt
 from validation.engine.store import ResultStore, StoreError, clear_code_version_cache
 from validation.engine.sweep import (
     START_ATTEMPTS,
+    THREAD_VARIABLES,
     WORKER_ENV,
     SchedulerUnreachableError,
     Sweeper,
@@ -435,3 +436,39 @@ def test_documented_task_errors_are_one_line_bugs_keep_their_traceback(tmp_path,
         assert "task FAILED: probe_task(x=1.0, fail=True)" in err
         assert "cause: ValueError" in err
         assert ("Traceback" in err) is shows_traceback
+
+
+_MAIN_IMPORTING_NUMBA = '''
+import numba  # noqa: F401 - a spawned worker imports this module before its environment is set
+from validation.engine.sweep import Sweeper
+import fresh_compile
+
+if __name__ == "__main__":
+    with Sweeper(workers=1, store=None, progress=False) as sw:
+        print(sw.map(fresh_compile.task, [{"x": 2}]))
+'''
+_FRESH_COMPILE = '''
+def task(x):
+    import numba
+
+    @numba.njit(cache=False)
+    def f(y):
+        return y + 1
+
+    return int(f(x))
+'''
+
+
+def test_worker_compiles_when_the_main_module_imported_numba(tmp_path):
+    """A script that imports numba at the top (every project script does, through bim): the
+    spawned worker imports it before the nanny sets WORKER_ENV, so numba holds the machine's
+    thread count while NUMBA_NUM_THREADS says 1, and the first compilation in the worker
+    failed. Needs a machine with more than one core to fail without the fix (this one has 2)."""
+    (tmp_path / "main.py").write_text(_MAIN_IMPORTING_NUMBA)
+    (tmp_path / "fresh_compile.py").write_text(_FRESH_COMPILE)
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), str(ROOT)])
+    out = subprocess.run([sys.executable, "main.py"], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip().splitlines()[-1] == "[3]", out.stdout

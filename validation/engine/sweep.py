@@ -199,7 +199,17 @@ def _pin_threads():
         pass
     try:
         import numba
+        from numba.core import config
 
+        # numba reads NUMBA_NUM_THREADS once, at its first import, and refuses to compile if
+        # the variable later disagrees. A worker started by the spawn method imports the
+        # parent's main module (a script importing the project imports numba) before the
+        # nanny sets WORKER_ENV, so numba holds the machine's count while the variable says
+        # 1, and the first compilation failed ("Cannot set NUMBA_NUM_THREADS to a different
+        # value once the threads have been launched"; a fresh clone, whose kernels are not
+        # cached yet). Keep the variable at numba's own value; the threads used are pinned
+        # by set_num_threads
+        os.environ["NUMBA_NUM_THREADS"] = str(config.NUMBA_NUM_THREADS)
         numba.set_num_threads(1)
     except (ImportError, ValueError):  # pragma: no cover
         pass
