@@ -29,7 +29,7 @@ def test_bisection_widens_and_reports_a_closed_band():
     lam, (lo, hi), _, _ = _bisect(_kinds(17.2), 9.0, 3.0, 0.05, 4)  # 9 -> 12 -> 18 (widened)
     assert lam == pytest.approx(17.2, abs=0.05)
     lam, _, evals, why = _bisect(_kinds(5.0), 9.0, 3.0, 0.05, 4)  # TB at the start
-    assert lam is None and "no VB band" in why and len(evals) == 1
+    assert lam is None and "a VB band, if any, ends below it" in why and len(evals) == 1
     lam, _, _, why = _bisect(lambda lm: "undetermined", 9.0, 3.0, 0.05, 4)
     assert lam is None and "undetermined" in why
 

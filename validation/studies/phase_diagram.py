@@ -4,8 +4,9 @@ beside the reduced model's with both constraints (the paper's and ``area_f4``).
 One task per Ca (:func:`vbtb_border_point`): the TT border λ_c (:func:`bim.critical_lambda` at
 ``degree``, and at ``check_degree`` for its degree error), then the VB/TB border by bisection
 on the kind of :func:`bim.motion`. The bracket starts at ``lam_lo`` (default above the TT
-border, ``λ_c (1 + LO_MARGIN)``, 10% above it): TB there means the TT state gives way to
-tumbling directly and the VB band is closed at this Ca; VB there opens a bracket ``[lam_lo,
+border, ``λ_c (1 + LO_MARGIN)``, 10% above it): TB there means that a VB band at this Ca, if
+there is one, ends below ``lam_lo`` (it is not probed closer to the TT border, where transients
+outlast ``t_max``); VB there opens a bracket ``[lam_lo,
 lam_lo + lam_span]``, widened upwards while its top is VB, then halved until narrower than
 ``2·lam_tol``. The border is the bracket's middle, its error estimate the half-width; the
 bracket ends are classified again at ``check_degree`` and the point is flagged
@@ -63,8 +64,8 @@ def _bisect(classify, lam_lo, lam_span, lam_tol, max_widen):
     lo = float(lam_lo)
     k_lo = kind(lo)
     if k_lo == "TB":
-        return None, (lo, lo), evals, (f"no VB band: TB already at lambda = {lo:g}, the start "
-                                       f"of the bracket")
+        return None, (lo, lo), evals, (f"TB already at lambda = {lo:g}, the start of the "
+                                       f"bracket: a VB band, if any, ends below it")
     if k_lo != "VB":
         return None, (lo, lo), evals, f"{k_lo} at lambda = {lo:g}, the start of the bracket"
     hi = lo + float(lam_span)
