@@ -316,8 +316,20 @@ def plot_phase_diagram_full(path, result):
             x, y = zip(*pts, strict=True)
             ax.plot(x, y, **kw)
 
-    curve(result["tt_border"], color="C0", marker="o", label="full: TT border")
+    tt = [r for r in result["tt_border"] if r.get("lambda") is not None]
+    if tt:
+        ax.errorbar([r["ca"] for r in tt], [r["lambda"] for r in tt],
+                    yerr=[r.get("error_estimate") or 0.0 for r in tt], color="C0", marker="o",
+                    capsize=2, label="full: TT border (error: location + degree)")
     curve(result["vb_tb_border"], color="C3", marker="s", label="full: VB/TB border")
+    # a motion at the bracket's start already tumbling: any VB band ends below that λ
+    ends = [(p["ca"], p["lam_lo"]) for p in result.get("vb_tb_points", [])
+            if p.get("lambda") is None and p.get("lam_lo") is not None
+            and [e["kind"] for e in p.get("evaluations", [])][:1] == ["TB"]]
+    if ends:
+        x, y = zip(*ends, strict=True)
+        ax.plot(x, y, "v", color="C3", mfc="none", ms=8,
+                label="full: TB there (a VB band ends below)")
     for name, ls in (("paper", "--"), ("area_f4", ":")):
         red = result["reduced_constraints"].get(name, {})
         lab = "paper's constraint" if name == "paper" else "f4 area in the constraint"
