@@ -17,6 +17,7 @@ import bim
 from bim.motion import (
     CONTRACTION_MAX,
     MOTION_TOL,
+    SPIN_ANGLE,
     decays_to_zero,
     default_start,
     inplane_direction,
@@ -123,9 +124,9 @@ def test_tt_state_is_classified_tt():
     assert m.out_of_plane_growth == pytest.approx(ref.spectrum().by_block(1)[0].real, rel=1e-6)
 
 
-def _spheroid(delta, p, angle=math.pi / 4):
-    """A prolate spheroid of volume 4π/3 and area 4π + Δ, long axis in the shear plane at
-    ``angle``, and its aspect ratio r."""
+def _spheroid(delta, p, angle=math.pi / 4, elevation=0.0):
+    """A prolate spheroid of volume 4π/3 and area 4π + Δ, long axis at ``angle`` in the shear
+    plane, raised by ``elevation`` out of it, and its aspect ratio r."""
     def area(r):
         a, b = r ** (2 / 3), r ** (-1 / 3)
         e = math.sqrt(1 - b * b / (a * a))
@@ -133,7 +134,8 @@ def _spheroid(delta, p, angle=math.pi / 4):
 
     r = brentq(lambda r: area(r) - 4 * math.pi - delta, 1.0 + 1e-9, 10.0)
     a, b = r ** (2 / 3), r ** (-1 / 3)
-    n = np.array([math.cos(angle), math.sin(angle), 0.0])
+    n = np.array([math.cos(angle) * math.cos(elevation), math.sin(angle) * math.cos(elevation),
+                  math.sin(elevation)])
     surf = bim.Surface.from_function(
         lambda x: 1.0 / np.sqrt((x @ n) ** 2 / a**2 + (1 - (x @ n) ** 2) / b**2) - 1.0, p)
     return r, surf
@@ -156,6 +158,19 @@ def test_rigid_limit_tumbles_with_jeffery_period():
     assert m.period == pytest.approx(2 * math.pi * (r + 1 / r), rel=JEFFERY_PERIOD_RTOL)
     assert abs(m.period - 4 * math.pi) > 10 * JEFFERY_PERIOD_RTOL * m.period  # not the sphere's
     assert m.inclination == (-0.5 * math.pi, 0.5 * math.pi)
+
+
+@pytest.mark.slow
+def test_rigid_spheroid_tilted_out_of_the_plane_kayaks():
+    """λ = 1e4, the spheroid's long axis raised 30° out of the shear plane: a rigid spheroid
+    stays on its Jeffery orbit, its axis precessing about the vorticity (kayaking). The z-odd
+    fraction settles (chunks of one Jeffery period) and the long axis keeps far from the
+    vorticity axis (measured: mean tilt 60.2°, z = 0.752, 18 s)."""
+    r, s = _spheroid(0.05, 6, elevation=math.radians(30.0))
+    period = 2 * math.pi * (r + 1 / r)
+    m = motion(0.05, 1e4, 1.0, 6, start=s, t_max=6 * period, chunk=period, rtol=1e-4)
+    assert m.kind == "kayaking" and m.converged and m.out_of_plane is True
+    assert m.tilt > SPIN_ANGLE and m.period is None
 
 
 def test_too_short_is_undetermined():
