@@ -41,6 +41,28 @@ FULL_SWEEP_COMMANDS = ("full-lambda-c", "full-tables", "full-motion", "full-phas
                        "full-critical-rotation", "full-fig3", "full-diagrams")
 
 
+def _study_settings(base, args, keys, sequences=()):
+    """A study's settings: ``base`` with each of ``keys`` the command line gave (those in
+    ``sequences`` as tuples)."""
+    st = dict(base)
+    for key in keys:
+        v = getattr(args, key)
+        if v is not None:
+            st[key] = tuple(v) if key in sequences else v
+    return st
+
+
+def _write_study(args, result, name, md, plot):
+    """``name``.(md, json, png) under the output folder (none with --no-files), then the
+    result on stdout."""
+    out = _out_dir(args)
+    if out:
+        _write_table(out, name, md, result)
+        plot(os.path.join(out, f"{name}.png"), result)
+        _log(f"wrote {out}/{name}.(md, json, png)")
+    _emit(result, args.json, md)
+
+
 def cmd_full_lambda_c(args):
     from validation.studies.full import full_lambda_c
     from validation.studies.shape import preflight
@@ -205,11 +227,8 @@ def cmd_full_phase_diagram(args):
     from validation.studies.shape import check_delta
 
     t0 = time.perf_counter()
-    st = dict(QUICK_PHASE if args.quick else PHASE_STUDY)
-    for key in ("cas", "degree", "lam_tol", "t_max", "lam_lo"):
-        v = getattr(args, key)
-        if v is not None:
-            st[key] = tuple(v) if key == "cas" else v
+    st = _study_settings(QUICK_PHASE if args.quick else PHASE_STUDY, args,
+                         ("cas", "degree", "lam_tol", "t_max", "lam_lo"), ("cas",))
     try:
         check_delta(args.delta)
     except ValueError as exc:
@@ -221,14 +240,8 @@ def cmd_full_phase_diagram(args):
     reduced = result["reduced_constraints"]["area_f4" if args.area_f4 else "paper"]
     result["reduced"] = reduced
     result["reduced_constraint"] = "area_f4" if args.area_f4 else "paper"
-    md = phase_diagram_markdown(result)
-    out = _out_dir(args)
-    if out:
-        _write_table(out, f"full_phase_diagram_delta{args.delta:g}", md, result)
-        plot_phase_diagram_full(os.path.join(out, f"full_phase_diagram_delta{args.delta:g}.png"),
-                                result)
-        _log(f"wrote {out}/full_phase_diagram_delta{args.delta:g}.(md, json, png)")
-    _emit(result, args.json, md)
+    _write_study(args, result, f"full_phase_diagram_delta{args.delta:g}",
+                 phase_diagram_markdown(result), plot_phase_diagram_full)
     return 0
 
 
@@ -279,11 +292,8 @@ def cmd_full_fig3(args):
     from validation.studies.shape import check_delta
 
     t0 = time.perf_counter()
-    st = dict(QUICK_FIG3 if args.quick else FIG3_STUDY)
-    for key in ("deltas", "ca", "n", "degree"):
-        v = getattr(args, key)
-        if v is not None:
-            st[key] = tuple(v) if key == "deltas" else v
+    st = _study_settings(QUICK_FIG3 if args.quick else FIG3_STUDY, args,
+                         ("deltas", "ca", "n", "degree"), ("deltas",))
     if not 0 < st["ca"] < math.inf:
         raise UsageError(f"--ca: needs a finite capillary number > 0, got {st['ca']}")
     try:
@@ -295,13 +305,7 @@ def cmd_full_fig3(args):
         result = fig3_study(sweeper=sw, settings=st)
     result["seconds"] = time.perf_counter() - t0
     result["sweep"] = _sweep_info(sw)
-    md = fig3_markdown(result)
-    out = _out_dir(args)
-    if out:
-        _write_table(out, "full_fig3", md, result)
-        plot_fig3(os.path.join(out, "full_fig3.png"), result)
-        _log(f"wrote {out}/full_fig3.(md, json, png)")
-    _emit(result, args.json, md)
+    _write_study(args, result, "full_fig3", fig3_markdown(result), plot_fig3)
     return 0
 
 
@@ -315,11 +319,9 @@ def cmd_full_diagrams(args):
     )
 
     t0 = time.perf_counter()
-    st = dict(QUICK_DIAGRAMS if args.quick else DIAGRAM_STUDY)
-    for key in ("deltas", "s_values", "degree", "check_degree"):
-        v = getattr(args, key)
-        if v is not None:
-            st[key] = tuple(v) if key in ("deltas", "s_values") else v
+    st = _study_settings(QUICK_DIAGRAMS if args.quick else DIAGRAM_STUDY, args,
+                         ("deltas", "s_values", "degree", "check_degree"),
+                         ("deltas", "s_values"))
     if args.degree is not None and args.check_degree is None:
         st["check_degree"] = min(st["check_degree"], st["degree"])
     try:
@@ -329,13 +331,7 @@ def cmd_full_diagrams(args):
         raise _full_error(exc) from exc
     result["seconds"] = time.perf_counter() - t0
     result["sweep"] = _sweep_info(sw)
-    md = diagrams_markdown(result)
-    out = _out_dir(args)
-    if out:
-        _write_table(out, "full_diagrams", md, result)
-        plot_diagrams(os.path.join(out, "full_diagrams.png"), result)
-        _log(f"wrote {out}/full_diagrams.(md, json, png)")
-    _emit(result, args.json, md)
+    _write_study(args, result, "full_diagrams", diagrams_markdown(result), plot_diagrams)
     return 0
 
 
