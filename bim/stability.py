@@ -382,6 +382,7 @@ def _march(path, pc, x, growth, x_max, hist, say):
     step = np.log(growth)
     refused = None  # (jump ratio, distance from the last state) of a corrector refused
     above = None  # (x, g): the nearest unstable state found above lo, not yet accepted
+    later = None  # (x, evaluation): a stable corrector refused against the old predictor
     while hi is None:
         if above is not None:
             step = min(step, _crossing_step(lo, above))
@@ -389,6 +390,17 @@ def _march(path, pc, x, growth, x_max, hist, say):
         if x_new > x_max:
             raise ValueError(f"no loss of stability below {path.name} = {x_max}")
         guess = _extrapolate(states, x_new)
+        if (later is not None and len(states) >= 2 and step > MIN_LOG_STEP
+                and math.isclose(x_new, later[0], rel_tol=1e-12)):
+            # the corrector found there before, against this secant: refused again without
+            # solving (Newton from either predictor lands on that same state)
+            c = later[1][4].surface.coeffs
+            jump = jump_ratio(c, guess, states[-1][1])
+            if jump > BRANCH_JUMP:
+                refused = (jump, float(np.linalg.norm(c - states[-1][1])))
+                step *= 0.5
+                say(f"  {path.name}={x_new:.4g} known, predictor off by {jump:.2f}: halving")
+                continue
         r = path.at(x_new, pc, guess, lo[1][5])
         say(f"bracket p={pc}: {path.name}={x_new:.4g} "
             f"g={'none' if r is None else f'{r[0]:.3e}'}")
@@ -407,6 +419,8 @@ def _march(path, pc, x, growth, x_max, hist, say):
                                    float(lo[1][4].inclination), None) is None)
             if jump > BRANCH_JUMP and step > MIN_LOG_STEP and not follows:
                 refused = (jump, dist)
+                if r[0] < 0 and (later is None or x_new < later[0]):
+                    later = (x_new, r)
                 step *= 0.5
                 say(f"  predictor off by {jump:.2f} of the step: halving")
                 continue
@@ -436,7 +450,31 @@ def _march(path, pc, x, growth, x_max, hist, say):
                 above = None  # stable where it was not: that landing was off the branch
             if good_predictor and above is None:
                 step = min(step * 1.5, np.log(growth))
+            later = _take_later(later, states, lo, hist, pc, say)
+            if later is not None and later[0] == "taken":
+                lo, later = later[1], None
+                states.append((lo[0], lo[1][4].surface.coeffs))
     return lo, hi, states
+
+
+def _take_later(later, states, lo, hist, pc, say):
+    """A stable corrector refused at x against the old secant (kept in ``later``), tested
+    again against the secant through the two newest states, as a new step to x would be:
+    ("taken", (x, evaluation)) when it now lands within BRANCH_JUMP of it (its evaluation is
+    reused: one TT solve and spectrum saved), else ``later`` (None once lo has passed it)."""
+    if later is None or later[0] <= lo[0]:
+        return None
+    x, r = later
+    if len(states) < 2:
+        return later
+    c = r[4].surface.coeffs
+    jump = jump_ratio(c, _extrapolate(states, x), states[-1][1])
+    if jump > BRANCH_JUMP:
+        return later
+    hist.append((x, r[0], pc))
+    say(f"  the corrector refused at {x:.4g} follows the new secant ({jump:.2f}): taken")
+    return "taken", (x, r)
+
 
 
 def _crossing_step(lo, above):
