@@ -317,7 +317,7 @@ def _summary(spreads):
 
 
 def _gap(rows, part, key):
-    """Largest |reduced − full| of ``key`` over the rows with both."""
+    """The largest absolute difference reduced − full of ``key`` over rows with both."""
     gaps = [abs(r["reduced"][part][key] - r["full"][key]) for r in rows
             if r["full"][key] is not None and r["reduced"][part][key] is not None]
     return max(gaps) if gaps else None
@@ -333,7 +333,8 @@ def diagram_verdicts(shear, rotation) -> dict:
         ``{"per_s": [{S, deltas, values (Λ_c or Λ̃_c per Δ), spread, combined_error,
         delta_matters (spread > SPREAD_FACTOR · combined_error), missing, unresolved}],
         "summary": {n_judged, n_delta_matters, max_spread, min_spread}}``; and
-        ``"gap_reduced_full"`` (largest |reduced − full| of the border per constraint),
+        ``"gap_reduced_full"`` (the largest absolute difference reduced − full of the border,
+        per constraint),
         ``"range"`` ([min, max] of the full border), ``"lot_border"``, and for the rotation
         ``"small_delta_border"`` (√2).
     """

@@ -113,10 +113,11 @@ def fig3_study(sweeper=None, settings=None) -> dict:
         constraints), ``points`` (per λ: ``lam``, ``Lambda``, ``full`` (the volume's long
         axis, radians), ``full_f2`` (the f2 part's), ``tail``, ``resolved``, ``stable``
         (in-plane), ``leading_eigenvalue``, ``reduced_paper``, ``reduced_area_f4`` and their
-        ``_stable``, ``lot``), ``max_gap_paper`` / ``max_gap_area_f4`` (largest |full −
-        reduced| over the resolved stable points, radians), ``n_compared``, and the same over
-        every stable point, unresolved ones included (``max_gap_paper_flagged``,
-        ``max_gap_area_f4_flagged``, ``n_stable_compared``); ``settings``, ``seconds``.
+        ``_stable``, ``lot``), ``max_gap_paper`` / ``max_gap_area_f4`` (the largest
+        absolute difference full − reduced over the resolved stable points, radians),
+        ``n_compared``, and the same over every stable point, unresolved ones included
+        (``max_gap_paper_flagged``, ``max_gap_area_f4_flagged``, ``n_stable_compared``);
+        ``settings``, ``seconds``.
     """
     from validation.studies.full_points import full_branch_scan
     from validation.studies.reduced_points import reduced_branch_scan
