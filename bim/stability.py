@@ -370,7 +370,10 @@ def _march(path, pc, x, growth, x_max, hist, say):
     it (:func:`_crossing_step`) instead of halving blindly: at Δ = 0.05, κ = 1, p = 6 the
     halving took 20 of the march's 48 evaluations (each grown by 1.5 after a good predictor
     and halved after the unstable landing). A remembered state is never the answer: the step
-    onto it is taken again from the lo it is within MIN_LOG_STEP of."""
+    onto it is taken again from the lo it is within MIN_LOG_STEP of. A stable corrector refused
+    against the old secant is kept too (``later``) and reused once the secant through the newer
+    states admits it (:func:`_take_later`), and a step onto it that this secant refuses is not
+    solved again."""
     r = path.at(x, pc)
     if r is None or r[0] >= 0:
         raise ValueError(f"the TT state at {path.start} = {x} is not stable at degree {pc} "
@@ -450,22 +453,24 @@ def _march(path, pc, x, growth, x_max, hist, say):
                 above = None  # stable where it was not: that landing was off the branch
             if good_predictor and above is None:
                 step = min(step * 1.5, np.log(growth))
-            later = _take_later(later, states, lo, hist, pc, say)
+            later = _take_later(later, states, lo, above, hist, pc, say)
             if later is not None and later[0] == "taken":
                 lo, later = later[1], None
                 states.append((lo[0], lo[1][4].surface.coeffs))
     return lo, hi, states
 
 
-def _take_later(later, states, lo, hist, pc, say):
+def _take_later(later, states, lo, above, hist, pc, say):
     """A stable corrector refused at x against the old secant (kept in ``later``), tested
     again against the secant through the two newest states, as a new step to x would be:
     ("taken", (x, evaluation)) when it now lands within BRANCH_JUMP of it (its evaluation is
-    reused: one TT solve and spectrum saved), else ``later`` (None once lo has passed it)."""
+    reused: one TT solve and spectrum saved), else ``later`` (None once lo has passed it).
+    Never beyond an unstable landing still ahead (``above``): the march must close on that
+    first."""
     if later is None or later[0] <= lo[0]:
         return None
     x, r = later
-    if len(states) < 2:
+    if len(states) < 2 or (above is not None and x >= above[0]):
         return later
     c = r[4].surface.coeffs
     jump = jump_ratio(c, _extrapolate(states, x), states[-1][1])
@@ -474,7 +479,6 @@ def _take_later(later, states, lo, hist, pc, say):
     hist.append((x, r[0], pc))
     say(f"  the corrector refused at {x:.4g} follows the new secant ({jump:.2f}): taken")
     return "taken", (x, r)
-
 
 
 def _crossing_step(lo, above):
