@@ -232,6 +232,8 @@ def tables_markdown(result: dict) -> str:
             if name not in e:
                 continue
             f = e[name]
+            if f.get("area_f4"):
+                name = f"{name}, f4 area in the constraint"
             rng = f"{f['delta_range'][0]:g}-{f['delta_range'][1]:g}"
             lines.append(f"| {name} ({'/'.join(f['kind'])}) | {f['slope']:.4f} | "
                          f"{f['offset']:.4f} | linear | {rng} |")

@@ -297,11 +297,14 @@ def test_figures_writes_its_figures(outdir, capsys):
 
 @pytest.mark.slow
 def test_run_quick(tmp_path, capsys):
-    r = _run_json(["run", "--quick", "--out", str(tmp_path)] + SWEEP, capsys)
+    """``run --quick`` with the reduced model's f4 area (``--area-f4``): the extraction does
+    not depend on the constraint, the tables say which one they used."""
+    r = _run_json(["run", "--quick", "--area-f4", "--out", str(tmp_path)] + SWEEP, capsys)
     assert r["refuted"] == [] and r["undetermined"] == []
-    assert r["numerators_equal_printed"] == 26
+    assert r["numerators_equal_printed"] == 26 and r["area_f4"] is True
     text = (tmp_path / "errata.md").read_text()
     assert "FIT_RESIDUAL_TOL" in text and "INTEGER_TOL" in text
+    assert "f4 area in the constraint" in (tmp_path / "tables.md").read_text()
 
 
 def test_json_alone_on_stdout():

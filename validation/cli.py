@@ -183,15 +183,16 @@ def cmd_run(args):
                                                                else "short"))
         res = run_headline(out, lams=tuple(args.lams), degree=args.degree,
                            progress=not args.quiet, sweeper=sw, quick=args.quick,
-                           full=None if full == "none" else full)
-        data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid)
+                           full=None if full == "none" else full, area_f4=args.area_f4)
+        data = sweep_phase_diagram(sw, delta=0.43, n_ca=grid, n_lam=grid,
+                                   area_f4=args.area_f4)
     tab = res["tables"]
     _write_table(out, "tables", rt.tables_markdown(tab), tab)
     rf.plot_lambda_c(os.path.join(out, "fig2_lambda_c.png"), result=tab)
     _log(f"== reduced model: phase diagram at Delta = 0.43 ({grid} x {grid}) and TT angle ==")
     pd = rf.plot_phase_diagram(os.path.join(out, "fig1_phase_diagram.png"), data=data)
     rf.plot_tt_angle(os.path.join(out, "fig3_tt_angle.png"), progress=not args.quiet,
-                     **(QUICK_TT_ANGLE if args.quick else {}))
+                     area_f4=args.area_f4, **(QUICK_TT_ANGLE if args.quick else {}))
     seconds = time.perf_counter() - t0
     with open(os.path.join(out, "errata.md")) as fh:
         report = fh.read()
@@ -200,7 +201,7 @@ def cmd_run(args):
             with open(os.path.join(out, name)) as fh:
                 report += "\n" + fh.read()
     summary = {"seconds": seconds, "out": out, "lams": args.lams, "degree": args.degree,
-               "quick": args.quick,
+               "quick": args.quick, "area_f4": args.area_f4,
                "refuted": sorted({n for c in res["comparisons"].values()
                                   for n, v in c["coefficients"].items() if v["flagged"]}),
                "undetermined": sorted({n for c in res["comparisons"].values()
@@ -333,7 +334,7 @@ def _extraction_degree(text):
 #: options of the shared parent parser and the subcommands that use them; given to another
 #: subcommand, they are rejected rather than silently ignored.
 OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
-                "area_f4": ("tables", "lambda-c", "figures", "full-lambda-c", "tt-angle",
+                "area_f4": ("tables", "lambda-c", "figures", "run", "full-lambda-c", "tt-angle",
                             "full-motion", "full-phase-diagram", "full-critical-rotation"),
                 "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench",
                              *FULL_COMMANDS)}

@@ -241,7 +241,9 @@ def _convergence_section(convergence):
 def _tables_section(tables_result, lams):
     if tables_result is None:
         return []
-    L = ["## Tables 1 and 2 (reduced model) against the printed values", ""]
+    f4 = bool(tables_result["lambda_c0"]["present"].get("area_f4"))
+    L = [f"## Tables 1 and 2 (reduced model{', the f4 area in its constraint' if f4 else ''}) "
+         "against the printed values", ""]
     same = all(tables_result[k].get("corrected", {}).get("identical_to_present", False)
                for k in ("lambda_c0", "lambda_cinf"))
     for key, title in (("lambda_c0", "lambda_c0 (Ca -> 0)"), ("lambda_cinf", "lambda_cinf")):
@@ -367,8 +369,10 @@ def errata_summary(comparisons: dict, settings: dict, numerators: dict | None,
                  + ".")
     if tables_result is not None:
         cells = []
-        for key, name in (("lambda_c0", "Table 1 (lambda_c0)"),
-                          ("lambda_cinf", "Table 2 (lambda_cinf)")):
+        f4 = (" by the reduced model with the f4 area in its constraint"
+              if tables_result["lambda_c0"]["present"].get("area_f4") else "")
+        for key, name in (("lambda_c0", f"Table 1 (lambda_c0){f4}"),
+                          ("lambda_cinf", f"Table 2 (lambda_cinf){f4}")):
             e = tables_result[key]
             g = e["present"].get("small_delta_asymptotic", e["present"])
             fit = ("small-Delta asymptotic fit" if "small_delta_asymptotic" in e["present"] else
@@ -480,7 +484,7 @@ def _values_of(coefficients: dict) -> dict:
 def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_states=2,
                  flag_tol=FLAG_REL_TOL, convergence_lams=(1.0, 4.0), convergence_degree=12,
                  with_tables=True, progress=True, quick=False, sweeper=None, with_full=False,
-                 full=None):
+                 full=None, area_f4=False):
     """Run the headline job and write ``errata.md`` / ``errata.json`` and plots under ``out``.
 
     Parameters
@@ -495,6 +499,10 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
     sweeper : validation.engine.sweep.Sweeper, optional
         Runs the extractions (one task per λ) and the table points as its tasks; by default
         they run here one after another.
+    area_f4 : bool
+        The reduced model's tables with the f4 part of the excess area in its constraint
+        (:func:`reduced.model.model_options`; default the paper's model). The extraction does
+        not depend on it.
     full : {None, "short", "quick"}
         Also a full-equation study beside the reduced model: ``"short"``
         (:func:`validation.studies.full.short_study`, sized for ``make run``; written to
@@ -561,9 +569,11 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         if sweeper is not None:
             from validation.tasks import sweep_tables
 
-            tables_result = sweep_tables(sweeper, corrected=False, omega_variants=False, **kw)
+            tables_result = sweep_tables(sweeper, corrected=False, omega_variants=False,
+                                         area_f4=area_f4, **kw)
         else:
-            tables_result = tables(progress=progress, omega_variants=False, **kw)
+            tables_result = tables(progress=progress, omega_variants=False, area_f4=area_f4,
+                                   **kw)
         if numerators is not None:
             add_corrected_tables(tables_result, numerators, progress=progress,
                                  source=f"this run's numerators (lambda = {list(lams)}, "
@@ -584,7 +594,8 @@ def run_headline(out, lams=HEADLINE_LAMS, degree=8, radius=0.1, n_points=16, n_s
         with open(os.path.join(out, "full_short.md"), "w") as fh:
             fh.write(short_study_markdown(full_short, load_stored_summary()))
     settings = {"degree": degree, "radius": radius, "n_points": n_points, "n_states": n_states,
-                "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams)}
+                "flag_tol": flag_tol, "residual_tol": FIT_RESIDUAL_TOL, "lams": list(lams),
+                "area_f4": bool(area_f4)}
     from validation.studies.summary import load_stored_summary
 
     md = errata_markdown(comparisons, settings, numerators, conv, tables_result, checks,
