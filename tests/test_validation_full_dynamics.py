@@ -307,3 +307,27 @@ def test_branch_scan_takes_a_short_first_step_instead_of_jumping_to_another_stat
     assert [r["inclination"] for r in scan["rows"]] == [1.0] * len(scan["rows"])
     assert [r["lam"] for r in scan["rows"]][-2:] == [2.0, 3.0]
     assert scan["rows"][1]["lam"] < 1.1  # the short first step, recorded
+
+
+def test_lambda_c_study_takes_the_reduced_constraint(monkeypatch):
+    """``area_f4`` reaches the reduced model's column of the full tables (the full tasks are
+    replaced by a fake here): with it the reduced λ_c∞ offset moves by the +3 of
+    docs/FINDINGS.md §3.3, λ_c0's barely, and ``present`` says which constraint it used."""
+    from validation.studies import full as full_study
+
+    def fake(delta, kappa_bar, degree, **kw):
+        return {"lambda_c": 10.0, "kappa_bar": kappa_bar,
+                "error_estimate": 1e-6, "kind": "hopf", "block": 0, "tail": 1e-5,
+                "seconds": 0.0}
+
+    monkeypatch.setattr(full_study, "full_lambda_c_kappa", fake)
+    kw = dict(deltas=(0.01, 0.02, 0.05), degrees=(6,), classes=[0])
+    paper = full_study.lambda_c_study(**kw)
+    f4 = full_study.lambda_c_study(area_f4=True, **kw)
+    for key in ("lambda_c0", "lambda_cinf"):
+        assert paper[key]["present"]["area_f4"] is False
+        assert f4[key]["present"]["area_f4"] is True
+    shift = f4["lambda_cinf"]["present"]["offset"] - paper["lambda_cinf"]["present"]["offset"]
+    assert 2.5 < shift < 3.5, shift
+    assert abs(f4["lambda_c0"]["present"]["offset"]
+               - paper["lambda_c0"]["present"]["offset"]) < 0.5

@@ -334,8 +334,9 @@ def _extraction_degree(text):
 #: options of the shared parent parser and the subcommands that use them; given to another
 #: subcommand, they are rejected rather than silently ignored.
 OPTION_USERS = {"omega_f4": ("tables", "lambda-c"),
-                "area_f4": ("tables", "lambda-c", "figures", "run", "full-lambda-c", "tt-angle",
-                            "full-motion", "full-phase-diagram", "full-critical-rotation"),
+                "area_f4": ("tables", "lambda-c", "figures", "run", "full-lambda-c", "full-tables",
+                            "tt-angle", "full-motion", "full-phase-diagram",
+                            "full-critical-rotation"),
                 "no_files": ("tables", "lambda-c", "coefficients", "convergence", "bench",
                              *FULL_COMMANDS)}
 

@@ -118,7 +118,8 @@ def cmd_full_tables(args):
     except ValueError as exc:
         raise _full_error(exc) from exc
     with _sweeper(args) as sw:
-        lc = lambda_c_study(sw, deltas=deltas, degrees=degrees, classes=st["lc_classes"])
+        lc = lambda_c_study(sw, deltas=deltas, degrees=degrees, classes=st["lc_classes"],
+                            area_f4=args.area_f4)
     result = {"lambda_c0": lc["lambda_c0"], "lambda_cinf": lc["lambda_cinf"],
               "settings": lc["settings"], "failures": lc["failures"],
               "seconds": time.perf_counter() - t0, "sweep": _sweep_info(sw)}

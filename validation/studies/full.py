@@ -123,9 +123,11 @@ FULL_STUDY = {"lc_deltas": (0.01, 0.015, 0.02, 0.03, 0.05, 0.07, 0.1), "degrees"
 
 def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
                    degrees=QUICK_STUDY["degrees"], classes=QUICK_STUDY["lc_classes"],
-                   rtol=1e-5) -> dict:
+                   rtol=1e-5, area_f4=False) -> dict:
     """λ_c0 and λ_c∞ from the full equations at each Δ and degree, the reduced model's at the
-    same Δ, the fits ``s/ε + o + c·ε`` of both, and the printed Tables 1 and 2.
+    same Δ, the fits ``s/ε + o + c·ε`` of both, and the printed Tables 1 and 2. ``area_f4``:
+    the reduced model with the f4 part of the excess area in its constraint (``present``
+    says so in its ``area_f4``).
 
     Every (Δ, κ̄, p) is one :func:`full_lambda_c_kappa` task, all in one sweep. The shapes'
     tails are recorded, not enforced (each row's ``tail`` against :data:`TAIL_TOL`; the
@@ -149,7 +151,10 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
     for d in deltas:
         check_delta(d)
     degrees = sorted(int(p) for p in degrees)
-    red = _map(sweeper, lambda_c_point, [{"delta": d, "ca": ca} for ca in (0.0, math.inf)
+    # the reduced model's (``area_f4``: with the f4 part of the excess area in its constraint;
+    # the key only where set, so that the paper model's stored tasks keep theirs)
+    f4 = {"area_f4": True} if area_f4 else {}
+    red = _map(sweeper, lambda_c_point, [{"delta": d, "ca": ca, **f4} for ca in (0.0, math.inf)
                                          for d in deltas], "reduced lambda_c")
     red = dict(zip([(ca, d) for ca in (0.0, math.inf) for d in deltas], red, strict=True))
     inputs, where = [], []
@@ -210,6 +215,7 @@ def lambda_c_study(sweeper=None, deltas=QUICK_STUDY["lc_deltas"],
         if present is not None:
             present["points"] = [[d, v] for d, v in zip(deltas, rlc, strict=True)]
             present["kind"] = sorted({red[(ca, d)][1] for d in deltas})
+            present["area_f4"] = bool(area_f4)
         point_err = [combine_errors(r["extrapolation_error"], r["location_error"]) for r in top]
         fit = None
         if len(top) >= 3:
@@ -359,7 +365,9 @@ def study_markdown(result) -> str:
                              f"{_fmt(f['eps_coeff_error'], '.2g')} |")
             pr = e["present"]
             if pr is not None:
-                lines.append(f"| {name} | reduced model, same Δ and fit | {pr['slope']:.4f} | "
+                what = ("reduced model (f4 area in the constraint), same Δ and fit"
+                        if pr.get("area_f4") else "reduced model, same Δ and fit")
+                lines.append(f"| {name} | {what} | {pr['slope']:.4f} | "
                              f"{pr['offset']:.3f} | {pr['eps_coeff']:.3g} |")
             lines.append(f"| {name} | closed form (Lebedev et al.) | {e['closed_form_slope']:.4f}"
                          f" | — | — |")
