@@ -53,7 +53,7 @@ MIN_LOG_STEP = 1e-3
 #: final degree, widened by FINE_WIDEN on a side that does not bracket. The coarse degree's
 #: crossing is typically 3e-4 off (Δ = 0.05, κ = 1: 22.5477 at p = 6, 22.5550 at p = 12),
 #: and a wide bracket costs regula-falsi steps (1%: four evaluations at p = 12, where 0.2%
-#: takes three); at Δ = 0.2, κ̄ ≥ 50 it is 10% off (a fold), reached in four widenings
+#: takes three); at Δ = 0.2, κ̄ ≥ 50 it is 10% off (a fold), bracketed after three widenings
 FINE_BRACKET = 0.002
 FINE_WIDEN = 4.0
 #: at the final degree a class is not rechecked when its leading Re σ at the coarse degree's
@@ -86,7 +86,8 @@ class Critical:
     timings : seconds per phase
     check : how the classes left out at the final degree were checked (None when the
         coarse degree is the final one): the final degree monitors the coarse crossing's
-        classes, then every class at the last stable state
+        classes, then checks the others just below its crossing, except those far from it
+        at the coarse degree (Re σ < −CHECK_MARGIN)
     """
 
     lambda_c: float
@@ -332,16 +333,19 @@ def _critical(path, degree, x0, growth, x_max, rtol, maxiter, progress):
 def _locate_fine(path, q, lo, hi, states, rtol, maxiter, hist, say):
     """:func:`_locate` at the final degree q monitoring only the classes of the coarse
     crossing (:meth:`_Path.crossing_classes`; each spectrum then costs the solves of those
-    blocks only), then the spectrum of every monitored class at the last stable state: if a
-    class left out is unstable there, it crosses first at this degree and the location is
-    redone with all of them. Returns the result and the classes the check covered."""
+    blocks only), then the spectrum of the classes left out at x_c (1 − rtol), except those
+    with Re σ < −CHECK_MARGIN at the coarse degree: if one is unstable there, it crosses
+    first at this degree and the location is redone with every class. Returns the result
+    and a sentence saying what was checked (:attr:`Critical.check`)."""
     narrow = path.crossing_classes(lo[1])
     result = _locate(path, q, lo, hi, states, rtol, maxiter, hist, say, classes=narrow)
     # the check: the classes left out, at x_c (1 − rtol), within the location's accuracy below
     # the crossing (the bracket's lower end may lie well below it); those whose leading Re σ
     # at the coarse degree's last stable state is below −CHECK_MARGIN are not rechecked
-    lead = lo[1][6] if len(lo[1]) > 6 else None
-    rest = [b for b in (range(4) if path.classes is None else path.classes) if b not in narrow]
+    lead = lo[1][6] if len(lo[1]) > 6 else None  # per class, from the coarse spectrum
+    every = (sorted(lead) if lead is not None
+             else range(4) if path.classes is None else path.classes)
+    rest = [b for b in every if b not in narrow]
     far = [b for b in rest if lead is not None and lead.get(b, 0.0) < -CHECK_MARGIN]
     check = [b for b in rest if b not in far]
     skipped = f"; classes {far} not rechecked (Re σ < -{CHECK_MARGIN:g})" if far else ""
@@ -453,32 +457,31 @@ def _march(path, pc, x, growth, x_max, hist, say):
                 above = None  # stable where it was not: that landing was off the branch
             if good_predictor and above is None:
                 step = min(step * 1.5, np.log(growth))
-            later = _take_later(later, states, lo, above, hist, pc, say)
-            if later is not None and later[0] == "taken":
-                lo, later = later[1], None
+            taken, later = _take_later(later, states, lo, above, hist, pc, say)
+            if taken is not None:
+                lo = taken
                 states.append((lo[0], lo[1][4].surface.coeffs))
     return lo, hi, states
 
 
 def _take_later(later, states, lo, above, hist, pc, say):
     """A stable corrector refused at x against the old secant (kept in ``later``), tested
-    again against the secant through the two newest states, as a new step to x would be:
-    ("taken", (x, evaluation)) when it now lands within BRANCH_JUMP of it (its evaluation is
-    reused: one TT solve and spectrum saved), else ``later`` (None once lo has passed it).
-    Never beyond an unstable landing still ahead (``above``): the march must close on that
-    first."""
+    again against the secant through the two newest states, as a new step to x would be.
+    Returns (taken, later): taken is ``later`` itself when it now lands within BRANCH_JUMP of
+    that secant (its evaluation is reused: one TT solve and spectrum saved), else None; later
+    is what is still kept (None once taken or once lo has passed it). Never beyond an
+    unstable landing still ahead (``above``): the march must close on that first."""
     if later is None or later[0] <= lo[0]:
-        return None
+        return None, None
     x, r = later
     if len(states) < 2 or (above is not None and x >= above[0]):
-        return later
-    c = r[4].surface.coeffs
-    jump = jump_ratio(c, _extrapolate(states, x), states[-1][1])
+        return None, later
+    jump = jump_ratio(r[4].surface.coeffs, _extrapolate(states, x), states[-1][1])
     if jump > BRANCH_JUMP:
-        return later
+        return None, later
     hist.append((x, r[0], pc))
     say(f"  the corrector refused at {x:.4g} follows the new secant ({jump:.2f}): taken")
-    return "taken", (x, r)
+    return later, None
 
 
 def _crossing_step(lo, above):
@@ -538,12 +541,12 @@ def _locate(path, q, lo, hi, states, rtol, maxiter, hist, say, classes=None):
         x_a = est0 * (1.0 - rel)
         r = at(x_a, _interpolate(coarse, x_a))
         while r is None or r[0] >= 0:
-            rel *= FINE_WIDEN
-            x_a = est0 * (1.0 - min(rel, 0.5))
-            if x_a < coarse[0][0] or rel > 0.5:
+            if x_a <= coarse[0][0]:
                 raise ValueError(f"no stable TT state below the coarse crossing {path.name} "
                                  f"≈ {est0:.6g} at degree {q}: lower {path.start} or raise "
                                  f"coarse_degree")
+            rel *= FINE_WIDEN
+            x_a = max(est0 * (1.0 - rel), coarse[0][0])  # at most down to the march's start
             r = at(x_a, _interpolate(coarse, x_a))
         lo = (x_a, r)
         states = [(x_a, r[4].surface.coeffs)]

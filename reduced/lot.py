@@ -70,14 +70,7 @@ def lot_tt_angle(lam, delta) -> float:
     return 0.5 * math.acos(L) if L <= 1.0 else math.nan
 
 
-def _ca(ca) -> float:
-    ca = float(ca)
-    if not math.isfinite(ca) or ca <= 0.0:
-        raise ValueError(f"capillary number must be finite and > 0, got {ca}")
-    return ca
-
-
-def _s(value, name) -> float:
+def _positive(value, name) -> float:
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name} must be finite and > 0, got {value}")
@@ -88,13 +81,13 @@ def shear_s(ca, delta) -> float:
     """S = 7π/(3√3) · Ca/Δ (:data:`SHEAR_S_FACTOR`), the shear parameter of the (S, Λ) plane
     in simple shear of rate γ̇ = 1 with κ = 1/Ca (S = 7π/(3√3) · γ̇/(κΔ))."""
     _eps(delta)
-    return SHEAR_S_FACTOR * _ca(ca) / float(delta)
+    return SHEAR_S_FACTOR * _positive(ca, "capillary number") / float(delta)
 
 
 def ca_from_shear_s(s, delta) -> float:
     """The Ca of :func:`shear_s`: Ca = S Δ · 3√3/(7π)."""
     _eps(delta)
-    return _s(s, "S") * float(delta) / SHEAR_S_FACTOR
+    return _positive(s, "S") * float(delta) / SHEAR_S_FACTOR
 
 
 def planar_s_tilde(ca, delta) -> float:
@@ -102,13 +95,13 @@ def planar_s_tilde(ca, delta) -> float:
     u = ((s0 + ω0) y, (s0 − ω0) x, 0) with s0 = 1 and κ = 1/Ca: S̃ = 14π/(3√3) · Ca/Δ.
     At the same Ca it is twice :func:`shear_s` (Ca in shear is built on γ̇ = 2 s0)."""
     _eps(delta)
-    return PLANAR_S_FACTOR * _ca(ca) / float(delta)
+    return PLANAR_S_FACTOR * _positive(ca, "capillary number") / float(delta)
 
 
 def ca_from_planar_s_tilde(s_tilde, delta) -> float:
     """The Ca of :func:`planar_s_tilde`: Ca = S̃ Δ · 3√3/(14π)."""
     _eps(delta)
-    return _s(s_tilde, "S_tilde") * float(delta) / PLANAR_S_FACTOR
+    return _positive(s_tilde, "S_tilde") * float(delta) / PLANAR_S_FACTOR
 
 
 def big_lambda_tilde(omega_ratio, lam, delta) -> float:

@@ -238,10 +238,15 @@ def _convergence_section(convergence):
     return L
 
 
+def _tables_use_area_f4(tables_result) -> bool:
+    """Whether the reduced tables were made with the f4 area in the constraint."""
+    return bool(tables_result["lambda_c0"]["present"].get("area_f4"))
+
+
 def _tables_section(tables_result, lams):
     if tables_result is None:
         return []
-    f4 = bool(tables_result["lambda_c0"]["present"].get("area_f4"))
+    f4 = _tables_use_area_f4(tables_result)
     L = [f"## Tables 1 and 2 (reduced model{', the f4 area in its constraint' if f4 else ''}) "
          "against the printed values", ""]
     same = all(tables_result[k].get("corrected", {}).get("identical_to_present", False)
@@ -370,7 +375,7 @@ def errata_summary(comparisons: dict, settings: dict, numerators: dict | None,
     if tables_result is not None:
         cells = []
         f4 = (" by the reduced model with the f4 area in its constraint"
-              if tables_result["lambda_c0"]["present"].get("area_f4") else "")
+              if _tables_use_area_f4(tables_result) else "")
         for key, name in (("lambda_c0", f"Table 1 (lambda_c0){f4}"),
                           ("lambda_cinf", f"Table 2 (lambda_cinf){f4}")):
             e = tables_result[key]

@@ -39,27 +39,30 @@ LAM_REACH = 1.1
 #: paper's three Δ, ``n`` λ from 0 to LAM_REACH times the larger reduced border, p = 12 (the
 #: degree the stored angle curves of data/full_angles.json were resolved at up to Δ = 0.24)
 FIG3_STUDY = {"deltas": (0.15, 0.24, 0.42), "ca": 100.0, "n": 12, "degree": 12}
-#: a short version (one Δ, four λ, p = 6): a smoke run and the pinning test's instance
+#: a short version (one Δ, four λ, p = 6): a smoke run
 QUICK_FIG3 = {"deltas": (0.15,), "ca": 100.0, "n": 4, "degree": 6}
 
 
-def _reduced_border(delta, ca, area_f4):
+def _reduced_borders(delta, ca) -> dict:
+    """The reduced model's TT borders at (Δ, Ca): ``{"paper": λ_c, "area_f4": λ_c}``."""
     from validation.studies.reduced_points import lambda_c_point
 
-    return lambda_c_point(delta, ca, area_f4=area_f4)[0]
+    return {name: lambda_c_point(delta, ca, area_f4=a4)[0]
+            for name, a4 in (("paper", False), ("area_f4", True))}
 
 
-def fig3_grid(delta, ca, n) -> list:
+def fig3_grid(delta, ca, n, borders=None) -> list:
     """The λ grid of one curve: ``n`` values from 0 to :data:`LAM_REACH` times the larger of
-    the reduced model's TT borders at (Δ, Ca) (paper's constraint, f4 area)."""
+    the reduced model's TT borders at (Δ, Ca) (paper's constraint, f4 area; ``borders``:
+    those of :func:`_reduced_borders`, computed when not given)."""
     n = int(n)
     if n < 2:
         raise ValueError(f"a curve needs at least 2 points, got n = {n}")
-    top = max(_reduced_border(delta, ca, False), _reduced_border(delta, ca, True))
+    top = max((_reduced_borders(delta, ca) if borders is None else borders).values())
     return [float(x) for x in np.linspace(0.0, LAM_REACH * top, n)]
 
 
-def _curve(delta, ca, lams, scan, reduced_scans) -> dict:
+def _curve(delta, ca, lams, scan, reduced_scans, borders) -> dict:
     """One Δ's rows from the full scan and the reduced scans (by λ)."""
     full = {r["lam"]: r for r in scan["rows"]}
     red = {name: {r["lam"]: r for r in sc["rows"]} for name, sc in reduced_scans.items()}
@@ -83,6 +86,7 @@ def _curve(delta, ca, lams, scan, reduced_scans) -> dict:
                        resolved=f["tail"] <= TAIL_TOL, stable=lead[0] < 0.0,
                        leading_eigenvalue=lead)
         rows.append(row)
+
     def gap(rs, name):
         rs = [r for r in rs if r[f"reduced_{name}"] is not None]
         return max((abs(r["full"] - r[f"reduced_{name}"]) for r in rs), default=None)
@@ -90,8 +94,7 @@ def _curve(delta, ca, lams, scan, reduced_scans) -> dict:
     stable = [r for r in rows if r["full"] is not None and r["stable"]]
     ok = [r for r in stable if r["resolved"] and r["reduced_paper"] is not None]
     return {"delta": float(delta), "ca": float(ca), "degree": int(scan["degree"]),
-            "lambda_c_reduced": {"paper": _reduced_border(delta, ca, False),
-                                 "area_f4": _reduced_border(delta, ca, True)},
+            "lambda_c_reduced": dict(borders),
             "points": rows, "ended": scan.get("ended"),
             "n_resolved": sum(bool(r["resolved"]) for r in rows),
             "n_stable": sum(bool(r["stable"]) for r in rows),
@@ -129,17 +132,18 @@ def fig3_study(sweeper=None, settings=None) -> dict:
     deltas = [check_delta(d) for d in st["deltas"]]
     degree = int(st["degree"])
     t0 = time.perf_counter()
-    grids = [fig3_grid(d, ca, st["n"]) for d in deltas]
+    borders = [_reduced_borders(d, ca) for d in deltas]
+    grids = [fig3_grid(d, ca, st["n"], b) for d, b in zip(deltas, borders, strict=True)]
     inputs = [{"delta": d, "kappa_bar": kappa_bar_from_ca(ca, eps_from_delta(d)),
                "degree": degree, "lams": g, "classes": [0], "n_eigs": 2}
               for d, g in zip(deltas, grids, strict=True)]
     scans = ([full_branch_scan(**kw) for kw in inputs] if sweeper is None else
              sweeper.map(full_branch_scan, inputs, desc=f"Fig. 3 full TT curves Ca={ca:g}"))
     curves = []
-    for kw, g, scan in zip(inputs, grids, scans, strict=True):
+    for kw, g, scan, b in zip(inputs, grids, scans, borders, strict=True):
         red = {name: reduced_branch_scan(kw["delta"], kw["kappa_bar"], g, area_f4=a4)
                for name, a4 in (("paper", False), ("area_f4", True))}
-        curves.append(_curve(kw["delta"], ca, g, dict(scan, degree=degree), red))
+        curves.append(_curve(kw["delta"], ca, g, dict(scan, degree=degree), red, b))
     return {"curves": curves, "settings": {k: (list(v) if isinstance(v, tuple) else v)
                                            for k, v in st.items()},
             "lam_reach": LAM_REACH, "tail_tol": TAIL_TOL,
